@@ -1,0 +1,44 @@
+# stereocell: top-level wrapper around CMake.
+#   make deps   install the Debian 12 packages the project needs (if missing)
+#   make        Release build into build/ (CLI at build/stereocell)
+#   make test   deps + build + every test (ctest)
+#   make demo   deps + build + the main job
+#   make bench  benchmarks (never part of make test)
+#   make format clang-format every C++ file in place
+
+BUILD_DIR ?= build
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?=
+
+.PHONY: all build deps test demo bench format configure clean
+
+all: build
+
+deps:
+	@bash scripts/deps.sh
+
+$(BUILD_DIR)/CMakeCache.txt:
+	cmake -S . -B $(BUILD_DIR) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
+
+configure: $(BUILD_DIR)/CMakeCache.txt
+
+build: configure
+	cmake --build $(BUILD_DIR) -j $(JOBS)
+
+test: deps
+	$(MAKE) build
+	cd $(BUILD_DIR) && ctest --output-on-failure -j $(JOBS)
+
+demo: deps
+	$(MAKE) build
+	bash scripts/demo.sh $(BUILD_DIR)/stereocell
+
+bench: deps
+	$(MAKE) build
+	bash scripts/bench.sh $(BUILD_DIR)
+
+format:
+	find src apps tests bench -name '*.h' -o -name '*.cc' | xargs clang-format -i
+
+clean:
+	rm -rf $(BUILD_DIR)

@@ -1,0 +1,5 @@
+# Modules in dependency order; each names only the targets below it.
+add_subdirectory(core)
+add_subdirectory(io)
+add_subdirectory(calib)
+add_subdirectory(rectify)

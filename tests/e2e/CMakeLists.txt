@@ -1,0 +1,1 @@
+# subprocess tests of the CLI

@@ -1,0 +1,43 @@
+#include "tests/testing/testing.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+namespace stereocell::testing {
+namespace fs = std::filesystem;
+
+std::string DataDir() {
+  if (const char* env = std::getenv("STEREOCELL_DATA"); env && *env) {
+    return fs::exists(env) ? std::string(env) : std::string();
+  }
+  std::string source = ".";
+  if (const char* env = std::getenv("STEREOCELL_SOURCE_DIR"); env && *env) {
+    source = env;
+  }
+  const fs::path candidate = fs::path(source) / ".." / "shared" / "data";
+  if (fs::exists(candidate)) return fs::canonical(candidate).string();
+  return {};
+}
+
+TempDir::TempDir() {
+  std::string pattern =
+      (fs::temp_directory_path() / "stereocell_test_XXXXXX").string();
+  if (mkdtemp(pattern.data()) == nullptr) {
+    ADD_FAILURE() << "mkdtemp failed";
+  }
+  path_ = pattern;
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  fs::remove_all(path_, ec);
+}
+
+std::string CliPath() {
+  const char* env = std::getenv("STEREOCELL_BINARY_DIR");
+  return std::string(env ? env : ".") + "/stereocell";
+}
+
+}  // namespace stereocell::testing
