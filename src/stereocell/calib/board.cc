@@ -1,0 +1,313 @@
+#include "stereocell/calib/board.h"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <sstream>
+
+#include "stereocell/core/error.h"
+#include "stereocell/core/options.h"
+
+namespace stereocell::calib {
+
+bool BoardSpec::Check(std::string* error) const {
+  if (cols < 2) {
+    return ViolatedConstraint(error, "BoardSpec", "cols", cols, "cols >= 2");
+  }
+  if (rows < 2) {
+    return ViolatedConstraint(error, "BoardSpec", "rows", rows, "rows >= 2");
+  }
+  if (cols == rows) {
+    return ViolatedConstraint(
+        error, "BoardSpec", "rows", rows,
+        "rows != cols (a square grid of inner corners has no orientation, "
+        "so left and right corners cannot be paired reliably)");
+  }
+  if (!(square_mm > 0) || !std::isfinite(square_mm)) {
+    return ViolatedConstraint(error, "BoardSpec", "square_mm", square_mm,
+                              "square_mm > 0");
+  }
+  return true;
+}
+
+BoardSpec ParseBoardSize(const std::string& text, double square_mm) {
+  BoardSpec board;
+  board.square_mm = square_mm;
+  char x = 0;
+  std::istringstream s(text);
+  std::string rest;
+  if (!(s >> board.cols >> x >> board.rows) || (x != 'x' && x != 'X') ||
+      (s >> rest)) {
+    throw InvalidArgument("--board '" + text +
+                          "': expected COLSxROWS of inner corners (where four "
+                          "squares meet), e.g. 9x6 for a board of 10x7 "
+                          "squares");
+  }
+  std::string error;
+  if (!board.Check(&error)) throw InvalidArgument(error);
+  return board;
+}
+
+std::vector<cv::Point3f> BoardCornersInBoard(const BoardSpec& board) {
+  std::vector<cv::Point3f> corners;
+  corners.reserve(static_cast<std::size_t>(board.corner_count()));
+  for (int r = 0; r < board.rows; ++r) {
+    for (int c = 0; c < board.cols; ++c) {
+      corners.emplace_back(static_cast<float>(c * board.square_mm),
+                           static_cast<float>(r * board.square_mm), 0.f);
+    }
+  }
+  return corners;
+}
+
+const char* DetectorName(Detector detector) {
+  return detector == Detector::kClassic ? "classic" : "sb";
+}
+
+namespace {
+
+// Smallest distance between grid neighbours, pixels.
+double MinCornerSpacing(const std::vector<cv::Point2f>& corners,
+                        const BoardSpec& board) {
+  double spacing = 1e9;
+  for (int r = 0; r < board.rows; ++r) {
+    for (int c = 0; c < board.cols; ++c) {
+      const cv::Point2f p = corners[static_cast<std::size_t>(r * board.cols + c)];
+      if (c + 1 < board.cols) {
+        spacing = std::min<double>(
+            spacing, cv::norm(p - corners[static_cast<std::size_t>(
+                                      r * board.cols + c + 1)]));
+      }
+      if (r + 1 < board.rows) {
+        spacing = std::min<double>(
+            spacing, cv::norm(p - corners[static_cast<std::size_t>(
+                                      (r + 1) * board.cols + c)]));
+      }
+    }
+  }
+  return spacing;
+}
+
+}  // namespace
+
+std::optional<std::vector<cv::Point2f>> DetectBoard(const cv::Mat& gray,
+                                                    const BoardSpec& board,
+                                                    Detector detector) {
+  STEREOCELL_CHECK(gray.type() == CV_8UC1) << "DetectBoard needs 8-bit gray";
+  std::vector<cv::Point2f> corners;
+  bool found = false;
+  if (detector == Detector::kClassic) {
+    found = cv::findChessboardCorners(
+        gray, board.pattern_size(), corners,
+        cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+    if (found) {
+      // An 11x11 half-window (OpenCV's usual choice) unless the squares are
+      // so small that it would reach the neighbouring corners.
+      const int half = std::clamp(
+          static_cast<int>(0.45 * MinCornerSpacing(corners, board)), 2, 11);
+      cv::cornerSubPix(
+          gray, corners, cv::Size(half, half), cv::Size(-1, -1),
+          cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
+                           50, 0.001));
+    }
+  } else {
+    found = cv::findChessboardCornersSB(
+        gray, board.pattern_size(), corners,
+        cv::CALIB_CB_ACCURACY | cv::CALIB_CB_NORMALIZE_IMAGE |
+            cv::CALIB_CB_EXHAUSTIVE);
+  }
+  if (!found ||
+      corners.size() != static_cast<std::size_t>(board.corner_count())) {
+    return std::nullopt;
+  }
+  return corners;
+}
+
+namespace {
+
+// Mean intensity of a small patch around board point (u, v) (in squares),
+// or NaN when it falls outside the image.
+double SampleSquare(const cv::Mat& gray,
+                    const cv::Matx33d& image_from_board,
+                    double u,
+                    double v,
+                    double spread = 0.2) {
+  double sum = 0;
+  int n = 0;
+  for (double du : {-spread, 0.0, spread}) {
+    for (double dv : {-spread, 0.0, spread}) {
+      const cv::Vec3d p = image_from_board * cv::Vec3d(u + du, v + dv, 1.0);
+      if (p[2] <= 0) return NAN;
+      const double x = p[0] / p[2], y = p[1] / p[2];
+      if (x < 0 || y < 0 || x > gray.cols - 2 || y > gray.rows - 2) {
+        return NAN;
+      }
+      const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+      const double ax = x - x0, ay = y - y0;
+      const double v00 = gray.at<uchar>(y0, x0), v01 = gray.at<uchar>(y0, x0 + 1);
+      const double v10 = gray.at<uchar>(y0 + 1, x0),
+                   v11 = gray.at<uchar>(y0 + 1, x0 + 1);
+      sum += (1 - ay) * ((1 - ax) * v00 + ax * v01) +
+             ay * ((1 - ax) * v10 + ax * v11);
+      ++n;
+    }
+  }
+  return sum / n;
+}
+
+}  // namespace
+
+double BoardContinuationScore(const cv::Mat& gray,
+                              const BoardSpec& board,
+                              const std::vector<cv::Point2f>& corners) {
+  std::vector<cv::Point2f> grid;
+  for (int r = 0; r < board.rows; ++r) {
+    for (int c = 0; c < board.cols; ++c) grid.emplace_back(c, r);
+  }
+  const cv::Mat h = cv::findHomography(grid, corners, 0);
+  if (h.empty()) return 0.0;
+  const cv::Matx33d image_from_board(h);
+  // White and black levels from the squares inside the corner grid.
+  std::vector<double> even, odd;
+  for (int r = 0; r + 1 < board.rows; ++r) {
+    for (int c = 0; c + 1 < board.cols; ++c) {
+      const double v = SampleSquare(gray, image_from_board, c + 0.5, r + 0.5);
+      if (!std::isnan(v)) ((r + c) % 2 == 0 ? even : odd).push_back(v);
+    }
+  }
+  if (even.empty() || odd.empty()) return 0.0;
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  const double mid = (median(even) + median(odd)) / 2;
+  // Each side: the line of border squares just outside the corner grid and
+  // the line beyond it, walked along the side. On a sub-grid every bright
+  // border square has a dark one beyond it and every dark one a bright one;
+  // a margin (all bright) or a background (all dark, or unrelated texture)
+  // fails one of the two.
+  struct Side {
+    bool along_x;   // the side runs along x (top/bottom)
+    double inner;   // coordinate of the border squares' centres
+    double outer;   // coordinate of the squares beyond
+  };
+  const double cmax = board.cols - 1, rmax = board.rows - 1;
+  const Side sides[] = {{true, -0.5, -1.5},
+                        {true, rmax + 0.5, rmax + 1.5},
+                        {false, -0.5, -1.5},
+                        {false, cmax + 0.5, cmax + 1.5}};
+  double best = 0.0;
+  for (const Side& side : sides) {
+    const int n = side.along_x ? board.cols + 1 : board.rows + 1;
+    int bright = 0, bright_then_dark = 0, dark = 0, dark_then_bright = 0;
+    for (int k = 0; k < n; ++k) {
+      const double t = k - 0.5;
+      const double inner = SampleSquare(gray, image_from_board,
+                                        side.along_x ? t : side.inner,
+                                        side.along_x ? side.inner : t);
+      const double outer = SampleSquare(gray, image_from_board,
+                                        side.along_x ? t : side.outer,
+                                        side.along_x ? side.outer : t);
+      if (std::isnan(inner) || std::isnan(outer)) continue;
+      if (inner > mid) {
+        ++bright;
+        bright_then_dark += outer < mid;
+      } else {
+        ++dark;
+        dark_then_bright += outer > mid;
+      }
+    }
+    if (bright < 2 || dark < 2) continue;
+    best = std::max(best, std::min(double(bright_then_dark) / bright,
+                                   double(dark_then_bright) / dark));
+  }
+  return best;
+}
+
+double GridIrregularity(const std::vector<cv::Point2f>& corners,
+                        const BoardSpec& board) {
+  auto at = [&](int c, int r) {
+    return corners[static_cast<std::size_t>(r * board.cols + c)];
+  };
+  double worst = 0;
+  auto visit = [&](cv::Point2f a, cv::Point2f b, cv::Point2f c) {
+    const double spacing = cv::norm(c - a) / 2;
+    if (spacing <= 0) {
+      worst = 1e9;
+      return;
+    }
+    worst = std::max(worst, cv::norm(a + c - 2 * b) / spacing);
+  };
+  for (int r = 0; r < board.rows; ++r) {
+    for (int c = 1; c + 1 < board.cols; ++c) {
+      visit(at(c - 1, r), at(c, r), at(c + 1, r));
+    }
+  }
+  for (int c = 0; c < board.cols; ++c) {
+    for (int r = 1; r + 1 < board.rows; ++r) {
+      visit(at(c, r - 1), at(c, r), at(c, r + 1));
+    }
+  }
+  return worst;
+}
+
+double InnerSquareConsistency(const cv::Mat& gray,
+                              const BoardSpec& board,
+                              const std::vector<cv::Point2f>& corners) {
+  std::vector<cv::Point2f> grid;
+  for (int r = 0; r < board.rows; ++r) {
+    for (int c = 0; c < board.cols; ++c) grid.emplace_back(c, r);
+  }
+  const cv::Mat h = cv::findHomography(grid, corners, 0);
+  if (h.empty()) return 0.0;
+  const cv::Matx33d image_from_board(h);
+  // Five small patches per cell: the centre and 0.25 cell towards each
+  // side. On a real board all five lie in one square; on a lattice that
+  // skips corners (cells of 1x3 squares, say) the off-centre ones fall in
+  // the neighbouring squares.
+  std::vector<double> values[2];
+  const double offsets[5][2] = {
+      {0, 0}, {-0.25, 0}, {0.25, 0}, {0, -0.25}, {0, 0.25}};
+  for (int r = 0; r + 1 < board.rows; ++r) {
+    for (int c = 0; c + 1 < board.cols; ++c) {
+      for (const auto& o : offsets) {
+        values[(r + c) % 2].push_back(SampleSquare(
+            gray, image_from_board, c + 0.5 + o[0], r + 0.5 + o[1], 0.08));
+      }
+    }
+  }
+  auto mean = [](const std::vector<double>& v) {
+    double sum = 0;
+    for (double x : v) sum += x;
+    return sum / static_cast<double>(v.size());
+  };
+  const double m0 = mean(values[0]), m1 = mean(values[1]);
+  if (std::isnan(m0) || std::isnan(m1)) return 0.0;
+  const double mid = (m0 + m1) / 2, margin = 0.25 * std::abs(m0 - m1);
+  if (std::abs(m0 - m1) < 15) return 0.0;  // no black/white contrast
+  std::size_t good = 0, total = 0;
+  for (int parity = 0; parity < 2; ++parity) {
+    const bool bright = (parity == 0) == (m0 > m1);
+    for (double v : values[parity]) {
+      ++total;
+      good += bright ? v > mid + margin : v < mid - margin;
+    }
+  }
+  return static_cast<double>(good) / static_cast<double>(total);
+}
+
+BoardCheck CheckDetectedBoard(const cv::Mat& gray,
+                              const BoardSpec& board,
+                              const std::vector<cv::Point2f>& corners) {
+  if (GridIrregularity(corners, board) > kMaxGridIrregularity ||
+      InnerSquareConsistency(gray, board, corners) < kMinSquareConsistency) {
+    return BoardCheck::kIrregular;
+  }
+  if (BoardContinuationScore(gray, board, corners) > kSubGridScore) {
+    return BoardCheck::kSubGrid;
+  }
+  return BoardCheck::kOk;
+}
+
+}  // namespace stereocell::calib

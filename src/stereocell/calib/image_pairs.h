@@ -1,0 +1,19 @@
+// Loading chessboard pairs from two globs.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "stereocell/calib/stereo_calibration.h"
+
+namespace stereocell::calib {
+
+// Expands both globs (sorted), pairs the files in order and reads them as
+// 8-bit gray. Throws InvalidInput when a glob matches nothing or the counts
+// differ (naming both patterns and counts), IoError / InvalidInput naming
+// the file that cannot be read.
+std::vector<StereoImagePair> LoadImagePairs(const std::string& left_glob,
+                                            const std::string& right_glob,
+                                            bool quiet);
+
+}  // namespace stereocell::calib

@@ -1,0 +1,583 @@
+#include "stereocell/calib/stereo_calibration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <opencv2/calib3d.hpp>
+#include <sstream>
+
+#include "stereocell/core/error.h"
+#include "stereocell/core/options.h"
+#include "stereocell/core/parallel.h"
+#include "stereocell/core/progress.h"
+
+namespace stereocell::calib {
+namespace {
+
+std::string Format(const char* fmt, double a) {
+  char buffer[512];
+  std::snprintf(buffer, sizeof(buffer), fmt, a);
+  return buffer;
+}
+
+std::string Format(const char* fmt, double a, double b) {
+  char buffer[512];
+  std::snprintf(buffer, sizeof(buffer), fmt, a, b);
+  return buffer;
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0;
+  const auto mid = values.begin() + static_cast<long>(values.size() / 2);
+  std::nth_element(values.begin(), mid, values.end());
+  return *mid;
+}
+
+// The result of one mono + stereo solve on a fixed set of views.
+struct Solve {
+  StereoRig rig;
+  double rms_px = 0;
+  double left_rms_px = 0, right_rms_px = 0;
+  std::vector<double> left_view_px, right_view_px, stereo_view_px;
+  cv::Matx33d fundamental;
+};
+
+constexpr int kStereoFlags = cv::CALIB_USE_INTRINSIC_GUESS;
+
+cv::TermCriteria Criteria() {
+  return {cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-7};
+}
+
+// Per-camera calibration of each side, then stereo calibration refining
+// the intrinsics.
+Solve SolveViews(const BoardSpec& board,
+                 const std::vector<StereoObservation>& views,
+                 cv::Size image_size) {
+  const std::vector<std::vector<cv::Point3f>> object(
+      views.size(), BoardCornersInBoard(board));
+  std::vector<std::vector<cv::Point2f>> left, right;
+  for (const auto& v : views) {
+    left.push_back(v.left);
+    right.push_back(v.right);
+  }
+  Solve solve;
+  StereoRig& rig = solve.rig;
+  rig.image_size = image_size;
+  cv::Mat k1, d1, k2, d2, per_view;
+  std::vector<cv::Mat> rvecs, tvecs;
+  cv::Mat std_in, std_ex;
+  solve.left_rms_px =
+      cv::calibrateCamera(object, left, image_size, k1, d1, rvecs, tvecs,
+                          std_in, std_ex, per_view, 0, Criteria());
+  solve.left_view_px.assign(per_view.begin<double>(), per_view.end<double>());
+  solve.right_rms_px =
+      cv::calibrateCamera(object, right, image_size, k2, d2, rvecs, tvecs,
+                          std_in, std_ex, per_view, 0, Criteria());
+  solve.right_view_px.assign(per_view.begin<double>(), per_view.end<double>());
+  cv::Mat r, t, e, f;
+  solve.rms_px =
+      cv::stereoCalibrate(object, left, right, k1, d1, k2, d2, image_size, r,
+                          t, e, f, per_view, kStereoFlags, Criteria());
+  for (int i = 0; i < per_view.rows; ++i) {
+    const double a = per_view.at<double>(i, 0), b = per_view.at<double>(i, 1);
+    solve.stereo_view_px.push_back(std::sqrt((a * a + b * b) / 2));
+  }
+  rig.left.camera_matrix = cv::Matx33d(k1);
+  rig.left.distortion = d1.reshape(1, 1).clone();
+  rig.right.camera_matrix = cv::Matx33d(k2);
+  rig.right.distortion = d2.reshape(1, 1).clone();
+  rig.right_from_left_rotation = cv::Matx33d(r);
+  rig.right_from_left_translation_mm =
+      cv::Vec3d(t.at<double>(0), t.at<double>(1), t.at<double>(2));
+  solve.fundamental = cv::Matx33d(f);
+  return solve;
+}
+
+// Leave-one-out (jackknife) standard errors of the baseline and left fx.
+void EstimateUncertainty(const CalibOptions& options,
+                         const std::vector<StereoObservation>& views,
+                         const StereoRig& rig,
+                         CalibSummary* summary) {
+  const std::size_t n = views.size();
+  if (n < 4) return;
+  std::vector<double> baseline(n), focal(n);
+  Progress progress("leave-one-out uncertainty", n, options.quiet);
+  ParallelFor(
+      n,
+      [&](std::size_t skip) {
+        std::vector<std::vector<cv::Point3f>> object;
+        std::vector<std::vector<cv::Point2f>> left, right;
+        for (std::size_t i = 0; i < n; ++i) {
+          if (i == skip) continue;
+          object.push_back(BoardCornersInBoard(options.board));
+          left.push_back(views[i].left);
+          right.push_back(views[i].right);
+        }
+        cv::Mat k1(rig.left.camera_matrix), d1 = rig.left.distortion.clone();
+        cv::Mat k2(rig.right.camera_matrix), d2 = rig.right.distortion.clone();
+        k1 = k1.clone(), k2 = k2.clone();
+        cv::Mat r, t, e, f;
+        cv::stereoCalibrate(object, left, right, k1, d1, k2, d2,
+                            rig.image_size, r, t, e, f, kStereoFlags,
+                            Criteria());
+        baseline[skip] = cv::norm(t);
+        focal[skip] = k1.at<double>(0, 0);
+        progress.Step();
+      },
+      options.num_threads);
+  progress.Done();
+  auto jackknife = [n](const std::vector<double>& v) {
+    const double mean = std::accumulate(v.begin(), v.end(), 0.0) / n;
+    double ss = 0;
+    for (double x : v) ss += (x - mean) * (x - mean);
+    return std::sqrt(ss * (n - 1) / n);
+  };
+  summary->baseline_std_mm = jackknife(baseline);
+  summary->focal_std_px = jackknife(focal);
+}
+
+void AddWarnings(const CalibOptions& options,
+                 const StereoRig& rig,
+                 CalibSummary* summary) {
+  auto& warnings = summary->warnings;
+  const double tx = rig.right_from_left_translation_mm[0];
+  if (tx > 0) {
+    warnings.push_back(Format(
+        "the 'left' images come from the camera that is physically on the "
+        "right (T.x = %+.2f mm > 0): disparities would be negative; run "
+        "again with --swap",
+        tx));
+  }
+  if (summary->baseline_std_mm >
+      options.max_relative_uncertainty * summary->baseline_mm) {
+    warnings.push_back(Format(
+        "baseline is poorly determined: %.2f mm +- %.2f mm (leave-one-out); "
+        "add pairs with the board tilted and at other distances",
+        summary->baseline_mm, summary->baseline_std_mm));
+  }
+  if (summary->focal_std_px >
+      options.max_relative_uncertainty * summary->focal_px) {
+    warnings.push_back(Format(
+        "focal length is poorly determined: %.1f px +- %.1f px "
+        "(leave-one-out); add pairs with the board tilted towards the "
+        "image corners",
+        summary->focal_px, summary->focal_std_px));
+  }
+  for (const auto& view : summary->views) {
+    const double mono = std::max(view.left_rms_px, view.right_rms_px);
+    if (view.stereo_rms_px > 3 * mono && view.stereo_rms_px > 0.3) {
+      warnings.push_back(
+          "pair " + view.left_name + " / " + view.right_name +
+          " looks unsynchronised: " +
+          Format("stereo error %.2f px against %.2f px per camera",
+                 view.stereo_rms_px, mono) +
+          (view.used ? "" : " (dropped)"));
+    }
+  }
+  const double cells =
+      std::min(summary->left_coverage.cells, summary->right_coverage.cells);
+  if (cells < 0.5) {
+    warnings.push_back(Format(
+        "the corners cover only %.0f%% of the image: lens distortion near "
+        "the edges is extrapolated; add pairs with the board near the image "
+        "corners",
+        100 * cells));
+  }
+  if (summary->pairs_used < 8) {
+    warnings.push_back("only " + std::to_string(summary->pairs_used) +
+                       " pairs were used: 10-20 varied pairs give a "
+                       "well-determined rig");
+  }
+}
+
+}  // namespace
+
+bool CalibOptions::Check(std::string* error) const {
+  if (!board.Check(error)) return false;
+  if (!(outlier_factor > 1)) {
+    return ViolatedConstraint(error, "CalibOptions", "outlier_factor",
+                              outlier_factor, "outlier_factor > 1");
+  }
+  if (!(outlier_min_px >= 0)) {
+    return ViolatedConstraint(error, "CalibOptions", "outlier_min_px",
+                              outlier_min_px, "outlier_min_px >= 0");
+  }
+  if (max_rejection_rounds < 0) {
+    return ViolatedConstraint(error, "CalibOptions", "max_rejection_rounds",
+                              max_rejection_rounds,
+                              "max_rejection_rounds >= 0");
+  }
+  if (min_pairs < 3) {
+    return ViolatedConstraint(error, "CalibOptions", "min_pairs", min_pairs,
+                              "min_pairs >= 3");
+  }
+  if (!(max_rms_px > 0)) {
+    return ViolatedConstraint(error, "CalibOptions", "max_rms_px", max_rms_px,
+                              "max_rms_px > 0");
+  }
+  return true;
+}
+
+double MeanEpipolarDistance(
+    const StereoRig& rig,
+    const std::vector<StereoObservation>& observations) {
+  // F between the undistorted pixel coordinates of both cameras.
+  const cv::Matx33d& k1 = rig.left.camera_matrix;
+  const cv::Matx33d& k2 = rig.right.camera_matrix;
+  const cv::Vec3d& t = rig.right_from_left_translation_mm;
+  const cv::Matx33d tx(0, -t[2], t[1], t[2], 0, -t[0], -t[1], t[0], 0);
+  const cv::Matx33d f =
+      k2.inv().t() * tx * rig.right_from_left_rotation * k1.inv();
+  double sum = 0;
+  std::size_t count = 0;
+  for (const auto& obs : observations) {
+    std::vector<cv::Point2f> left, right;
+    cv::undistortPoints(obs.left, left, k1, rig.left.distortion, cv::noArray(),
+                        k1);
+    cv::undistortPoints(obs.right, right, k2, rig.right.distortion,
+                        cv::noArray(), k2);
+    for (std::size_t i = 0; i < left.size(); ++i) {
+      const cv::Vec3d xl(left[i].x, left[i].y, 1), xr(right[i].x, right[i].y, 1);
+      const cv::Vec3d line_r = f * xl;       // in the right image
+      const cv::Vec3d line_l = f.t() * xr;   // in the left image
+      sum += std::abs(xr.dot(line_r)) /
+             std::hypot(line_r[0], line_r[1]);
+      sum += std::abs(xl.dot(line_l)) /
+             std::hypot(line_l[0], line_l[1]);
+      count += 2;
+    }
+  }
+  return count ? sum / static_cast<double>(count) : 0.0;
+}
+
+StereoRig CalibrateFromObservations(
+    const CalibOptions& options,
+    const std::vector<StereoObservation>& observations,
+    cv::Size image_size,
+    CalibSummary* summary) {
+  CheckOptionsOrThrow(options);
+  STEREOCELL_CHECK(summary != nullptr);
+  summary->pairs_total = static_cast<int>(observations.size());
+  summary->views.clear();
+  for (const auto& obs : observations) {
+    ViewReport view;
+    view.left_name = obs.left_name;
+    view.right_name = obs.right_name;
+    view.detector = obs.detector;
+    view.used = true;
+    summary->views.push_back(view);
+    STEREOCELL_CHECK(obs.left.size() == static_cast<std::size_t>(
+                                            options.board.corner_count()) &&
+                     obs.right.size() == obs.left.size())
+        << "observation " << obs.left_name << " has the wrong corner count";
+  }
+  // `active` indexes the used observations.
+  std::vector<std::size_t> active(observations.size());
+  std::iota(active.begin(), active.end(), 0);
+  Solve solve;
+  for (int round = 0;; ++round) {
+    if (static_cast<int>(active.size()) < options.min_pairs) {
+      summary->usable = false;
+      summary->message = "only " + std::to_string(active.size()) +
+                         " usable pairs, at least " +
+                         std::to_string(options.min_pairs) + " are needed";
+      summary->pairs_used = static_cast<int>(active.size());
+      return {};
+    }
+    std::vector<StereoObservation> views;
+    for (std::size_t i : active) views.push_back(observations[i]);
+    solve = SolveViews(options.board, views, image_size);
+    for (std::size_t k = 0; k < active.size(); ++k) {
+      ViewReport& view = summary->views[active[k]];
+      view.left_rms_px = solve.left_view_px[k];
+      view.right_rms_px = solve.right_view_px[k];
+      view.stereo_rms_px = solve.stereo_view_px[k];
+    }
+    if (round >= options.max_rejection_rounds) break;
+    const double median = Median(solve.stereo_view_px);
+    const double limit =
+        std::max(options.outlier_factor * median, options.outlier_min_px);
+    std::vector<std::size_t> kept;
+    for (std::size_t k = 0; k < active.size(); ++k) {
+      if (solve.stereo_view_px[k] > limit) {
+        ViewReport& view = summary->views[active[k]];
+        view.used = false;
+        view.reject_reason = Format(
+            "per-view error %.3f px is an outlier (> %.3f px, the larger of "
+            "3 x median and the floor)",
+            solve.stereo_view_px[k], limit);
+      } else {
+        kept.push_back(active[k]);
+      }
+    }
+    if (kept.size() == active.size()) break;
+    active = kept;
+  }
+  std::vector<StereoObservation> used;
+  for (std::size_t i : active) used.push_back(observations[i]);
+  StereoRig rig = solve.rig;
+  rig.source = "stereocell calibrate";
+  summary->pairs_used = static_cast<int>(used.size());
+  summary->rms_px = solve.rms_px;
+  summary->left_rms_px = solve.left_rms_px;
+  summary->right_rms_px = solve.right_rms_px;
+  summary->epipolar_px = MeanEpipolarDistance(rig, used);
+  summary->baseline_mm = rig.baseline_mm();
+  summary->focal_px = rig.left.fx();
+  std::vector<std::vector<cv::Point2f>> left, right;
+  for (const auto& obs : used) {
+    left.push_back(obs.left);
+    right.push_back(obs.right);
+  }
+  summary->left_coverage = ComputeCoverage(left, options.board.cols,
+                                           options.board.rows, image_size);
+  summary->right_coverage = ComputeCoverage(right, options.board.cols,
+                                            options.board.rows, image_size);
+  if (options.estimate_uncertainty) {
+    EstimateUncertainty(options, used, rig, summary);
+  }
+  AddWarnings(options, rig, summary);
+  std::string error;
+  if (!rig.Check(&error)) {
+    summary->usable = false;
+    summary->message = "calibration produced an invalid rig: " + error;
+  } else if (summary->rms_px > options.max_rms_px) {
+    summary->usable = false;
+    summary->message = Format(
+        "stereo RMS %.2f px exceeds the limit of %.2f px: check --board "
+        "(inner corners), --square-mm, and that the pairs were taken at the "
+        "same instant",
+        summary->rms_px, options.max_rms_px);
+  } else {
+    summary->usable = true;
+    summary->message = "ok";
+  }
+  return rig;
+}
+
+namespace {
+
+// Makes the right corners follow the left ones' board order: a detector may
+// return a view's corners starting from the opposite end of the board.
+void AlignOrder(const std::vector<cv::Point2f>& left,
+                std::vector<cv::Point2f>& right) {
+  const cv::Point2f dl = left.back() - left.front();
+  const cv::Point2f dr = right.back() - right.front();
+  if (dl.dot(dr) < 0) std::reverse(right.begin(), right.end());
+}
+
+struct Detection {
+  std::optional<std::vector<cv::Point2f>> corners;
+  BoardCheck check = BoardCheck::kOk;  // of the corners found, if any
+};
+
+}  // namespace
+
+StereoRig CalibrateStereo(const CalibOptions& options,
+                          const std::vector<StereoImagePair>& pairs,
+                          CalibSummary* summary) {
+  CheckOptionsOrThrow(options);
+  STEREOCELL_CHECK(summary != nullptr);
+  *summary = CalibSummary();
+  if (pairs.empty()) throw InvalidInput("no calibration pairs given");
+  const cv::Size size = pairs[0].left.size();
+  for (const auto& pair : pairs) {
+    for (const auto& [name, image] :
+         {std::pair{&pair.left_name, &pair.left},
+          std::pair{&pair.right_name, &pair.right}}) {
+      if (image->size() != size) {
+        throw InvalidInput("'" + *name + "' is " +
+                           std::to_string(image->cols) + "x" +
+                           std::to_string(image->rows) + " but '" +
+                           pairs[0].left_name + "' is " +
+                           std::to_string(size.width) + "x" +
+                           std::to_string(size.height) +
+                           ": all calibration images must have one size");
+      }
+      STEREOCELL_CHECK(image->type() == CV_8UC1)
+          << "calibration images must be 8-bit gray";
+    }
+  }
+  std::vector<Detector> detectors;
+  if (options.detector != DetectorChoice::kSectorBased) {
+    detectors.push_back(Detector::kClassic);
+  }
+  if (options.detector != DetectorChoice::kClassic) {
+    detectors.push_back(Detector::kSectorBased);
+  }
+  // detections[d][2 * pair + side]
+  const std::size_t images = 2 * pairs.size();
+  std::vector<std::vector<Detection>> detections(
+      detectors.size(), std::vector<Detection>(images));
+  {
+    Progress progress("detecting chessboards", images * detectors.size(),
+                      options.quiet);
+    ParallelFor(
+        images * detectors.size(),
+        [&](std::size_t job) {
+          const std::size_t d = job / images, i = job % images;
+          const StereoImagePair& pair = pairs[i / 2];
+          const cv::Mat& image = i % 2 == 0 ? pair.left : pair.right;
+          Detection& det = detections[d][i];
+          det.corners = DetectBoard(image, options.board, detectors[d]);
+          if (det.corners) {
+            det.check = CheckDetectedBoard(image, options.board, *det.corners);
+            if (det.check != BoardCheck::kOk) det.corners.reset();
+          }
+          progress.Step();
+        },
+        options.num_threads);
+  }
+  auto pair_found = [&](std::size_t d, std::size_t p) {
+    return detections[d][2 * p].corners && detections[d][2 * p + 1].corners;
+  };
+  auto observation = [&](std::size_t d, std::size_t p) {
+    StereoObservation obs;
+    obs.left_name = pairs[p].left_name;
+    obs.right_name = pairs[p].right_name;
+    obs.left = *detections[d][2 * p].corners;
+    obs.right = *detections[d][2 * p + 1].corners;
+    obs.detector = DetectorName(detectors[d]);
+    AlignOrder(obs.left, obs.right);
+    return obs;
+  };
+  // Choose the primary detector.
+  std::size_t primary = 0;
+  std::vector<std::size_t> found_count(detectors.size(), 0);
+  for (std::size_t d = 0; d < detectors.size(); ++d) {
+    for (std::size_t p = 0; p < pairs.size(); ++p) found_count[d] += pair_found(d, p);
+  }
+  if (detectors.size() == 1) {
+    summary->detector_reason = "chosen with --detector";
+  } else {
+    std::vector<std::size_t> common;
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      if (pair_found(0, p) && pair_found(1, p)) common.push_back(p);
+    }
+    if (static_cast<int>(common.size()) >= options.min_pairs) {
+      double rms[2];
+      for (std::size_t d = 0; d < 2; ++d) {
+        std::vector<StereoObservation> views;
+        for (std::size_t p : common) views.push_back(observation(d, p));
+        rms[d] = SolveViews(options.board, views, size).rms_px;
+      }
+      primary = rms[1] < rms[0] ? 1 : 0;
+      char reason[256];
+      std::snprintf(reason, sizeof(reason),
+                    "on the %zu pairs both detectors found, stereo RMS "
+                    "classic %.3f px, sb %.3f px; pairs found: classic %zu, "
+                    "sb %zu",
+                    common.size(), rms[0], rms[1], found_count[0],
+                    found_count[1]);
+      summary->detector_reason = reason;
+    } else {
+      primary = found_count[1] > found_count[0] ? 1 : 0;
+      summary->detector_reason =
+          "too few pairs found by both detectors to compare; kept the one "
+          "that found more (classic " + std::to_string(found_count[0]) +
+          ", sb " + std::to_string(found_count[1]) + ")";
+    }
+  }
+  std::vector<StereoObservation> observations;
+  std::vector<ViewReport> not_found;  // pairs no detector found, by index
+  std::vector<std::size_t> observation_pair;
+  std::size_t sub_grids = 0;
+  bool mixed = false;
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    std::optional<std::size_t> chosen;
+    if (pair_found(primary, p)) {
+      chosen = primary;
+    } else {
+      for (std::size_t d = 0; d < detectors.size(); ++d) {
+        if (pair_found(d, p)) chosen = d;
+      }
+    }
+    if (chosen) {
+      mixed |= *chosen != primary;
+      observations.push_back(observation(*chosen, p));
+      observation_pair.push_back(p);
+      continue;
+    }
+    bool left_found = false, right_found = false, sub_grid = false,
+         irregular = false;
+    for (std::size_t d = 0; d < detectors.size(); ++d) {
+      for (std::size_t i : {2 * p, 2 * p + 1}) {
+        sub_grid |= detections[d][i].check == BoardCheck::kSubGrid;
+        irregular |= detections[d][i].check == BoardCheck::kIrregular;
+      }
+      left_found |= detections[d][2 * p].corners.has_value();
+      right_found |= detections[d][2 * p + 1].corners.has_value();
+    }
+    sub_grids += sub_grid;
+    ViewReport view;
+    view.left_name = pairs[p].left_name;
+    view.right_name = pairs[p].right_name;
+    const std::string board = std::to_string(options.board.cols) + "x" +
+                              std::to_string(options.board.rows);
+    if (sub_grid) {
+      view.reject_reason =
+          "the chessboard continues past the " + board +
+          " corners found: the board is larger than --board (which counts "
+          "inner corners)";
+    } else if (irregular && !(left_found && right_found)) {
+      view.reject_reason = "the corners found do not form a regular " +
+                           board + " grid (is --board right?)";
+    } else if (!left_found && !right_found) {
+      view.reject_reason = "no " + board + " board found in either image";
+    } else {
+      view.reject_reason = "no " + board + " board found in the " +
+                           std::string(left_found ? "right" : "left") +
+                           " image";
+    }
+    not_found.push_back(view);
+  }
+  summary->detector = mixed ? "mixed" : DetectorName(detectors[primary]);
+  const std::string board = std::to_string(options.board.cols) + "x" +
+                            std::to_string(options.board.rows);
+  StereoRig rig;
+  if (observations.empty()) {
+    summary->pairs_total = static_cast<int>(pairs.size());
+    summary->views = not_found;
+    summary->usable = false;
+    if (sub_grids > 0) {
+      summary->message =
+          "in " + std::to_string(sub_grids) + " of " +
+          std::to_string(pairs.size()) + " pairs the chessboard continues "
+          "past the " + board + " corners found: --board must give the "
+          "board's inner corners (squares - 1 in each direction)";
+    } else {
+      summary->message =
+          "no " + board + " chessboard found in any of the " +
+          std::to_string(pairs.size()) +
+          " pairs: --board counts inner corners (where four squares meet, "
+          "squares - 1 in each direction), e.g. 9x6 for 10x7 squares";
+    }
+    return rig;
+  }
+  rig = CalibrateFromObservations(options, observations, size, summary);
+  // Merge the reports of found and not-found pairs back into input order.
+  std::vector<ViewReport> views(pairs.size());
+  for (std::size_t k = 0; k < observations.size(); ++k) {
+    views[observation_pair[k]] = summary->views[k];
+  }
+  std::size_t next = 0;
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    if (std::find(observation_pair.begin(), observation_pair.end(), p) ==
+        observation_pair.end()) {
+      views[p] = not_found[next++];
+    }
+  }
+  summary->views = views;
+  summary->pairs_total = static_cast<int>(pairs.size());
+  if (sub_grids * 2 > pairs.size()) {
+    summary->usable = false;
+    summary->message =
+        "in " + std::to_string(sub_grids) + " of " +
+        std::to_string(pairs.size()) + " pairs the chessboard continues past "
+        "the " + board + " corners found: --board must give the board's "
+        "inner corners (squares - 1 in each direction)";
+  }
+  return rig;
+}
+
+}  // namespace stereocell::calib
