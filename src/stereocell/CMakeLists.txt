@@ -2,4 +2,4 @@
 add_subdirectory(core)
 add_subdirectory(io)
 add_subdirectory(calib)
-# add_subdirectory(rectify)
+add_subdirectory(rectify)

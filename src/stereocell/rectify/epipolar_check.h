@@ -1,0 +1,35 @@
+// A check that a rectified pair really is rectified: the vertical offset
+// of matched points, which should be ~0 everywhere.
+#pragma once
+
+#include <opencv2/core.hpp>
+#include <optional>
+#include <string>
+
+#include "stereocell/calib/board.h"
+
+namespace stereocell::rectify {
+
+struct VerticalDisparity {
+  std::string method;     // "chessboard", "features" or "none"
+  int matches = 0;        // matched points measured
+  double mean_abs_px = 0;    // mean |y_left - y_right|
+  double median_abs_px = 0;  // median |y_left - y_right|
+  double max_abs_px = 0;
+};
+
+// With a board, detects it in both rectified images and compares the
+// corners; otherwise matches ORB features (ratio test, mutual best) and
+// keeps matches with |dy| < 8 px and positive-or-small disparity, then
+// reports the statistics of |dy|. `method` is "none" when nothing matched.
+VerticalDisparity MeasureVerticalDisparity(
+    const cv::Mat& left_rect,
+    const cv::Mat& right_rect,
+    const std::optional<calib::BoardSpec>& board);
+
+// Statistics of |y_left - y_right| over corresponding points.
+VerticalDisparity VerticalDisparityOf(const std::vector<cv::Point2f>& left,
+                                      const std::vector<cv::Point2f>& right,
+                                      const std::string& method);
+
+}  // namespace stereocell::rectify
