@@ -97,8 +97,15 @@ StereoRig ReadRigYaml(const std::string& path) {
   try {
     fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_AUTO);
   } catch (const cv::Exception& e) {
-    throw InvalidInput::InFile(path, "not a valid rig file (YAML/XML parse "
-                                     "error: " + e.msg + ")");
+    // e.func ends in "(LINE)" for parse errors.
+    const auto open = e.func.rfind('(');
+    const std::string where =
+        open == std::string::npos
+            ? std::string()
+            : " at line " + e.func.substr(open + 1, e.func.size() - open - 2);
+    throw InvalidInput::InFile(
+        path, "not a valid rig file (YAML/XML parse error" + where + ": " +
+                  e.err + ")");
   }
   if (!fs.isOpened()) {
     throw InvalidInput::InFile(path, "not a valid rig file (cannot parse)");
@@ -139,7 +146,7 @@ StereoRig ReadRigYaml(const std::string& path) {
     const cv::FileNode source = fs["source"];
     if (!source.empty() && source.isString()) rig.source = std::string(source);
   } catch (const cv::Exception& e) {
-    throw InvalidInput::InFile(path, "not a valid rig file: " + e.msg);
+    throw InvalidInput::InFile(path, "not a valid rig file: " + e.err);
   }
   std::string error;
   if (!rig.Check(&error)) throw InvalidInput::InFile(path, error);

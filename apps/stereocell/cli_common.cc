@@ -1,0 +1,50 @@
+#include "apps/stereocell/cli_common.h"
+
+#include <cstdio>
+#include <filesystem>
+
+#include "stereocell/core/log.h"
+#include "stereocell/core/progress.h"
+#include "stereocell/io/file_util.h"
+
+namespace stereocell::cli {
+
+void AddCommonFlags(CLI::App* command, CommonFlags* flags) {
+  command->add_flag("-q,--quiet", flags->quiet,
+                    "No progress bars or summary on stderr");
+  command->add_flag("-v,--verbose", flags->verbose,
+                    "Debug logging; errors show where they were raised");
+  command->add_option("--json", flags->json_path,
+                      "Also write a machine-readable summary to this file");
+}
+
+void ApplyCommonFlags(const CommonFlags& flags) {
+  SetLogLevel(flags.quiet     ? LogLevel::kQuiet
+              : flags.verbose ? LogLevel::kVerbose
+                              : LogLevel::kNormal);
+  Progress::SetQuietByDefault(flags.quiet);
+}
+
+void ReportWritten(const std::string& path) {
+  std::printf("wrote '%s'\n", path.c_str());
+  std::fflush(stdout);
+}
+
+void WriteJson(const std::string& path, const nlohmann::json& json) {
+  MakeParentDirectories(path);
+  io::WriteFileAtomically(path, json.dump(2) + "\n");
+  ReportWritten(path);
+}
+
+void MakeParentDirectories(const std::string& path) {
+  io::MakeDirectories(std::filesystem::path(path).parent_path().string());
+}
+
+void Say(const CommonFlags& flags, const std::string& text) {
+  if (flags.quiet) return;
+  std::fputs(text.c_str(), stderr);
+  if (!text.empty() && text.back() != '\n') std::fputc('\n', stderr);
+  std::fflush(stderr);
+}
+
+}  // namespace stereocell::cli

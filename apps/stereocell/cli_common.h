@@ -1,0 +1,35 @@
+// What every command shares: --quiet / --verbose / --json, printing the
+// artifacts it wrote, and writing JSON summaries atomically.
+#pragma once
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+#include <string>
+
+namespace stereocell::cli {
+
+struct CommonFlags {
+  bool quiet = false;    // no progress, no summary on stderr
+  bool verbose = false;  // debug logging, file:line in errors
+  std::string json_path;  // machine-readable summary, if given
+};
+
+// Adds --quiet, --verbose and --json FILE to `command`.
+void AddCommonFlags(CLI::App* command, CommonFlags* flags);
+
+// Applies the flags to the logger and progress bars.
+void ApplyCommonFlags(const CommonFlags& flags);
+
+// Prints "wrote '<path>'" on stdout: one line per artifact.
+void ReportWritten(const std::string& path);
+
+// Writes `json` (indented) atomically and reports it.
+void WriteJson(const std::string& path, const nlohmann::json& json);
+
+// Creates the folder that will hold `path`, if it has one.
+void MakeParentDirectories(const std::string& path);
+
+// Human-readable text on stderr unless quiet.
+void Say(const CommonFlags& flags, const std::string& text);
+
+}  // namespace stereocell::cli

@@ -1,0 +1,119 @@
+#include "apps/stereocell/cmd_rectify.h"
+
+#include <cstdio>
+#include <memory>
+
+#include "stereocell/core/error.h"
+#include "stereocell/io/file_util.h"
+#include "stereocell/io/image_io.h"
+#include "stereocell/io/rig_yaml.h"
+#include "stereocell/rectify/epipolar_check.h"
+#include "stereocell/rectify/preview.h"
+#include "stereocell/rectify/rectification.h"
+
+namespace stereocell::cli {
+
+void SetupRectify(CLI::App* app) {
+  auto args = std::make_shared<RectifyArgs>();
+  CLI::App* cmd = app->add_subcommand(
+      "rectify",
+      "Undistort and rectify a stereo pair -> left_rect.png, right_rect.png, "
+      "preview.png");
+  cmd->add_option("left", args->left, "Left image")->required();
+  cmd->add_option("right", args->right, "Right image")->required();
+  cmd->add_option("--rig", args->rig, "Rig file from 'stereocell calibrate'")
+      ->required();
+  cmd->add_option("-o,--out", args->out_dir, "Output folder")
+      ->capture_default_str();
+  cmd->add_option("--board", args->board,
+                  "If the pair shows a chessboard (inner corners COLSxROWS), "
+                  "measure rectification on its corners instead of on "
+                  "features");
+  cmd->add_option("--alpha", args->alpha,
+                  "Scaling when the rig has no rectification yet (0 valid "
+                  "pixels only, 1 all pixels)")
+      ->capture_default_str();
+  AddCommonFlags(cmd, &args->common);
+  cmd->callback([args] { RunRectify(*args); });
+}
+
+void RunRectify(const RectifyArgs& args) {
+  ApplyCommonFlags(args.common);
+  StereoRig rig = io::ReadRigYaml(args.rig);
+  if (!rig.has_rectification) {
+    rectify::RectifyOptions options;
+    options.alpha = args.alpha;
+    rig = rectify::WithRectification(options, rig);
+  }
+  std::optional<calib::BoardSpec> board;
+  if (!args.board.empty()) board = calib::ParseBoardSize(args.board, 1.0);
+  const cv::Mat left = io::ReadImage(args.left, io::ImageMode::kUnchanged);
+  const cv::Mat right = io::ReadImage(args.right, io::ImageMode::kUnchanged);
+  if (left.type() != right.type()) {
+    throw InvalidInput("'" + args.left + "' and '" + args.right +
+                       "' have different pixel formats (channels or depth)");
+  }
+  const rectify::RectifyMaps maps = rectify::BuildRectifyMaps(rig);
+  const rectify::RectifiedPair rect =
+      rectify::RectifyPair(maps, left, right, args.left, args.right);
+  cv::Mat left8 = rect.left, right8 = rect.right;
+  if (left8.depth() != CV_8U) {
+    rect.left.convertTo(left8, CV_8U, 1.0 / 256);
+    rect.right.convertTo(right8, CV_8U, 1.0 / 256);
+  }
+  const rectify::VerticalDisparity vd =
+      rectify::MeasureVerticalDisparity(left8, right8, board);
+  const cv::Mat preview =
+      rectify::SideBySidePreview(left8, right8, rig.rectification);
+
+  io::MakeDirectories(args.out_dir);
+  const std::string left_out = args.out_dir + "/left_rect.png";
+  const std::string right_out = args.out_dir + "/right_rect.png";
+  const std::string preview_out = args.out_dir + "/preview.png";
+  io::WriteImage(left_out, rect.left);
+  ReportWritten(left_out);
+  io::WriteImage(right_out, rect.right);
+  ReportWritten(right_out);
+  io::WriteImage(preview_out, preview);
+  ReportWritten(preview_out);
+
+  char line[256];
+  if (vd.method == "none") {
+    std::snprintf(line, sizeof(line),
+                  "vertical disparity: no matched points to measure");
+  } else {
+    std::snprintf(line, sizeof(line),
+                  "vertical disparity (%s, %d points): mean %.3f px, median "
+                  "%.3f px, max %.3f px",
+                  vd.method.c_str(), vd.matches, vd.mean_abs_px,
+                  vd.median_abs_px, vd.max_abs_px);
+  }
+  Say(args.common, line);
+  if (vd.method != "none" && vd.median_abs_px > 1.0) {
+    Say(args.common,
+        "warning: rows do not line up (median vertical disparity above 1 "
+        "px): is this pair from the calibrated rig, in the same order?");
+  }
+  if (!args.common.json_path.empty()) {
+    const Rectification& r = rig.rectification;
+    nlohmann::json json = {
+        {"left_rect", left_out},
+        {"right_rect", right_out},
+        {"preview", preview_out},
+        {"image_size", {left.cols, left.rows}},
+        {"f_px", r.f_px()},
+        {"baseline_mm", r.baseline_mm()},
+        {"valid_roi_left",
+         {r.valid_roi_left.x, r.valid_roi_left.y, r.valid_roi_left.width,
+          r.valid_roi_left.height}},
+        {"vertical_disparity",
+         {{"method", vd.method},
+          {"matches", vd.matches},
+          {"mean_abs_px", vd.mean_abs_px},
+          {"median_abs_px", vd.median_abs_px},
+          {"max_abs_px", vd.max_abs_px}}}};
+    WriteJson(args.common.json_path, json);
+  }
+}
+
+}  // namespace stereocell::cli

@@ -1,0 +1,86 @@
+// stereocell: one binary, one subcommand per stage (CLI11).
+//
+// Exit codes: 0 ok, 1 failure, 2 usage, 3 bad input or I/O. Errors are one
+// line on stderr: "stereocell <command>: error: <message>".
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "apps/stereocell/cmd_calibrate.h"
+#include "apps/stereocell/cmd_rectify.h"
+#include "stereocell/core/error.h"
+
+namespace {
+
+// The chosen subcommand's name, for the error line.
+std::string CommandName(const CLI::App& app) {
+  for (const CLI::App* sub : app.get_subcommands()) return sub->get_name();
+  return "";
+}
+
+int Fail(const CLI::App& app, std::string message, int code) {
+  // One line, whatever the message holds.
+  for (char& c : message) {
+    if (c == '\n' || c == '\r') c = ' ';
+  }
+  while (!message.empty() && message.back() == ' ') message.pop_back();
+  const std::string name = CommandName(app);
+  std::fprintf(stderr, "stereocell%s%s: error: %s\n", name.empty() ? "" : " ",
+               name.c_str(), message.c_str());
+  return code;
+}
+
+// Drops the "[file.cc:123] " prefix of internal checks unless verbose.
+std::string UserMessage(const std::string& what, bool verbose) {
+  if (verbose || what.empty() || what[0] != '[') return what;
+  const auto end = what.find("] ");
+  return end == std::string::npos ? what : what.substr(end + 2);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "stereocell: from a calibrated stereo rig over a work table to a 3D "
+      "model of the table.\nUnits: millimetres and pixels. Run "
+      "'stereocell <command> --help' for a command's options."};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "stereocell 0.1.0");
+  stereocell::cli::SetupCalibrate(&app);
+  stereocell::cli::SetupRectify(&app);
+  bool verbose = false;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    verbose |= arg == "-v" || arg == "--verbose";
+  }
+  cv::setNumThreads(-1);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    Fail(app, e.what(), 2);
+    std::fprintf(stderr, "run 'stereocell %s --help' for usage\n",
+                 CommandName(app).c_str());
+    return static_cast<int>(stereocell::ExitCode::kUsage);
+  } catch (const stereocell::InvalidArgument& e) {
+    // Invalid flag values reach the library as broken preconditions.
+    return Fail(app, UserMessage(e.what(), verbose),
+                static_cast<int>(stereocell::ExitCode::kUsage));
+  } catch (const stereocell::Error& e) {
+    return Fail(app, UserMessage(e.what(), verbose),
+                static_cast<int>(stereocell::ExitCodeFor(e)));
+  } catch (const cv::Exception& e) {
+    return Fail(app, "OpenCV: " + e.err + " (in " + e.func + ")",
+                static_cast<int>(stereocell::ExitCode::kFailure));
+  } catch (const std::exception& e) {
+    return Fail(app, e.what(),
+                static_cast<int>(stereocell::ExitCode::kFailure));
+  }
+  return 0;
+}

@@ -1,0 +1,198 @@
+// The calibrate and rectify commands as a user runs them: figures on real
+// data, and one clear error line with exit code 3 and no rig file on bad
+// input.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "tests/testing/cli_runner.h"
+#include "tests/testing/testing.h"
+
+namespace stereocell {
+namespace {
+namespace fs = std::filesystem;
+using testing::RunCli;
+using testing::TempDir;
+
+nlohmann::json ReadJson(const std::string& path) {
+  std::ifstream in(path);
+  return nlohmann::json::parse(in);
+}
+
+// Exit 3, exactly one stderr line "stereocell <cmd>: error: ..." that
+// contains `needle`, and no file at `must_not_exist`.
+void ExpectBadInput(const testing::CliResult& r,
+                    const std::string& command,
+                    const std::string& needle,
+                    const std::string& must_not_exist) {
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  const auto lines = r.err_lines();
+  ASSERT_EQ(lines.size(), 1u) << r.err;
+  EXPECT_EQ(lines[0].rfind("stereocell " + command + ": error: ", 0), 0u)
+      << lines[0];
+  EXPECT_NE(lines[0].find(needle), std::string::npos) << lines[0];
+  EXPECT_FALSE(fs::exists(must_not_exist)) << must_not_exist;
+}
+
+std::vector<std::string> Calibrate(const std::string& left,
+                                   const std::string& right,
+                                   const std::string& board,
+                                   const std::string& out) {
+  return {"calibrate", "--left",     left, "--right", right, "--board",
+          board,       "--square-mm", "1", "-o",      out,   "-q"};
+}
+
+TEST(CliCalibrate, OpenCvSampleSetAcceptance) {
+  STEREOCELL_REQUIRE_DATA(dir, "opencv-stereo-calib");
+  TempDir out;
+  auto args = Calibrate(dir + "/left*.jpg", dir + "/right*.jpg", "9x6",
+                        out / "rig.yaml");
+  args.insert(args.end(), {"--json", out / "calib.json", "--ros", out / "ros"});
+  const auto r = RunCli(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("wrote '" + (out / "rig.yaml") + "'"),
+            std::string::npos);
+  const auto json = ReadJson(out / "calib.json");
+  EXPECT_LE(json["rms_px"].get<double>(), 0.30);
+  EXPECT_LE(json["epipolar_px"].get<double>(), 0.15);
+  EXPECT_GE(json["pairs_used"].get<int>(), 10);
+  EXPECT_EQ(json["per_view"].size(), 13u);
+  EXPECT_TRUE(fs::exists(out / "ros/left.yaml"));
+  EXPECT_TRUE(fs::exists(out / "ros/right.yaml"));
+  EXPECT_TRUE(r.err.empty()) << "--quiet printed: " << r.err;
+}
+
+TEST(CliCalibrate, TopDownRigAcceptanceAndRectifiedRows) {
+  STEREOCELL_REQUIRE_DATA(dir, "topdown-box-rig");
+  TempDir out;
+  std::vector<std::string> args = {
+      "calibrate", "--left",  dir + "/left*.png", "--right",
+      dir + "/right*.png", "--board", "8x5", "--square-mm", "15",
+      "-o", out / "rig.yaml", "--json", out / "calib.json", "-q"};
+  const auto r = RunCli(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto json = ReadJson(out / "calib.json");
+  EXPECT_LE(json["rms_px"].get<double>(), 0.14);
+  EXPECT_LE(json["epipolar_px"].get<double>(), 0.07);
+  EXPECT_NEAR(json["baseline_mm"].get<double>(), 60.0, 0.6);
+  EXPECT_EQ(json["detector"], "classic");
+
+  const auto rect = RunCli({"rectify", dir + "/left05.png",
+                            dir + "/right05.png", "--rig", out / "rig.yaml",
+                            "--board", "8x5", "-o", out / "rect", "--json",
+                            out / "rect.json", "-q"});
+  ASSERT_EQ(rect.exit_code, 0) << rect.err;
+  const auto rj = ReadJson(out / "rect.json");
+  EXPECT_EQ(rj["vertical_disparity"]["method"], "chessboard");
+  EXPECT_LE(rj["vertical_disparity"]["mean_abs_px"].get<double>(), 0.2);
+  for (const char* name : {"left_rect.png", "right_rect.png", "preview.png"}) {
+    const cv::Mat image = cv::imread(out / "rect" + "/" + name);
+    EXPECT_FALSE(image.empty()) << name;
+  }
+}
+
+TEST(CliCalibrate, WrongBoardSizeWritesNoRig) {
+  STEREOCELL_REQUIRE_DATA(dir, "opencv-stereo-calib");
+  TempDir out;
+  ExpectBadInput(RunCli(Calibrate(dir + "/left*.jpg", dir + "/right*.jpg",
+                                  "7x4", out / "rig.yaml")),
+                 "calibrate", "inner corners", out / "rig.yaml");
+  EXPECT_TRUE(fs::is_empty(out.path()));
+}
+
+// Small synthetic image sets for the bad-input cases.
+void WriteGray(const std::string& path, int w, int h, int value) {
+  cv::Mat image(h, w, CV_8U, cv::Scalar(value));
+  cv::circle(image, {w / 2, h / 2}, h / 4, cv::Scalar(255 - value), -1);
+  ASSERT_TRUE(cv::imwrite(path, image));
+}
+
+TEST(CliCalibrate, BadInputGivesOneErrorLineAndNoRig) {
+  TempDir dir;
+  const std::string rig = dir / "rig.yaml";
+  // A glob matching nothing.
+  ExpectBadInput(RunCli(Calibrate(dir / "left*.png", dir / "right*.png",
+                                  "9x6", rig)),
+                 "calibrate", "matches no file", rig);
+  // Different counts.
+  for (int i = 0; i < 3; ++i) {
+    WriteGray(dir / ("left" + std::to_string(i) + ".png"), 64, 48, 40);
+  }
+  for (int i = 0; i < 2; ++i) {
+    WriteGray(dir / ("right" + std::to_string(i) + ".png"), 64, 48, 40);
+  }
+  ExpectBadInput(RunCli(Calibrate(dir / "left*.png", dir / "right*.png",
+                                  "9x6", rig)),
+                 "calibrate", "matches 3 files", rig);
+  // Different sizes.
+  WriteGray(dir / "right2.png", 64, 50, 40);
+  ExpectBadInput(RunCli(Calibrate(dir / "left*.png", dir / "right*.png",
+                                  "9x6", rig)),
+                 "calibrate", "is 64x50", rig);
+  // No board anywhere.
+  WriteGray(dir / "right2.png", 64, 48, 40);
+  ExpectBadInput(RunCli(Calibrate(dir / "left*.png", dir / "right*.png",
+                                  "9x6", rig)),
+                 "calibrate", "no 9x6 chessboard found", rig);
+  // A corrupt image under the right extension.
+  { std::ofstream(dir / "right1.png") << "not a png"; }
+  ExpectBadInput(RunCli(Calibrate(dir / "left*.png", dir / "right*.png",
+                                  "9x6", rig)),
+                 "calibrate", "right1.png", rig);
+  // A missing file given without wildcards.
+  ExpectBadInput(RunCli(Calibrate(dir / "nope.png", dir / "right0.png",
+                                  "9x6", rig)),
+                 "calibrate", "nope.png", rig);
+}
+
+TEST(CliCalibrate, UsageErrorsExitWithTwo) {
+  TempDir dir;
+  const auto r = RunCli(Calibrate(dir / "l*.png", dir / "r*.png", "9by6",
+                                  dir / "rig.yaml"));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("inner corners"), std::string::npos) << r.err;
+  const auto missing = RunCli({"calibrate", "--left", "x"});
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("stereocell calibrate: error:"),
+            std::string::npos)
+      << missing.err;
+  EXPECT_EQ(RunCli({"calibrate", "--help"}).exit_code, 0);
+  EXPECT_EQ(RunCli({}).exit_code, 2);
+}
+
+TEST(CliRectify, BadInputGivesOneErrorLineAndNoOutput) {
+  TempDir dir;
+  WriteGray(dir / "l.png", 64, 48, 40);
+  WriteGray(dir / "r.png", 64, 48, 40);
+  { std::ofstream(dir / "rig.yaml") << "%YAML:1.0\nM1: [1, 2\n"; }
+  const std::string out = dir / "out";
+  ExpectBadInput(RunCli({"rectify", dir / "l.png", dir / "r.png", "--rig",
+                         dir / "rig.yaml", "-o", out, "-q"}),
+                 "rectify", "rig.yaml", out);
+  ExpectBadInput(RunCli({"rectify", dir / "l.png", dir / "r.png", "--rig",
+                         dir / "missing.yaml", "-o", out, "-q"}),
+                 "rectify", "missing.yaml': no such file", out);
+}
+
+TEST(CliRectify, ImageOfTheWrongSizeIsRejected) {
+  STEREOCELL_REQUIRE_DATA(dir, "middlebury/eval3-trainingQ/Teddy");
+  TempDir out;
+  // Build a rig at 640x480 from the Middlebury calib (450x375) by hand is
+  // not possible through the CLI yet, so use a calibrated real rig.
+  STEREOCELL_REQUIRE_DATA(calib_dir, "opencv-stereo-calib");
+  ASSERT_EQ(RunCli(Calibrate(calib_dir + "/left*.jpg",
+                             calib_dir + "/right*.jpg", "9x6",
+                             out / "rig.yaml"))
+                .exit_code,
+            0);
+  ExpectBadInput(RunCli({"rectify", dir + "/im0.png", dir + "/im1.png",
+                         "--rig", out / "rig.yaml", "-o", out / "rect", "-q"}),
+                 "rectify", "calibrated at 640x480", out / "rect");
+}
+
+}  // namespace
+}  // namespace stereocell

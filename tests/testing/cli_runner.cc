@@ -1,0 +1,60 @@
+#include "tests/testing/cli_runner.h"
+
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "tests/testing/testing.h"
+
+namespace stereocell::testing {
+namespace {
+
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') {
+      out += "'\\''";
+    } else {
+      out += c;
+    }
+  }
+  return out + "'";
+}
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+std::vector<std::string> CliResult::err_lines() const {
+  std::vector<std::string> lines;
+  std::istringstream s(err);
+  std::string line;
+  while (std::getline(s, line)) {
+    if (!line.empty()) lines.push_back(line);
+  }
+  return lines;
+}
+
+CliResult RunCli(const std::vector<std::string>& args) {
+  TempDir capture;
+  std::string command = Quote(CliPath());
+  for (const auto& a : args) command.append(" ").append(Quote(a));
+  command.append(" >").append(Quote(capture / "out"));
+  command.append(" 2>").append(Quote(capture / "err"));
+  command.append(" </dev/null");
+  CliResult result;
+  const int status = std::system(command.c_str());
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128;
+  result.out = Slurp(capture / "out");
+  result.err = Slurp(capture / "err");
+  return result;
+}
+
+}  // namespace stereocell::testing
