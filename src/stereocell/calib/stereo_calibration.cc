@@ -4,9 +4,11 @@
 #include <cmath>
 #include <numeric>
 #include <opencv2/calib3d.hpp>
+#include <chrono>
 #include <sstream>
 
 #include "stereocell/core/error.h"
+#include "stereocell/core/log.h"
 #include "stereocell/core/options.h"
 #include "stereocell/core/parallel.h"
 #include "stereocell/core/progress.h"
@@ -45,7 +47,7 @@ struct Solve {
 constexpr int kStereoFlags = cv::CALIB_USE_INTRINSIC_GUESS;
 
 cv::TermCriteria Criteria() {
-  return {cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-7};
+  return {cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-6};
 }
 
 // Per-camera calibration of each side, then stereo calibration refining
@@ -409,13 +411,25 @@ StereoRig CalibrateStereo(const CalibOptions& options,
   const std::size_t images = 2 * pairs.size();
   std::vector<std::vector<Detection>> detections(
       detectors.size(), std::vector<Detection>(images));
-  {
-    Progress progress("detecting chessboards", images * detectors.size(),
-                      options.quiet);
+  std::vector<std::vector<char>> searched(detectors.size(),
+                                          std::vector<char>(images, 0));
+  // Runs detector d on both images of the given pairs, once per image.
+  auto detect = [&](std::size_t d, const std::vector<std::size_t>& which) {
+    std::vector<std::size_t> todo;
+    for (std::size_t p : which) {
+      for (std::size_t i : {2 * p, 2 * p + 1}) {
+        if (!searched[d][i]) todo.push_back(i);
+      }
+    }
+    if (todo.empty()) return;
+    const auto start = std::chrono::steady_clock::now();
+    Progress progress(std::string("detecting chessboards (") +
+                          DetectorName(detectors[d]) + ")",
+                      todo.size(), options.quiet);
     ParallelFor(
-        images * detectors.size(),
-        [&](std::size_t job) {
-          const std::size_t d = job / images, i = job % images;
+        todo.size(),
+        [&](std::size_t k) {
+          const std::size_t i = todo[k];
           const StereoImagePair& pair = pairs[i / 2];
           const cv::Mat& image = i % 2 == 0 ? pair.left : pair.right;
           Detection& det = detections[d][i];
@@ -424,10 +438,17 @@ StereoRig CalibrateStereo(const CalibOptions& options,
             det.check = CheckDetectedBoard(image, options.board, *det.corners);
             if (det.check != BoardCheck::kOk) det.corners.reset();
           }
+          searched[d][i] = 1;
           progress.Step();
         },
         options.num_threads);
-  }
+    progress.Done();
+    spdlog::debug("{} detector on {} images: {:.0f} ms",
+                  DetectorName(detectors[d]), todo.size(),
+                  std::chrono::duration<double, std::milli>(
+                      std::chrono::steady_clock::now() - start)
+                      .count());
+  };
   auto pair_found = [&](std::size_t d, std::size_t p) {
     return detections[d][2 * p].corners && detections[d][2 * p + 1].corners;
   };
@@ -441,41 +462,71 @@ StereoRig CalibrateStereo(const CalibOptions& options,
     AlignOrder(obs.left, obs.right);
     return obs;
   };
-  // Choose the primary detector.
+  std::vector<std::size_t> all(pairs.size());
+  std::iota(all.begin(), all.end(), 0);
+  auto found_by = [&](std::size_t d) {
+    std::vector<std::size_t> found;
+    for (std::size_t p = 0; p < pairs.size(); ++p) {
+      if (pair_found(d, p)) found.push_back(p);
+    }
+    return found;
+  };
+  // Choose the primary detector. The classic detector is fast (~5 ms an
+  // image here) and the sector-based one slow (~200 ms), so the choice is
+  // measured on a sample of pairs: the stereo RMS of the same views with
+  // either detector's corners. The slow detector then runs on every pair
+  // only if it won, and otherwise just on the pairs the classic one missed.
   std::size_t primary = 0;
-  std::vector<std::size_t> found_count(detectors.size(), 0);
-  for (std::size_t d = 0; d < detectors.size(); ++d) {
-    for (std::size_t p = 0; p < pairs.size(); ++p) found_count[d] += pair_found(d, p);
-  }
   if (detectors.size() == 1) {
+    detect(0, all);
     summary->detector_reason = "chosen with --detector";
   } else {
-    std::vector<std::size_t> common;
-    for (std::size_t p = 0; p < pairs.size(); ++p) {
-      if (pair_found(0, p) && pair_found(1, p)) common.push_back(p);
-    }
-    if (static_cast<int>(common.size()) >= options.min_pairs) {
-      double rms[2];
-      for (std::size_t d = 0; d < 2; ++d) {
-        std::vector<StereoObservation> views;
-        for (std::size_t p : common) views.push_back(observation(d, p));
-        rms[d] = SolveViews(options.board, views, size).rms_px;
+    detect(0, all);
+    const std::vector<std::size_t> classic = found_by(0);
+    constexpr std::size_t kComparePairs = 6;
+    if (static_cast<int>(classic.size()) >= options.min_pairs) {
+      std::vector<std::size_t> sample;
+      const std::size_t n = std::min(kComparePairs, classic.size());
+      for (std::size_t k = 0; k < n; ++k) {
+        sample.push_back(classic[k * classic.size() / n]);
       }
-      primary = rms[1] < rms[0] ? 1 : 0;
-      char reason[256];
-      std::snprintf(reason, sizeof(reason),
-                    "on the %zu pairs both detectors found, stereo RMS "
-                    "classic %.3f px, sb %.3f px; pairs found: classic %zu, "
-                    "sb %zu",
-                    common.size(), rms[0], rms[1], found_count[0],
-                    found_count[1]);
-      summary->detector_reason = reason;
+      detect(1, sample);
+      std::vector<std::size_t> common;
+      for (std::size_t p : sample) {
+        if (pair_found(1, p)) common.push_back(p);
+      }
+      if (static_cast<int>(common.size()) >= options.min_pairs) {
+        double rms[2];
+        for (std::size_t d = 0; d < 2; ++d) {
+          std::vector<StereoObservation> views;
+          for (std::size_t p : common) views.push_back(observation(d, p));
+          rms[d] = SolveViews(options.board, views, size).rms_px;
+        }
+        primary = rms[1] < rms[0] ? 1 : 0;
+        char reason[256];
+        std::snprintf(reason, sizeof(reason),
+                      "on %zu sample pairs both detectors found, stereo RMS "
+                      "classic %.3f px, sb %.3f px",
+                      common.size(), rms[0], rms[1]);
+        summary->detector_reason = reason;
+      } else {
+        summary->detector_reason =
+            "sb found too few of the sample pairs; kept classic";
+      }
     } else {
-      primary = found_count[1] > found_count[0] ? 1 : 0;
+      primary = 1;
       summary->detector_reason =
-          "too few pairs found by both detectors to compare; kept the one "
-          "that found more (classic " + std::to_string(found_count[0]) +
-          ", sb " + std::to_string(found_count[1]) + ")";
+          "classic found only " + std::to_string(classic.size()) +
+          " pairs; used sb";
+    }
+    if (primary == 1) {
+      detect(1, all);
+    } else {
+      std::vector<std::size_t> missed;
+      for (std::size_t p = 0; p < pairs.size(); ++p) {
+        if (!pair_found(0, p)) missed.push_back(p);
+      }
+      detect(1, missed);
     }
   }
   std::vector<StereoObservation> observations;
