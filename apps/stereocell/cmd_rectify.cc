@@ -83,9 +83,9 @@ void RunRectify(const RectifyArgs& args) {
                   "vertical disparity: no matched points to measure");
   } else {
     std::snprintf(line, sizeof(line),
-                  "vertical disparity (%s, %d points): mean %.3f px, median "
-                  "%.3f px, max %.3f px",
-                  vd.method.c_str(), vd.matches, vd.mean_abs_px,
+                  "vertical disparity (%s, %d points, %d dropped as wrong "
+                  "matches): mean %.3f px, median %.3f px, max %.3f px",
+                  vd.method.c_str(), vd.matches, vd.rejected, vd.mean_abs_px,
                   vd.median_abs_px, vd.max_abs_px);
   }
   Say(args.common, line);
@@ -109,6 +109,7 @@ void RunRectify(const RectifyArgs& args) {
         {"vertical_disparity",
          {{"method", vd.method},
           {"matches", vd.matches},
+          {"rejected", vd.rejected},
           {"mean_abs_px", vd.mean_abs_px},
           {"median_abs_px", vd.median_abs_px},
           {"max_abs_px", vd.max_abs_px}}}};

@@ -15,6 +15,52 @@ cv::Mat Gray(const cv::Mat& image) {
   return gray;
 }
 
+// Refines the right position of a match to a sub-pixel by normalised
+// cross-correlation of a patch around the left point over a +-3 px window,
+// with a parabola through the peak and its neighbours in x and y. ORB's
+// keypoints sit on integer pixels at pyramid level 0, too coarse to judge a
+// rectification. Returns false when the patch leaves an image or the peak
+// is flat or on the window's edge.
+bool RefineMatch(const cv::Mat& left,
+                 const cv::Mat& right,
+                 cv::Point2f a,
+                 cv::Point2f* b) {
+  constexpr int kHalf = 7, kSearch = 3;
+  const cv::Point ia(cvRound(a.x), cvRound(a.y));
+  const cv::Point ib(cvRound(b->x), cvRound(b->y));
+  const cv::Rect patch(ia.x - kHalf, ia.y - kHalf, 2 * kHalf + 1,
+                       2 * kHalf + 1);
+  const cv::Rect window(ib.x - kHalf - kSearch, ib.y - kHalf - kSearch,
+                        2 * (kHalf + kSearch) + 1, 2 * (kHalf + kSearch) + 1);
+  const cv::Rect inside_l(0, 0, left.cols, left.rows);
+  const cv::Rect inside_r(0, 0, right.cols, right.rows);
+  if ((patch & inside_l) != patch || (window & inside_r) != window) {
+    return false;
+  }
+  cv::Mat score;
+  cv::matchTemplate(right(window), left(patch), score, cv::TM_CCOEFF_NORMED);
+  cv::Point peak;
+  double best = 0;
+  cv::minMaxLoc(score, nullptr, &best, nullptr, &peak);
+  if (best < 0.8 || peak.x == 0 || peak.y == 0 || peak.x == score.cols - 1 ||
+      peak.y == score.rows - 1) {
+    return false;
+  }
+  auto vertex = [](float m, float c, float p) {
+    const float den = m - 2 * c + p;
+    return den < 0 ? 0.5f * (m - p) / den : 0.0f;
+  };
+  const float* row = score.ptr<float>(peak.y);
+  const float dx = vertex(row[peak.x - 1], row[peak.x], row[peak.x + 1]);
+  const float dy = vertex(score.at<float>(peak.y - 1, peak.x), row[peak.x],
+                          score.at<float>(peak.y + 1, peak.x));
+  // The patch centre (integer ia) maps to this right position; carry a's
+  // own fractional part across.
+  b->x = static_cast<float>(window.x + kHalf + peak.x) + dx + (a.x - ia.x);
+  b->y = static_cast<float>(window.y + kHalf + peak.y) + dy + (a.y - ia.y);
+  return true;
+}
+
 }  // namespace
 
 VerticalDisparity VerticalDisparityOf(const std::vector<cv::Point2f>& left,
@@ -75,14 +121,38 @@ VerticalDisparity MeasureVerticalDisparity(
       continue;
     }
     const cv::Point2f a = kl[static_cast<std::size_t>(m[0].queryIdx)].pt;
-    const cv::Point2f b = kr[static_cast<std::size_t>(m[0].trainIdx)].pt;
+    cv::Point2f b = kr[static_cast<std::size_t>(m[0].trainIdx)].pt;
+    if (!RefineMatch(left, right, a, &b)) continue;
     // A wrong match is usually far off the epipolar line; a rectified
     // pair's true matches are within a few pixels and have d >= 0.
     if (std::abs(a.y - b.y) >= 8 || a.x - b.x < -2) continue;
     pl.push_back(a);
     pr.push_back(b);
   }
-  return VerticalDisparityOf(pl, pr, "features");
+  if (pl.empty()) return VerticalDisparityOf({}, {}, "features");
+  // Drop the remaining wrong matches: |dy| far from the median dy, by more
+  // than 4 robust sigmas (1.4826 MAD) or 1 px, whichever is larger.
+  std::vector<double> dy;
+  for (std::size_t i = 0; i < pl.size(); ++i) dy.push_back(pl[i].y - pr[i].y);
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2),
+                     v.end());
+    return v[v.size() / 2];
+  };
+  const double m = median(dy);
+  std::vector<double> deviation;
+  for (double d : dy) deviation.push_back(std::abs(d - m));
+  const double limit = std::max(1.0, 4 * 1.4826 * median(deviation));
+  std::vector<cv::Point2f> il, ir;
+  for (std::size_t i = 0; i < pl.size(); ++i) {
+    if (std::abs(dy[i] - m) <= limit) {
+      il.push_back(pl[i]);
+      ir.push_back(pr[i]);
+    }
+  }
+  VerticalDisparity out = VerticalDisparityOf(il, ir, "features");
+  out.rejected = static_cast<int>(pl.size() - il.size());
+  return out;
 }
 
 }  // namespace stereocell::rectify
