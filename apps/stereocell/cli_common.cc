@@ -1,20 +1,22 @@
 #include "apps/stereocell/cli_common.h"
 
-#include <cstdio>
-#include <filesystem>
-
 #include "stereocell/core/log.h"
 #include "stereocell/core/progress.h"
 #include "stereocell/io/file_util.h"
 
+#include <cstdio>
+#include <filesystem>
+
 namespace stereocell::cli {
 
 void AddCommonFlags(CLI::App* command, CommonFlags* flags) {
-  command->add_flag("-q,--quiet", flags->quiet,
-                    "No progress bars or summary on stderr");
-  command->add_flag("-v,--verbose", flags->verbose,
+  command->add_flag(
+      "-q,--quiet", flags->quiet, "No progress bars or summary on stderr");
+  command->add_flag("-v,--verbose",
+                    flags->verbose,
                     "Debug logging; errors show where they were raised");
-  command->add_option("--json", flags->json_path,
+  command->add_option("--json",
+                      flags->json_path,
                       "Also write a machine-readable summary to this file");
 }
 

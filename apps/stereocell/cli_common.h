@@ -4,13 +4,14 @@
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+
 #include <string>
 
 namespace stereocell::cli {
 
 struct CommonFlags {
-  bool quiet = false;    // no progress, no summary on stderr
-  bool verbose = false;  // debug logging, file:line in errors
+  bool quiet = false;     // no progress, no summary on stderr
+  bool verbose = false;   // debug logging, file:line in errors
   std::string json_path;  // machine-readable summary, if given
 };
 

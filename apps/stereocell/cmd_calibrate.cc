@@ -1,7 +1,5 @@
 #include "apps/stereocell/cmd_calibrate.h"
 
-#include <memory>
-
 #include "stereocell/calib/calib_report.h"
 #include "stereocell/calib/image_pairs.h"
 #include "stereocell/calib/stereo_calibration.h"
@@ -11,6 +9,8 @@
 #include "stereocell/io/ros_camera_info.h"
 #include "stereocell/rectify/rectification.h"
 
+#include <memory>
+
 namespace stereocell::cli {
 
 void SetupCalibrate(CLI::App* app) {
@@ -19,43 +19,53 @@ void SetupCalibrate(CLI::App* app) {
       "calibrate",
       "Stereo calibration from chessboard pairs -> rig.yaml (with "
       "rectification)");
-  cmd->add_option("--left", args->left_glob,
+  cmd->add_option("--left",
+                  args->left_glob,
                   "Left images, a quoted glob such as 'data/left*.png'")
       ->required();
-  cmd->add_option("--right", args->right_glob,
+  cmd->add_option("--right",
+                  args->right_glob,
                   "Right images, paired with the left ones in sorted order")
       ->required();
-  cmd->add_option("--board", args->board,
+  cmd->add_option("--board",
+                  args->board,
                   "Board size in INNER corners, COLSxROWS (where four "
                   "squares meet: a board of 10x7 squares is 9x6)")
       ->required();
-  cmd->add_option("--square-mm", args->square_mm,
+  cmd->add_option("--square-mm",
+                  args->square_mm,
                   "Side of one square in millimetres (1 gives results in "
                   "squares)")
       ->required()
       ->check(CLI::PositiveNumber);
   cmd->add_option("-o,--out", args->out, "Rig file to write")
       ->capture_default_str();
-  cmd->add_option("--ros", args->ros_dir,
+  cmd->add_option("--ros",
+                  args->ros_dir,
                   "Also write ROS camera_info files left.yaml and right.yaml "
                   "into this folder");
-  cmd->add_option("--detector", args->detector,
+  cmd->add_option("--detector",
+                  args->detector,
                   "Chessboard detector: auto (both, keep the measured "
                   "better), classic or sb")
       ->check(CLI::IsMember({"auto", "classic", "sb"}))
       ->capture_default_str();
-  cmd->add_flag("--swap", args->swap,
+  cmd->add_flag("--swap",
+                args->swap,
                 "Exchange left and right (for a rig whose 'left' camera is "
                 "physically on the right)");
-  cmd->add_option("--max-rms-px", args->max_rms_px,
+  cmd->add_option("--max-rms-px",
+                  args->max_rms_px,
                   "Refuse to write a rig whose stereo RMS exceeds this")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--alpha", args->alpha,
+  cmd->add_option("--alpha",
+                  args->alpha,
                   "Rectification scaling: 0 only valid pixels, 1 all pixels, "
                   "-1 OpenCV's choice")
       ->capture_default_str();
-  cmd->add_flag("--no-uncertainty", args->no_uncertainty,
+  cmd->add_flag("--no-uncertainty",
+                args->no_uncertainty,
                 "Skip the leave-one-out uncertainty of baseline and focal "
                 "length");
   AddCommonFlags(cmd, &args->common);
@@ -66,10 +76,10 @@ void RunCalibrate(const CalibrateArgs& args) {
   ApplyCommonFlags(args.common);
   calib::CalibOptions options;
   options.board = calib::ParseBoardSize(args.board, args.square_mm);
-  options.detector = args.detector == "classic" ? calib::DetectorChoice::kClassic
-                     : args.detector == "sb"
-                         ? calib::DetectorChoice::kSectorBased
-                         : calib::DetectorChoice::kAuto;
+  options.detector =
+      args.detector == "classic" ? calib::DetectorChoice::kClassic
+      : args.detector == "sb"    ? calib::DetectorChoice::kSectorBased
+                                 : calib::DetectorChoice::kAuto;
   options.max_rms_px = args.max_rms_px;
   options.estimate_uncertainty = !args.no_uncertainty;
   options.quiet = args.common.quiet;
@@ -84,8 +94,8 @@ void RunCalibrate(const CalibrateArgs& args) {
   StereoRig rig = calib::CalibrateStereo(options, pairs, &summary);
   Say(args.common, calib::CalibSummaryText(summary));
   if (!summary.usable) {
-    throw InvalidInput("'" + left + "' / '" + right + "': " +
-                       summary.message + "; no rig written");
+    throw InvalidInput("'" + left + "' / '" + right + "': " + summary.message +
+                       "; no rig written");
   }
   rig = rectify::WithRectification(rectify_options, rig);
   MakeParentDirectories(args.out);

@@ -2,9 +2,9 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-#include <string>
 
 #include "apps/stereocell/cli_common.h"
+#include <string>
 
 namespace stereocell::cli {
 

@@ -1,8 +1,5 @@
 #include "apps/stereocell/cmd_rectify.h"
 
-#include <cstdio>
-#include <memory>
-
 #include "stereocell/core/error.h"
 #include "stereocell/io/file_util.h"
 #include "stereocell/io/image_io.h"
@@ -10,6 +7,9 @@
 #include "stereocell/rectify/epipolar_check.h"
 #include "stereocell/rectify/preview.h"
 #include "stereocell/rectify/rectification.h"
+
+#include <cstdio>
+#include <memory>
 
 namespace stereocell::cli {
 
@@ -25,11 +25,13 @@ void SetupRectify(CLI::App* app) {
       ->required();
   cmd->add_option("-o,--out", args->out_dir, "Output folder")
       ->capture_default_str();
-  cmd->add_option("--board", args->board,
+  cmd->add_option("--board",
+                  args->board,
                   "If the pair shows a chessboard (inner corners COLSxROWS), "
                   "measure rectification on its corners instead of on "
                   "features");
-  cmd->add_option("--alpha", args->alpha,
+  cmd->add_option("--alpha",
+                  args->alpha,
                   "Scaling when the rig has no rectification yet (0 valid "
                   "pixels only, 1 all pixels)")
       ->capture_default_str();
@@ -79,14 +81,19 @@ void RunRectify(const RectifyArgs& args) {
 
   char line[256];
   if (vd.method == "none") {
-    std::snprintf(line, sizeof(line),
-                  "vertical disparity: no matched points to measure");
+    std::snprintf(
+        line, sizeof(line), "vertical disparity: no matched points to measure");
   } else {
-    std::snprintf(line, sizeof(line),
+    std::snprintf(line,
+                  sizeof(line),
                   "vertical disparity (%s, %d points, %d dropped as wrong "
                   "matches): mean %.3f px, median %.3f px, max %.3f px",
-                  vd.method.c_str(), vd.matches, vd.rejected, vd.mean_abs_px,
-                  vd.median_abs_px, vd.max_abs_px);
+                  vd.method.c_str(),
+                  vd.matches,
+                  vd.rejected,
+                  vd.mean_abs_px,
+                  vd.median_abs_px,
+                  vd.max_abs_px);
   }
   Say(args.common, line);
   if (vd.method != "none" && vd.median_abs_px > 1.0) {
@@ -96,23 +103,24 @@ void RunRectify(const RectifyArgs& args) {
   }
   if (!args.common.json_path.empty()) {
     const Rectification& r = rig.rectification;
-    nlohmann::json json = {
-        {"left_rect", left_out},
-        {"right_rect", right_out},
-        {"preview", preview_out},
-        {"image_size", {left.cols, left.rows}},
-        {"f_px", r.f_px()},
-        {"baseline_mm", r.baseline_mm()},
-        {"valid_roi_left",
-         {r.valid_roi_left.x, r.valid_roi_left.y, r.valid_roi_left.width,
-          r.valid_roi_left.height}},
-        {"vertical_disparity",
-         {{"method", vd.method},
-          {"matches", vd.matches},
-          {"rejected", vd.rejected},
-          {"mean_abs_px", vd.mean_abs_px},
-          {"median_abs_px", vd.median_abs_px},
-          {"max_abs_px", vd.max_abs_px}}}};
+    nlohmann::json json = {{"left_rect", left_out},
+                           {"right_rect", right_out},
+                           {"preview", preview_out},
+                           {"image_size", {left.cols, left.rows}},
+                           {"f_px", r.f_px()},
+                           {"baseline_mm", r.baseline_mm()},
+                           {"valid_roi_left",
+                            {r.valid_roi_left.x,
+                             r.valid_roi_left.y,
+                             r.valid_roi_left.width,
+                             r.valid_roi_left.height}},
+                           {"vertical_disparity",
+                            {{"method", vd.method},
+                             {"matches", vd.matches},
+                             {"rejected", vd.rejected},
+                             {"mean_abs_px", vd.mean_abs_px},
+                             {"median_abs_px", vd.median_abs_px},
+                             {"max_abs_px", vd.max_abs_px}}}};
     WriteJson(args.common.json_path, json);
   }
 }

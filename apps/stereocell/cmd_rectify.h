@@ -2,9 +2,9 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-#include <string>
 
 #include "apps/stereocell/cli_common.h"
+#include <string>
 
 namespace stereocell::cli {
 
@@ -13,7 +13,7 @@ struct RectifyArgs {
   std::string right;
   std::string rig;
   std::string out_dir = "rectified";
-  std::string board;  // optional COLSxROWS for the corner check
+  std::string board;   // optional COLSxROWS for the corner check
   double alpha = 0.0;  // used only when the rig has no rectification
   CommonFlags common;
 };

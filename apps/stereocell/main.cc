@@ -2,14 +2,15 @@
 //
 // Exit codes: 0 ok, 1 failure, 2 usage, 3 bad input or I/O. Errors are one
 // line on stderr: "stereocell <command>: error: <message>".
+#include "stereocell/core/error.h"
+
 #include <CLI/CLI.hpp>
-#include <cstdio>
 #include <opencv2/core.hpp>
-#include <string>
 
 #include "apps/stereocell/cmd_calibrate.h"
 #include "apps/stereocell/cmd_rectify.h"
-#include "stereocell/core/error.h"
+#include <cstdio>
+#include <string>
 
 namespace {
 
@@ -26,8 +27,11 @@ int Fail(const CLI::App& app, std::string message, int code) {
   }
   while (!message.empty() && message.back() == ' ') message.pop_back();
   const std::string name = CommandName(app);
-  std::fprintf(stderr, "stereocell%s%s: error: %s\n", name.empty() ? "" : " ",
-               name.c_str(), message.c_str());
+  std::fprintf(stderr,
+               "stereocell%s%s: error: %s\n",
+               name.empty() ? "" : " ",
+               name.c_str(),
+               message.c_str());
   return code;
 }
 
@@ -65,22 +69,26 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     Fail(app, e.what(), 2);
-    std::fprintf(stderr, "run 'stereocell %s --help' for usage\n",
+    std::fprintf(stderr,
+                 "run 'stereocell %s --help' for usage\n",
                  CommandName(app).c_str());
     return static_cast<int>(stereocell::ExitCode::kUsage);
   } catch (const stereocell::InvalidArgument& e) {
     // Invalid flag values reach the library as broken preconditions.
-    return Fail(app, UserMessage(e.what(), verbose),
+    return Fail(app,
+                UserMessage(e.what(), verbose),
                 static_cast<int>(stereocell::ExitCode::kUsage));
   } catch (const stereocell::Error& e) {
-    return Fail(app, UserMessage(e.what(), verbose),
+    return Fail(app,
+                UserMessage(e.what(), verbose),
                 static_cast<int>(stereocell::ExitCodeFor(e)));
   } catch (const cv::Exception& e) {
-    return Fail(app, "OpenCV: " + e.err + " (in " + e.func + ")",
+    return Fail(app,
+                "OpenCV: " + e.err + " (in " + e.func + ")",
                 static_cast<int>(stereocell::ExitCode::kFailure));
   } catch (const std::exception& e) {
-    return Fail(app, e.what(),
-                static_cast<int>(stereocell::ExitCode::kFailure));
+    return Fail(
+        app, e.what(), static_cast<int>(stereocell::ExitCode::kFailure));
   }
   return 0;
 }

@@ -2,14 +2,14 @@
 // measured choice, outlier rounds, leave-one-out uncertainty) against a
 // plain OpenCV baseline (classic detector + cornerSubPix, calibrateCamera
 // per camera, stereoCalibrate) on the same real pairs.
-#include <benchmark/benchmark.h>
+#include "stereocell/calib/image_pairs.h"
+#include "stereocell/calib/stereo_calibration.h"
 
+#include <benchmark/benchmark.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "bench/bench_data.h"
-#include "stereocell/calib/image_pairs.h"
-#include "stereocell/calib/stereo_calibration.h"
 
 namespace stereocell {
 namespace {
@@ -83,8 +83,19 @@ void BM_CalibrateOpenCvBaseline(benchmark::State& state) {
     const cv::Size size = (*Pairs())[0].left.size();
     cv::calibrateCamera(object, left, size, k1, d1, rv, tv);
     cv::calibrateCamera(object, right, size, k2, d2, rv, tv);
-    rms = cv::stereoCalibrate(object, left, right, k1, d1, k2, d2, size, rot,
-                              t, e, f, cv::CALIB_USE_INTRINSIC_GUESS);
+    rms = cv::stereoCalibrate(object,
+                              left,
+                              right,
+                              k1,
+                              d1,
+                              k2,
+                              d2,
+                              size,
+                              rot,
+                              t,
+                              e,
+                              f,
+                              cv::CALIB_USE_INTRINSIC_GUESS);
   }
   state.counters["rms_px"] = rms;
 }

@@ -1,12 +1,12 @@
 // Rectifying one 640x480 pair: stereocell's exact float maps against
 // OpenCV's usual fixed-point (CV_16SC2, 1/32 px) maps.
-#include <benchmark/benchmark.h>
+#include "stereocell/rectify/rectification.h"
 
+#include <benchmark/benchmark.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "bench/bench_data.h"
-#include "stereocell/rectify/rectification.h"
 
 namespace stereocell {
 namespace {
@@ -44,12 +44,22 @@ void BM_RectifyOpenCvFixedPointMaps(benchmark::State& state) {
   const StereoRig rig = BenchRig();
   const Rectification& r = rig.rectification;
   cv::Mat lx, ly, rx, ry;
-  cv::initUndistortRectifyMap(rig.left.camera_matrix, rig.left.distortion,
-                              r.rect_left_from_left, r.projection_left,
-                              rig.image_size, CV_16SC2, lx, ly);
-  cv::initUndistortRectifyMap(rig.right.camera_matrix, rig.right.distortion,
-                              r.rect_right_from_right, r.projection_right,
-                              rig.image_size, CV_16SC2, rx, ry);
+  cv::initUndistortRectifyMap(rig.left.camera_matrix,
+                              rig.left.distortion,
+                              r.rect_left_from_left,
+                              r.projection_left,
+                              rig.image_size,
+                              CV_16SC2,
+                              lx,
+                              ly);
+  cv::initUndistortRectifyMap(rig.right.camera_matrix,
+                              rig.right.distortion,
+                              r.rect_right_from_right,
+                              r.projection_right,
+                              rig.image_size,
+                              CV_16SC2,
+                              rx,
+                              ry);
   const cv::Mat image = NoiseImage();
   for (auto _ : state) {
     cv::Mat a, b;

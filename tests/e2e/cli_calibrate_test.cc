@@ -2,15 +2,14 @@
 // data, and one clear error line with exit code 3 and no rig file on bad
 // input.
 #include <gtest/gtest.h>
-
-#include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
+#include <filesystem>
+#include <fstream>
 
 namespace stereocell {
 namespace {
@@ -42,15 +41,25 @@ std::vector<std::string> Calibrate(const std::string& left,
                                    const std::string& right,
                                    const std::string& board,
                                    const std::string& out) {
-  return {"calibrate", "--left",     left, "--right", right, "--board",
-          board,       "--square-mm", "1", "-o",      out,   "-q"};
+  return {"calibrate",
+          "--left",
+          left,
+          "--right",
+          right,
+          "--board",
+          board,
+          "--square-mm",
+          "1",
+          "-o",
+          out,
+          "-q"};
 }
 
 TEST(CliCalibrate, OpenCvSampleSetAcceptance) {
   STEREOCELL_REQUIRE_DATA(dir, "opencv-stereo-calib");
   TempDir out;
-  auto args = Calibrate(dir + "/left*.jpg", dir + "/right*.jpg", "9x6",
-                        out / "rig.yaml");
+  auto args = Calibrate(
+      dir + "/left*.jpg", dir + "/right*.jpg", "9x6", out / "rig.yaml");
   args.insert(args.end(), {"--json", out / "calib.json", "--ros", out / "ros"});
   const auto r = RunCli(args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -69,10 +78,20 @@ TEST(CliCalibrate, OpenCvSampleSetAcceptance) {
 TEST(CliCalibrate, TopDownRigAcceptanceAndRectifiedRows) {
   STEREOCELL_REQUIRE_DATA(dir, "topdown-box-rig");
   TempDir out;
-  std::vector<std::string> args = {
-      "calibrate", "--left",  dir + "/left*.png", "--right",
-      dir + "/right*.png", "--board", "8x5", "--square-mm", "15",
-      "-o", out / "rig.yaml", "--json", out / "calib.json", "-q"};
+  std::vector<std::string> args = {"calibrate",
+                                   "--left",
+                                   dir + "/left*.png",
+                                   "--right",
+                                   dir + "/right*.png",
+                                   "--board",
+                                   "8x5",
+                                   "--square-mm",
+                                   "15",
+                                   "-o",
+                                   out / "rig.yaml",
+                                   "--json",
+                                   out / "calib.json",
+                                   "-q"};
   const auto r = RunCli(args);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto json = ReadJson(out / "calib.json");
@@ -81,10 +100,18 @@ TEST(CliCalibrate, TopDownRigAcceptanceAndRectifiedRows) {
   EXPECT_NEAR(json["baseline_mm"].get<double>(), 60.0, 0.6);
   EXPECT_EQ(json["detector"], "classic");
 
-  const auto rect = RunCli({"rectify", dir + "/left05.png",
-                            dir + "/right05.png", "--rig", out / "rig.yaml",
-                            "--board", "8x5", "-o", out / "rect", "--json",
-                            out / "rect.json", "-q"});
+  const auto rect = RunCli({"rectify",
+                            dir + "/left05.png",
+                            dir + "/right05.png",
+                            "--rig",
+                            out / "rig.yaml",
+                            "--board",
+                            "8x5",
+                            "-o",
+                            out / "rect",
+                            "--json",
+                            out / "rect.json",
+                            "-q"});
   ASSERT_EQ(rect.exit_code, 0) << rect.err;
   const auto rj = ReadJson(out / "rect.json");
   EXPECT_EQ(rj["vertical_disparity"]["method"], "chessboard");
@@ -98,9 +125,12 @@ TEST(CliCalibrate, TopDownRigAcceptanceAndRectifiedRows) {
 TEST(CliCalibrate, WrongBoardSizeWritesNoRig) {
   STEREOCELL_REQUIRE_DATA(dir, "opencv-stereo-calib");
   TempDir out;
-  ExpectBadInput(RunCli(Calibrate(dir + "/left*.jpg", dir + "/right*.jpg",
-                                  "7x4", out / "rig.yaml")),
-                 "calibrate", "inner corners", out / "rig.yaml");
+  ExpectBadInput(
+      RunCli(Calibrate(
+          dir + "/left*.jpg", dir + "/right*.jpg", "7x4", out / "rig.yaml")),
+      "calibrate",
+      "inner corners",
+      out / "rig.yaml");
   EXPECT_TRUE(fs::is_empty(out.path()));
 }
 
@@ -115,9 +145,11 @@ TEST(CliCalibrate, BadInputGivesOneErrorLineAndNoRig) {
   TempDir dir;
   const std::string rig = dir / "rig.yaml";
   // A glob matching nothing.
-  ExpectBadInput(RunCli(Calibrate(dir / "left*.png", dir / "right*.png",
-                                  "9x6", rig)),
-                 "calibrate", "matches no file", rig);
+  ExpectBadInput(
+      RunCli(Calibrate(dir / "left*.png", dir / "right*.png", "9x6", rig)),
+      "calibrate",
+      "matches no file",
+      rig);
   // Different counts.
   for (int i = 0; i < 3; ++i) {
     WriteGray(dir / ("left" + std::to_string(i) + ".png"), 64, 48, 40);
@@ -125,40 +157,49 @@ TEST(CliCalibrate, BadInputGivesOneErrorLineAndNoRig) {
   for (int i = 0; i < 2; ++i) {
     WriteGray(dir / ("right" + std::to_string(i) + ".png"), 64, 48, 40);
   }
-  ExpectBadInput(RunCli(Calibrate(dir / "left*.png", dir / "right*.png",
-                                  "9x6", rig)),
-                 "calibrate", "matches 3 files", rig);
+  ExpectBadInput(
+      RunCli(Calibrate(dir / "left*.png", dir / "right*.png", "9x6", rig)),
+      "calibrate",
+      "matches 3 files",
+      rig);
   // Different sizes.
   WriteGray(dir / "right2.png", 64, 50, 40);
-  ExpectBadInput(RunCli(Calibrate(dir / "left*.png", dir / "right*.png",
-                                  "9x6", rig)),
-                 "calibrate", "is 64x50", rig);
+  ExpectBadInput(
+      RunCli(Calibrate(dir / "left*.png", dir / "right*.png", "9x6", rig)),
+      "calibrate",
+      "is 64x50",
+      rig);
   // No board anywhere.
   WriteGray(dir / "right2.png", 64, 48, 40);
-  ExpectBadInput(RunCli(Calibrate(dir / "left*.png", dir / "right*.png",
-                                  "9x6", rig)),
-                 "calibrate", "no 9x6 chessboard found", rig);
+  ExpectBadInput(
+      RunCli(Calibrate(dir / "left*.png", dir / "right*.png", "9x6", rig)),
+      "calibrate",
+      "no 9x6 chessboard found",
+      rig);
   // A corrupt image under the right extension.
   { std::ofstream(dir / "right1.png") << "not a png"; }
-  ExpectBadInput(RunCli(Calibrate(dir / "left*.png", dir / "right*.png",
-                                  "9x6", rig)),
-                 "calibrate", "right1.png", rig);
+  ExpectBadInput(
+      RunCli(Calibrate(dir / "left*.png", dir / "right*.png", "9x6", rig)),
+      "calibrate",
+      "right1.png",
+      rig);
   // A missing file given without wildcards.
-  ExpectBadInput(RunCli(Calibrate(dir / "nope.png", dir / "right0.png",
-                                  "9x6", rig)),
-                 "calibrate", "nope.png", rig);
+  ExpectBadInput(
+      RunCli(Calibrate(dir / "nope.png", dir / "right0.png", "9x6", rig)),
+      "calibrate",
+      "nope.png",
+      rig);
 }
 
 TEST(CliCalibrate, UsageErrorsExitWithTwo) {
   TempDir dir;
-  const auto r = RunCli(Calibrate(dir / "l*.png", dir / "r*.png", "9by6",
-                                  dir / "rig.yaml"));
+  const auto r = RunCli(
+      Calibrate(dir / "l*.png", dir / "r*.png", "9by6", dir / "rig.yaml"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("inner corners"), std::string::npos) << r.err;
   const auto missing = RunCli({"calibrate", "--left", "x"});
   EXPECT_EQ(missing.exit_code, 2);
-  EXPECT_NE(missing.err.find("stereocell calibrate: error:"),
-            std::string::npos)
+  EXPECT_NE(missing.err.find("stereocell calibrate: error:"), std::string::npos)
       << missing.err;
   EXPECT_EQ(RunCli({"calibrate", "--help"}).exit_code, 0);
   EXPECT_EQ(RunCli({}).exit_code, 2);
@@ -170,12 +211,28 @@ TEST(CliRectify, BadInputGivesOneErrorLineAndNoOutput) {
   WriteGray(dir / "r.png", 64, 48, 40);
   { std::ofstream(dir / "rig.yaml") << "%YAML:1.0\nM1: [1, 2\n"; }
   const std::string out = dir / "out";
-  ExpectBadInput(RunCli({"rectify", dir / "l.png", dir / "r.png", "--rig",
-                         dir / "rig.yaml", "-o", out, "-q"}),
-                 "rectify", "rig.yaml", out);
-  ExpectBadInput(RunCli({"rectify", dir / "l.png", dir / "r.png", "--rig",
-                         dir / "missing.yaml", "-o", out, "-q"}),
-                 "rectify", "missing.yaml': no such file", out);
+  ExpectBadInput(RunCli({"rectify",
+                         dir / "l.png",
+                         dir / "r.png",
+                         "--rig",
+                         dir / "rig.yaml",
+                         "-o",
+                         out,
+                         "-q"}),
+                 "rectify",
+                 "rig.yaml",
+                 out);
+  ExpectBadInput(RunCli({"rectify",
+                         dir / "l.png",
+                         dir / "r.png",
+                         "--rig",
+                         dir / "missing.yaml",
+                         "-o",
+                         out,
+                         "-q"}),
+                 "rectify",
+                 "missing.yaml': no such file",
+                 out);
 }
 
 TEST(CliRectify, ImageOfTheWrongSizeIsRejected) {
@@ -185,13 +242,22 @@ TEST(CliRectify, ImageOfTheWrongSizeIsRejected) {
   // not possible through the CLI yet, so use a calibrated real rig.
   STEREOCELL_REQUIRE_DATA(calib_dir, "opencv-stereo-calib");
   ASSERT_EQ(RunCli(Calibrate(calib_dir + "/left*.jpg",
-                             calib_dir + "/right*.jpg", "9x6",
+                             calib_dir + "/right*.jpg",
+                             "9x6",
                              out / "rig.yaml"))
                 .exit_code,
             0);
-  ExpectBadInput(RunCli({"rectify", dir + "/im0.png", dir + "/im1.png",
-                         "--rig", out / "rig.yaml", "-o", out / "rect", "-q"}),
-                 "rectify", "calibrated at 640x480", out / "rect");
+  ExpectBadInput(RunCli({"rectify",
+                         dir + "/im0.png",
+                         dir + "/im1.png",
+                         "--rig",
+                         out / "rig.yaml",
+                         "-o",
+                         out / "rect",
+                         "-q"}),
+                 "rectify",
+                 "calibrated at 640x480",
+                 out / "rect");
 }
 
 }  // namespace

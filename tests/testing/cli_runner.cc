@@ -1,12 +1,10 @@
 #include "tests/testing/cli_runner.h"
 
-#include <sys/wait.h>
-
+#include "tests/testing/testing.h"
 #include <cstdio>
 #include <fstream>
 #include <sstream>
-
-#include "tests/testing/testing.h"
+#include <sys/wait.h>
 
 namespace stereocell::testing {
 namespace {

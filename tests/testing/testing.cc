@@ -1,9 +1,8 @@
 #include "tests/testing/testing.h"
 
-#include <unistd.h>
-
 #include <cstdlib>
 #include <filesystem>
+#include <unistd.h>
 
 namespace stereocell::testing {
 namespace fs = std::filesystem;

@@ -34,10 +34,10 @@ std::string CliPath();
 
 // Skips the current test, visibly, when `subdir` of the data folder is
 // missing; otherwise sets `var` to its full path.
-#define STEREOCELL_REQUIRE_DATA(var, subdir)                              \
-  const std::string var = ::stereocell::testing::DataDir() + "/" subdir;  \
-  if (::stereocell::testing::DataDir().empty() ||                         \
-      !std::filesystem::exists(var)) {                                    \
-    GTEST_SKIP() << "real data not found: " << var                        \
-                 << " (set STEREOCELL_DATA to the shared data folder)";   \
+#define STEREOCELL_REQUIRE_DATA(var, subdir)                             \
+  const std::string var = ::stereocell::testing::DataDir() + "/" subdir; \
+  if (::stereocell::testing::DataDir().empty() ||                        \
+      !std::filesystem::exists(var)) {                                   \
+    GTEST_SKIP() << "real data not found: " << var                       \
+                 << " (set STEREOCELL_DATA to the shared data folder)";  \
   }

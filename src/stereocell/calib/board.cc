@@ -1,13 +1,14 @@
 #include "stereocell/calib/board.h"
 
-#include <algorithm>
-#include <cmath>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgproc.hpp>
-#include <sstream>
-
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
 
 namespace stereocell::calib {
 
@@ -20,13 +21,16 @@ bool BoardSpec::Check(std::string* error) const {
   }
   if (cols == rows) {
     return ViolatedConstraint(
-        error, "BoardSpec", "rows", rows,
+        error,
+        "BoardSpec",
+        "rows",
+        rows,
         "rows != cols (a square grid of inner corners has no orientation, "
         "so left and right corners cannot be paired reliably)");
   }
   if (!(square_mm > 0) || !std::isfinite(square_mm)) {
-    return ViolatedConstraint(error, "BoardSpec", "square_mm", square_mm,
-                              "square_mm > 0");
+    return ViolatedConstraint(
+        error, "BoardSpec", "square_mm", square_mm, "square_mm > 0");
   }
   return true;
 }
@@ -55,7 +59,8 @@ std::vector<cv::Point3f> BoardCornersInBoard(const BoardSpec& board) {
   for (int r = 0; r < board.rows; ++r) {
     for (int c = 0; c < board.cols; ++c) {
       corners.emplace_back(static_cast<float>(c * board.square_mm),
-                           static_cast<float>(r * board.square_mm), 0.f);
+                           static_cast<float>(r * board.square_mm),
+                           0.f);
     }
   }
   return corners;
@@ -73,16 +78,20 @@ double MinCornerSpacing(const std::vector<cv::Point2f>& corners,
   double spacing = 1e9;
   for (int r = 0; r < board.rows; ++r) {
     for (int c = 0; c < board.cols; ++c) {
-      const cv::Point2f p = corners[static_cast<std::size_t>(r * board.cols + c)];
+      const cv::Point2f p =
+          corners[static_cast<std::size_t>(r * board.cols + c)];
       if (c + 1 < board.cols) {
         spacing = std::min<double>(
-            spacing, cv::norm(p - corners[static_cast<std::size_t>(
-                                      r * board.cols + c + 1)]));
+            spacing,
+            cv::norm(
+                p - corners[static_cast<std::size_t>(r * board.cols + c + 1)]));
       }
       if (r + 1 < board.rows) {
         spacing = std::min<double>(
-            spacing, cv::norm(p - corners[static_cast<std::size_t>(
-                                      (r + 1) * board.cols + c)]));
+            spacing,
+            cv::norm(
+                p -
+                corners[static_cast<std::size_t>((r + 1) * board.cols + c)]));
       }
     }
   }
@@ -99,7 +108,9 @@ std::optional<std::vector<cv::Point2f>> DetectBoard(const cv::Mat& gray,
   bool found = false;
   if (detector == Detector::kClassic) {
     found = cv::findChessboardCorners(
-        gray, board.pattern_size(), corners,
+        gray,
+        board.pattern_size(),
+        corners,
         cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
     if (found) {
       // An 11x11 half-window (OpenCV's usual choice) unless the squares are
@@ -107,15 +118,20 @@ std::optional<std::vector<cv::Point2f>> DetectBoard(const cv::Mat& gray,
       const int half = std::clamp(
           static_cast<int>(0.45 * MinCornerSpacing(corners, board)), 2, 11);
       cv::cornerSubPix(
-          gray, corners, cv::Size(half, half), cv::Size(-1, -1),
-          cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT,
-                           50, 0.001));
+          gray,
+          corners,
+          cv::Size(half, half),
+          cv::Size(-1, -1),
+          cv::TermCriteria(
+              cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 0.001));
     }
   } else {
-    found = cv::findChessboardCornersSB(
-        gray, board.pattern_size(), corners,
-        cv::CALIB_CB_ACCURACY | cv::CALIB_CB_NORMALIZE_IMAGE |
-            cv::CALIB_CB_EXHAUSTIVE);
+    found = cv::findChessboardCornersSB(gray,
+                                        board.pattern_size(),
+                                        corners,
+                                        cv::CALIB_CB_ACCURACY |
+                                            cv::CALIB_CB_NORMALIZE_IMAGE |
+                                            cv::CALIB_CB_EXHAUSTIVE);
   }
   if (!found ||
       corners.size() != static_cast<std::size_t>(board.corner_count())) {
@@ -145,7 +161,8 @@ double SampleSquare(const cv::Mat& gray,
       }
       const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
       const double ax = x - x0, ay = y - y0;
-      const double v00 = gray.at<uchar>(y0, x0), v01 = gray.at<uchar>(y0, x0 + 1);
+      const double v00 = gray.at<uchar>(y0, x0),
+                   v01 = gray.at<uchar>(y0, x0 + 1);
       const double v10 = gray.at<uchar>(y0 + 1, x0),
                    v11 = gray.at<uchar>(y0 + 1, x0 + 1);
       sum += (1 - ay) * ((1 - ax) * v00 + ax * v01) +
@@ -188,9 +205,9 @@ double BoardContinuationScore(const cv::Mat& gray,
   // a margin (all bright) or a background (all dark, or unrelated texture)
   // fails one of the two.
   struct Side {
-    bool along_x;   // the side runs along x (top/bottom)
-    double inner;   // coordinate of the border squares' centres
-    double outer;   // coordinate of the squares beyond
+    bool along_x;  // the side runs along x (top/bottom)
+    double inner;  // coordinate of the border squares' centres
+    double outer;  // coordinate of the squares beyond
   };
   const double cmax = board.cols - 1, rmax = board.rows - 1;
   const Side sides[] = {{true, -0.5, -1.5},
@@ -203,10 +220,12 @@ double BoardContinuationScore(const cv::Mat& gray,
     int bright = 0, bright_then_dark = 0, dark = 0, dark_then_bright = 0;
     for (int k = 0; k < n; ++k) {
       const double t = k - 0.5;
-      const double inner = SampleSquare(gray, image_from_board,
+      const double inner = SampleSquare(gray,
+                                        image_from_board,
                                         side.along_x ? t : side.inner,
                                         side.along_x ? side.inner : t);
-      const double outer = SampleSquare(gray, image_from_board,
+      const double outer = SampleSquare(gray,
+                                        image_from_board,
                                         side.along_x ? t : side.outer,
                                         side.along_x ? side.outer : t);
       if (std::isnan(inner) || std::isnan(outer)) continue;
@@ -219,8 +238,9 @@ double BoardContinuationScore(const cv::Mat& gray,
       }
     }
     if (bright < 2 || dark < 2) continue;
-    best = std::max(best, std::min(double(bright_then_dark) / bright,
-                                   double(dark_then_bright) / dark));
+    best = std::max(best,
+                    std::min(double(bright_then_dark) / bright,
+                             double(dark_then_bright) / dark));
   }
   return best;
 }

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+
 #include <optional>
 #include <string>
 #include <vector>

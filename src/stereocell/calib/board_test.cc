@@ -1,22 +1,20 @@
 #include "stereocell/calib/board.h"
 
-#include <gtest/gtest.h>
-
-#include <filesystem>
-#include <opencv2/imgproc.hpp>
-
 #include "stereocell/core/error.h"
 #include "stereocell/io/image_io.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
 #include "tests/testing/testing.h"
+#include <filesystem>
 
 namespace stereocell::calib {
 namespace {
 
 // A board of (cols+1) x (rows+1) squares with a white margin, warped into a
 // 640x480 image by a mild perspective; returns the true inner corners.
-cv::Mat RenderBoard(int cols,
-                    int rows,
-                    std::vector<cv::Point2f>* corners) {
+cv::Mat RenderBoard(int cols, int rows, std::vector<cv::Point2f>* corners) {
   constexpr int kSquare = 40, kMargin = 40;
   const int w = (cols + 1) * kSquare + 2 * kMargin;
   const int h = (rows + 1) * kSquare + 2 * kMargin;
@@ -27,21 +25,28 @@ cv::Mat RenderBoard(int cols,
       if ((r + c) % 2 == 0) {
         cv::rectangle(flat,
                       cv::Rect((kMargin + c * kSquare) * 4,
-                               (kMargin + r * kSquare) * 4, kSquare * 4,
+                               (kMargin + r * kSquare) * 4,
+                               kSquare * 4,
                                kSquare * 4),
-                      cv::Scalar(20), cv::FILLED);
+                      cv::Scalar(20),
+                      cv::FILLED);
       }
     }
   }
   cv::resize(flat, flat, cv::Size(w, h), 0, 0, cv::INTER_AREA);
-  const std::vector<cv::Point2f> src = {{0, 0}, {float(w), 0},
-                                        {float(w), float(h)}, {0, float(h)}};
-  const std::vector<cv::Point2f> dst = {{70, 50}, {590, 80}, {560, 440},
-                                        {90, 420}};
+  const std::vector<cv::Point2f> src = {
+      {0, 0}, {float(w), 0}, {float(w), float(h)}, {0, float(h)}};
+  const std::vector<cv::Point2f> dst = {
+      {70, 50}, {590, 80}, {560, 440}, {90, 420}};
   const cv::Mat homography = cv::getPerspectiveTransform(src, dst);
   cv::Mat image;
-  cv::warpPerspective(flat, image, homography, cv::Size(640, 480),
-                      cv::INTER_CUBIC, cv::BORDER_CONSTANT, cv::Scalar(128));
+  cv::warpPerspective(flat,
+                      image,
+                      homography,
+                      cv::Size(640, 480),
+                      cv::INTER_CUBIC,
+                      cv::BORDER_CONSTANT,
+                      cv::Scalar(128));
   std::vector<cv::Point2f> truth;
   for (int r = 1; r <= rows; ++r) {
     for (int c = 1; c <= cols; ++c) {
@@ -108,7 +113,8 @@ TEST(Board, SubGridOfALargerBoardIsRecognised) {
       std::vector<cv::Point2f> window;
       for (int r = 0; r < 4; ++r) {
         for (int c = 0; c < 7; ++c) {
-          window.push_back(truth[static_cast<std::size_t>((r0 + r) * 9 + c0 + c)]);
+          window.push_back(
+              truth[static_cast<std::size_t>((r0 + r) * 9 + c0 + c)]);
         }
       }
       EXPECT_GT(BoardContinuationScore(image, small, window), kSubGridScore)

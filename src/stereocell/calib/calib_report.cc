@@ -6,7 +6,10 @@ namespace stereocell::calib {
 namespace {
 
 nlohmann::json CoverageJson(const Coverage& c) {
-  return {{"x", c.x}, {"y", c.y}, {"size", c.size}, {"skew", c.skew},
+  return {{"x", c.x},
+          {"y", c.y},
+          {"size", c.size},
+          {"skew", c.skew},
           {"cells", c.cells}};
 }
 
@@ -42,9 +45,9 @@ nlohmann::json CalibSummaryToJson(const CalibSummary& s, const StereoRig& rig) {
   j["per_view"] = nlohmann::json::array();
   for (const auto& v : s.views) {
     if (!v.used) {
-      j["pairs_rejected"].push_back(
-          {{"left", v.left_name}, {"right", v.right_name},
-           {"reason", v.reject_reason}});
+      j["pairs_rejected"].push_back({{"left", v.left_name},
+                                     {"right", v.right_name},
+                                     {"reason", v.reject_reason}});
     }
     j["per_view"].push_back({{"left", v.left_name},
                              {"right", v.right_name},
@@ -75,17 +78,27 @@ nlohmann::json CalibSummaryToJson(const CalibSummary& s, const StereoRig& rig) {
 std::string CalibSummaryText(const CalibSummary& s) {
   std::string out;
   char line[512];
-  std::snprintf(line, sizeof(line),
-                "pairs used %d of %d, detector %s (%s)\n", s.pairs_used,
-                s.pairs_total, s.detector.c_str(), s.detector_reason.c_str());
+  std::snprintf(line,
+                sizeof(line),
+                "pairs used %d of %d, detector %s (%s)\n",
+                s.pairs_used,
+                s.pairs_total,
+                s.detector.c_str(),
+                s.detector_reason.c_str());
   out += line;
   if (s.pairs_used > 0) {
-    std::snprintf(line, sizeof(line),
+    std::snprintf(line,
+                  sizeof(line),
                   "stereo RMS %.3f px (left %.3f, right %.3f per camera), "
                   "epipolar %.3f px\nbaseline %.3f mm +- %.3f, focal %.2f px "
                   "+- %.2f\n",
-                  s.rms_px, s.left_rms_px, s.right_rms_px, s.epipolar_px,
-                  s.baseline_mm, s.baseline_std_mm, s.focal_px,
+                  s.rms_px,
+                  s.left_rms_px,
+                  s.right_rms_px,
+                  s.epipolar_px,
+                  s.baseline_mm,
+                  s.baseline_std_mm,
+                  s.focal_px,
                   s.focal_std_px);
     out += line;
     out += "left image coverage:\n" + CoverageBars(s.left_coverage);

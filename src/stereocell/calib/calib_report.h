@@ -8,10 +8,11 @@
 // {x, y, size, skew, cells}}, warnings [text], rig {...}.
 #pragma once
 
-#include <nlohmann/json.hpp>
-#include <string>
-
 #include "stereocell/calib/stereo_calibration.h"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
 
 namespace stereocell::calib {
 

@@ -1,9 +1,10 @@
 #include "stereocell/calib/coverage.h"
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <opencv2/imgproc.hpp>
 
 namespace stereocell::calib {
 namespace {
@@ -33,16 +34,16 @@ Coverage ComputeCoverage(const std::vector<std::vector<cv::Point2f>>& views,
     const cv::Point2f down_right = corners.back();
     const cv::Point2f down_left =
         corners[static_cast<std::size_t>((rows - 1) * cols)];
-    const std::vector<cv::Point2f> quad = {up_left, up_right, down_right,
-                                           down_left};
+    const std::vector<cv::Point2f> quad = {
+        up_left, up_right, down_right, down_left};
     const double area = std::abs(cv::contourArea(quad));
     cv::Point2f mean(0, 0);
     for (const auto& p : corners) {
       mean += p;
-      const int cx = std::clamp(static_cast<int>(p.x / w * kCellsX), 0,
-                                kCellsX - 1);
-      const int cy = std::clamp(static_cast<int>(p.y / h * kCellsY), 0,
-                                kCellsY - 1);
+      const int cx =
+          std::clamp(static_cast<int>(p.x / w * kCellsX), 0, kCellsX - 1);
+      const int cy =
+          std::clamp(static_cast<int>(p.y / h * kCellsY), 0, kCellsY - 1);
       cell[static_cast<std::size_t>(cy * kCellsX + cx)] = true;
     }
     mean *= 1.0f / static_cast<float>(corners.size());
@@ -65,8 +66,9 @@ Coverage ComputeCoverage(const std::vector<std::vector<cv::Point2f>>& views,
   coverage.y = std::min(1.0, (max_y - min_y) / 0.7);
   coverage.size = std::min(1.0, (max_s - min_s) / 0.4);
   coverage.skew = std::min(1.0, (max_k - min_k) / 0.5);
-  coverage.cells = static_cast<double>(std::count(cell.begin(), cell.end(), true)) /
-                   static_cast<double>(cell.size());
+  coverage.cells =
+      static_cast<double>(std::count(cell.begin(), cell.end(), true)) /
+      static_cast<double>(cell.size());
   return coverage;
 }
 
@@ -83,8 +85,8 @@ std::string CoverageBars(const Coverage& coverage) {
     std::string bar(static_cast<std::size_t>(filled), '#');
     bar.resize(kWidth, '.');
     char line[96];
-    std::snprintf(line, sizeof(line), "  %-5s [%s] %.2f\n", name, bar.c_str(),
-                  value);
+    std::snprintf(
+        line, sizeof(line), "  %-5s [%s] %.2f\n", name, bar.c_str(), value);
     out += line;
   }
   return out;

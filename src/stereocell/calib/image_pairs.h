@@ -1,10 +1,10 @@
 // Loading chessboard pairs from two globs.
 #pragma once
 
+#include "stereocell/calib/stereo_calibration.h"
+
 #include <string>
 #include <vector>
-
-#include "stereocell/calib/stereo_calibration.h"
 
 namespace stereocell::calib {
 

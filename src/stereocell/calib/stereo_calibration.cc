@@ -1,17 +1,18 @@
 #include "stereocell/calib/stereo_calibration.h"
 
-#include <algorithm>
-#include <cmath>
-#include <numeric>
-#include <opencv2/calib3d.hpp>
-#include <chrono>
-#include <sstream>
-
 #include "stereocell/core/error.h"
 #include "stereocell/core/log.h"
 #include "stereocell/core/options.h"
 #include "stereocell/core/parallel.h"
 #include "stereocell/core/progress.h"
+
+#include <opencv2/calib3d.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <sstream>
 
 namespace stereocell::calib {
 namespace {
@@ -68,18 +69,48 @@ Solve SolveViews(const BoardSpec& board,
   cv::Mat k1, d1, k2, d2, per_view;
   std::vector<cv::Mat> rvecs, tvecs;
   cv::Mat std_in, std_ex;
-  solve.left_rms_px =
-      cv::calibrateCamera(object, left, image_size, k1, d1, rvecs, tvecs,
-                          std_in, std_ex, per_view, 0, Criteria());
+  solve.left_rms_px = cv::calibrateCamera(object,
+                                          left,
+                                          image_size,
+                                          k1,
+                                          d1,
+                                          rvecs,
+                                          tvecs,
+                                          std_in,
+                                          std_ex,
+                                          per_view,
+                                          0,
+                                          Criteria());
   solve.left_view_px.assign(per_view.begin<double>(), per_view.end<double>());
-  solve.right_rms_px =
-      cv::calibrateCamera(object, right, image_size, k2, d2, rvecs, tvecs,
-                          std_in, std_ex, per_view, 0, Criteria());
+  solve.right_rms_px = cv::calibrateCamera(object,
+                                           right,
+                                           image_size,
+                                           k2,
+                                           d2,
+                                           rvecs,
+                                           tvecs,
+                                           std_in,
+                                           std_ex,
+                                           per_view,
+                                           0,
+                                           Criteria());
   solve.right_view_px.assign(per_view.begin<double>(), per_view.end<double>());
   cv::Mat r, t, e, f;
-  solve.rms_px =
-      cv::stereoCalibrate(object, left, right, k1, d1, k2, d2, image_size, r,
-                          t, e, f, per_view, kStereoFlags, Criteria());
+  solve.rms_px = cv::stereoCalibrate(object,
+                                     left,
+                                     right,
+                                     k1,
+                                     d1,
+                                     k2,
+                                     d2,
+                                     image_size,
+                                     r,
+                                     t,
+                                     e,
+                                     f,
+                                     per_view,
+                                     kStereoFlags,
+                                     Criteria());
   for (int i = 0; i < per_view.rows; ++i) {
     const double a = per_view.at<double>(i, 0), b = per_view.at<double>(i, 1);
     solve.stereo_view_px.push_back(std::sqrt((a * a + b * b) / 2));
@@ -119,8 +150,19 @@ void EstimateUncertainty(const CalibOptions& options,
         cv::Mat k2(rig.right.camera_matrix), d2 = rig.right.distortion.clone();
         k1 = k1.clone(), k2 = k2.clone();
         cv::Mat r, t, e, f;
-        cv::stereoCalibrate(object, left, right, k1, d1, k2, d2,
-                            rig.image_size, r, t, e, f, kStereoFlags,
+        cv::stereoCalibrate(object,
+                            left,
+                            right,
+                            k1,
+                            d1,
+                            k2,
+                            d2,
+                            rig.image_size,
+                            r,
+                            t,
+                            e,
+                            f,
+                            kStereoFlags,
                             Criteria());
         baseline[skip] = cv::norm(t);
         focal[skip] = k1.at<double>(0, 0);
@@ -155,15 +197,17 @@ void AddWarnings(const CalibOptions& options,
     warnings.push_back(Format(
         "baseline is poorly determined: %.2f mm +- %.2f mm (leave-one-out); "
         "add pairs with the board tilted and at other distances",
-        summary->baseline_mm, summary->baseline_std_mm));
+        summary->baseline_mm,
+        summary->baseline_std_mm));
   }
   if (summary->focal_std_px >
       options.max_relative_uncertainty * summary->focal_px) {
-    warnings.push_back(Format(
-        "focal length is poorly determined: %.1f px +- %.1f px "
-        "(leave-one-out); add pairs with the board tilted towards the "
-        "image corners",
-        summary->focal_px, summary->focal_std_px));
+    warnings.push_back(
+        Format("focal length is poorly determined: %.1f px +- %.1f px "
+               "(leave-one-out); add pairs with the board tilted towards the "
+               "image corners",
+               summary->focal_px,
+               summary->focal_std_px));
   }
   for (const auto& view : summary->views) {
     const double mono = std::max(view.left_rms_px, view.right_rms_px);
@@ -172,7 +216,8 @@ void AddWarnings(const CalibOptions& options,
           "pair " + view.left_name + " / " + view.right_name +
           " looks unsynchronised: " +
           Format("stereo error %.2f px against %.2f px per camera",
-                 view.stereo_rms_px, mono) +
+                 view.stereo_rms_px,
+                 mono) +
           (view.used ? "" : " (dropped)"));
     }
   }
@@ -197,32 +242,39 @@ void AddWarnings(const CalibOptions& options,
 bool CalibOptions::Check(std::string* error) const {
   if (!board.Check(error)) return false;
   if (!(outlier_factor > 1)) {
-    return ViolatedConstraint(error, "CalibOptions", "outlier_factor",
-                              outlier_factor, "outlier_factor > 1");
+    return ViolatedConstraint(error,
+                              "CalibOptions",
+                              "outlier_factor",
+                              outlier_factor,
+                              "outlier_factor > 1");
   }
   if (!(outlier_min_px >= 0)) {
-    return ViolatedConstraint(error, "CalibOptions", "outlier_min_px",
-                              outlier_min_px, "outlier_min_px >= 0");
+    return ViolatedConstraint(error,
+                              "CalibOptions",
+                              "outlier_min_px",
+                              outlier_min_px,
+                              "outlier_min_px >= 0");
   }
   if (max_rejection_rounds < 0) {
-    return ViolatedConstraint(error, "CalibOptions", "max_rejection_rounds",
+    return ViolatedConstraint(error,
+                              "CalibOptions",
+                              "max_rejection_rounds",
                               max_rejection_rounds,
                               "max_rejection_rounds >= 0");
   }
   if (min_pairs < 3) {
-    return ViolatedConstraint(error, "CalibOptions", "min_pairs", min_pairs,
-                              "min_pairs >= 3");
+    return ViolatedConstraint(
+        error, "CalibOptions", "min_pairs", min_pairs, "min_pairs >= 3");
   }
   if (!(max_rms_px > 0)) {
-    return ViolatedConstraint(error, "CalibOptions", "max_rms_px", max_rms_px,
-                              "max_rms_px > 0");
+    return ViolatedConstraint(
+        error, "CalibOptions", "max_rms_px", max_rms_px, "max_rms_px > 0");
   }
   return true;
 }
 
 double MeanEpipolarDistance(
-    const StereoRig& rig,
-    const std::vector<StereoObservation>& observations) {
+    const StereoRig& rig, const std::vector<StereoObservation>& observations) {
   // F between the undistorted pixel coordinates of both cameras.
   const cv::Matx33d& k1 = rig.left.camera_matrix;
   const cv::Matx33d& k2 = rig.right.camera_matrix;
@@ -234,18 +286,17 @@ double MeanEpipolarDistance(
   std::size_t count = 0;
   for (const auto& obs : observations) {
     std::vector<cv::Point2f> left, right;
-    cv::undistortPoints(obs.left, left, k1, rig.left.distortion, cv::noArray(),
-                        k1);
-    cv::undistortPoints(obs.right, right, k2, rig.right.distortion,
-                        cv::noArray(), k2);
+    cv::undistortPoints(
+        obs.left, left, k1, rig.left.distortion, cv::noArray(), k1);
+    cv::undistortPoints(
+        obs.right, right, k2, rig.right.distortion, cv::noArray(), k2);
     for (std::size_t i = 0; i < left.size(); ++i) {
-      const cv::Vec3d xl(left[i].x, left[i].y, 1), xr(right[i].x, right[i].y, 1);
-      const cv::Vec3d line_r = f * xl;       // in the right image
-      const cv::Vec3d line_l = f.t() * xr;   // in the left image
-      sum += std::abs(xr.dot(line_r)) /
-             std::hypot(line_r[0], line_r[1]);
-      sum += std::abs(xl.dot(line_l)) /
-             std::hypot(line_l[0], line_l[1]);
+      const cv::Vec3d xl(left[i].x, left[i].y, 1),
+          xr(right[i].x, right[i].y, 1);
+      const cv::Vec3d line_r = f * xl;      // in the right image
+      const cv::Vec3d line_l = f.t() * xr;  // in the left image
+      sum += std::abs(xr.dot(line_r)) / std::hypot(line_r[0], line_r[1]);
+      sum += std::abs(xl.dot(line_l)) / std::hypot(line_l[0], line_l[1]);
       count += 2;
     }
   }
@@ -307,7 +358,8 @@ StereoRig CalibrateFromObservations(
         view.reject_reason = Format(
             "per-view error %.3f px is an outlier (> %.3f px, the larger of "
             "3 x median and the floor)",
-            solve.stereo_view_px[k], limit);
+            solve.stereo_view_px[k],
+            limit);
       } else {
         kept.push_back(active[k]);
       }
@@ -331,10 +383,10 @@ StereoRig CalibrateFromObservations(
     left.push_back(obs.left);
     right.push_back(obs.right);
   }
-  summary->left_coverage = ComputeCoverage(left, options.board.cols,
-                                           options.board.rows, image_size);
-  summary->right_coverage = ComputeCoverage(right, options.board.cols,
-                                            options.board.rows, image_size);
+  summary->left_coverage =
+      ComputeCoverage(left, options.board.cols, options.board.rows, image_size);
+  summary->right_coverage = ComputeCoverage(
+      right, options.board.cols, options.board.rows, image_size);
   if (options.estimate_uncertainty) {
     EstimateUncertainty(options, used, rig, summary);
   }
@@ -349,7 +401,8 @@ StereoRig CalibrateFromObservations(
         "stereo RMS %.2f px exceeds the limit of %.2f px: check --board "
         "(inner corners), --square-mm, and that the pairs were taken at the "
         "same instant",
-        summary->rms_px, options.max_rms_px);
+        summary->rms_px,
+        options.max_rms_px);
   } else {
     summary->usable = true;
     summary->message = "ok";
@@ -388,9 +441,8 @@ StereoRig CalibrateStereo(const CalibOptions& options,
          {std::pair{&pair.left_name, &pair.left},
           std::pair{&pair.right_name, &pair.right}}) {
       if (image->size() != size) {
-        throw InvalidInput("'" + *name + "' is " +
-                           std::to_string(image->cols) + "x" +
-                           std::to_string(image->rows) + " but '" +
+        throw InvalidInput("'" + *name + "' is " + std::to_string(image->cols) +
+                           "x" + std::to_string(image->rows) + " but '" +
                            pairs[0].left_name + "' is " +
                            std::to_string(size.width) + "x" +
                            std::to_string(size.height) +
@@ -425,7 +477,8 @@ StereoRig CalibrateStereo(const CalibOptions& options,
     const auto start = std::chrono::steady_clock::now();
     Progress progress(std::string("detecting chessboards (") +
                           DetectorName(detectors[d]) + ")",
-                      todo.size(), options.quiet);
+                      todo.size(),
+                      options.quiet);
     ParallelFor(
         todo.size(),
         [&](std::size_t k) {
@@ -444,7 +497,8 @@ StereoRig CalibrateStereo(const CalibOptions& options,
         options.num_threads);
     progress.Done();
     spdlog::debug("{} detector on {} images: {:.0f} ms",
-                  DetectorName(detectors[d]), todo.size(),
+                  DetectorName(detectors[d]),
+                  todo.size(),
                   std::chrono::duration<double, std::milli>(
                       std::chrono::steady_clock::now() - start)
                       .count());
@@ -504,10 +558,13 @@ StereoRig CalibrateStereo(const CalibOptions& options,
         }
         primary = rms[1] < rms[0] ? 1 : 0;
         char reason[256];
-        std::snprintf(reason, sizeof(reason),
+        std::snprintf(reason,
+                      sizeof(reason),
                       "on %zu sample pairs both detectors found, stereo RMS "
                       "classic %.3f px, sb %.3f px",
-                      common.size(), rms[0], rms[1]);
+                      common.size(),
+                      rms[0],
+                      rms[1]);
         summary->detector_reason = reason;
       } else {
         summary->detector_reason =
@@ -515,9 +572,9 @@ StereoRig CalibrateStereo(const CalibOptions& options,
       }
     } else {
       primary = 1;
-      summary->detector_reason =
-          "classic found only " + std::to_string(classic.size()) +
-          " pairs; used sb";
+      summary->detector_reason = "classic found only " +
+                                 std::to_string(classic.size()) +
+                                 " pairs; used sb";
     }
     if (primary == 1) {
       detect(1, all);
@@ -571,8 +628,8 @@ StereoRig CalibrateStereo(const CalibOptions& options,
           " corners found: the board is larger than --board (which counts "
           "inner corners)";
     } else if (irregular && !(left_found && right_found)) {
-      view.reject_reason = "the corners found do not form a regular " +
-                           board + " grid (is --board right?)";
+      view.reject_reason = "the corners found do not form a regular " + board +
+                           " grid (is --board right?)";
     } else if (!left_found && !right_found) {
       view.reject_reason = "no " + board + " board found in either image";
     } else {
@@ -593,8 +650,11 @@ StereoRig CalibrateStereo(const CalibOptions& options,
     if (sub_grids > 0) {
       summary->message =
           "in " + std::to_string(sub_grids) + " of " +
-          std::to_string(pairs.size()) + " pairs the chessboard continues "
-          "past the " + board + " corners found: --board must give the "
+          std::to_string(pairs.size()) +
+          " pairs the chessboard continues "
+          "past the " +
+          board +
+          " corners found: --board must give the "
           "board's inner corners (squares - 1 in each direction)";
     } else {
       summary->message =
@@ -622,11 +682,13 @@ StereoRig CalibrateStereo(const CalibOptions& options,
   summary->pairs_total = static_cast<int>(pairs.size());
   if (sub_grids * 2 > pairs.size()) {
     summary->usable = false;
-    summary->message =
-        "in " + std::to_string(sub_grids) + " of " +
-        std::to_string(pairs.size()) + " pairs the chessboard continues past "
-        "the " + board + " corners found: --board must give the board's "
-        "inner corners (squares - 1 in each direction)";
+    summary->message = "in " + std::to_string(sub_grids) + " of " +
+                       std::to_string(pairs.size()) +
+                       " pairs the chessboard continues past "
+                       "the " +
+                       board +
+                       " corners found: --board must give the board's "
+                       "inner corners (squares - 1 in each direction)";
   }
   return rig;
 }

@@ -9,13 +9,14 @@
 // input (images of different sizes) throws InvalidInput naming the files.
 #pragma once
 
-#include <opencv2/core.hpp>
-#include <string>
-#include <vector>
-
 #include "stereocell/calib/board.h"
 #include "stereocell/calib/coverage.h"
 #include "stereocell/core/stereo_rig.h"
+
+#include <opencv2/core.hpp>
+
+#include <string>
+#include <vector>
 
 namespace stereocell::calib {
 
@@ -67,17 +68,17 @@ struct StereoObservation {
 struct ViewReport {
   std::string left_name;
   std::string right_name;
-  std::string detector;       // empty when no detector found the pair
+  std::string detector;  // empty when no detector found the pair
   bool used = false;
   std::string reject_reason;  // empty when used
   double left_rms_px = 0;     // per-camera calibration, this view
   double right_rms_px = 0;
-  double stereo_rms_px = 0;   // stereo calibration, this view
+  double stereo_rms_px = 0;  // stereo calibration, this view
 };
 
 struct CalibSummary {
   bool usable = false;
-  std::string message;  // why not usable, or "ok"
+  std::string message;          // why not usable, or "ok"
   std::string detector;         // "classic", "sb", or "mixed"
   std::string detector_reason;  // the measurement behind the choice
   double rms_px = 0;            // stereo RMS reprojection error

@@ -1,14 +1,14 @@
 #include "stereocell/calib/stereo_calibration.h"
 
-#include <gtest/gtest.h>
-
-#include <filesystem>
-#include <opencv2/calib3d.hpp>
-#include <random>
-
 #include "stereocell/calib/calib_report.h"
 #include "stereocell/calib/image_pairs.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+
 #include "tests/testing/testing.h"
+#include <filesystem>
+#include <random>
 
 namespace stereocell::calib {
 namespace {
@@ -56,15 +56,19 @@ SyntheticRig MakeSyntheticViews(int views, double noise_px, unsigned seed) {
     const cv::Vec3d half(4 * 25.0, 2.5 * 25.0, 0);
     const cv::Vec3d tvec = centre - board_rot * half;
     std::vector<cv::Point2f> left, right;
-    cv::projectPoints(object, rvec, tvec, rig.left.camera_matrix,
-                      rig.left.distortion, left);
+    cv::projectPoints(
+        object, rvec, tvec, rig.left.camera_matrix, rig.left.distortion, left);
     cv::Matx33d r2 = rig.right_from_left_rotation * board_rot;
     cv::Vec3d t2 = rig.right_from_left_rotation * tvec +
                    rig.right_from_left_translation_mm;
     cv::Vec3d rvec2;
     cv::Rodrigues(r2, rvec2);
-    cv::projectPoints(object, rvec2, t2, rig.right.camera_matrix,
-                      rig.right.distortion, right);
+    cv::projectPoints(object,
+                      rvec2,
+                      t2,
+                      rig.right.camera_matrix,
+                      rig.right.distortion,
+                      right);
     if (!inside(left) || !inside(right)) continue;
     for (auto& p : left) p += cv::Point2f(noise(rng), noise(rng));
     for (auto& p : right) p += cv::Point2f(noise(rng), noise(rng));
@@ -91,8 +95,8 @@ TEST(StereoCalibration, RecoversAKnownRigFromNoisySyntheticCorners) {
   const StereoRig& truth = synthetic.truth;
   EXPECT_NEAR(rig.left.fx(), truth.left.fx(), 0.005 * truth.left.fx());
   EXPECT_NEAR(rig.right.fy(), truth.right.fy(), 0.005 * truth.right.fy());
-  EXPECT_NEAR(rig.baseline_mm(), truth.baseline_mm(),
-              0.005 * truth.baseline_mm());
+  EXPECT_NEAR(
+      rig.baseline_mm(), truth.baseline_mm(), 0.005 * truth.baseline_mm());
   EXPECT_NEAR(rig.left.cx(), truth.left.cx(), 2.0);
   EXPECT_NEAR(rig.left.cy(), truth.left.cy(), 2.0);
   EXPECT_NEAR(rig.right.cx(), truth.right.cx(), 2.0);
@@ -119,7 +123,8 @@ TEST(StereoCalibration, DropsAPairThatIsNotSynchronised) {
   EXPECT_FALSE(summary.views[4].used);
   EXPECT_FALSE(summary.views[4].reject_reason.empty());
   EXPECT_EQ(summary.pairs_used, 11);
-  EXPECT_NEAR(rig.baseline_mm(), synthetic.truth.baseline_mm(),
+  EXPECT_NEAR(rig.baseline_mm(),
+              synthetic.truth.baseline_mm(),
               0.005 * synthetic.truth.baseline_mm());
 }
 
@@ -134,7 +139,8 @@ TEST(StereoCalibration, SwappedCamerasAreReported) {
       options, synthetic.observations, synthetic.truth.image_size, &summary);
   EXPECT_GT(rig.right_from_left_translation_mm[0], 0);
   bool warned = false;
-  for (const auto& w : summary.warnings) warned |= w.find("--swap") != std::string::npos;
+  for (const auto& w : summary.warnings)
+    warned |= w.find("--swap") != std::string::npos;
   EXPECT_TRUE(warned);
 }
 
@@ -149,7 +155,8 @@ CalibSummary CalibrateReal(const std::string& dir,
   options.quiet = true;
   CalibSummary summary;
   *rig = CalibrateStereo(options,
-                         LoadImagePairs(dir + "/" + left, dir + "/" + right,
+                         LoadImagePairs(dir + "/" + left,
+                                        dir + "/" + right,
                                         /*quiet=*/true),
                          &summary);
   return summary;

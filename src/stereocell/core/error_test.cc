@@ -1,8 +1,8 @@
 #include "stereocell/core/error.h"
 
-#include <gtest/gtest.h>
-
 #include "stereocell/core/options.h"
+
+#include <gtest/gtest.h>
 
 namespace stereocell {
 namespace {
@@ -11,8 +11,11 @@ struct DemoOptions {
   int num_disparities = 64;
   bool Check(std::string* error) const {
     if (num_disparities % 16 != 0) {
-      return ViolatedConstraint(error, "DemoOptions", "num_disparities",
-                                num_disparities, "num_disparities % 16 == 0");
+      return ViolatedConstraint(error,
+                                "DemoOptions",
+                                "num_disparities",
+                                num_disparities,
+                                "num_disparities % 16 == 0");
     }
     return true;
   }

@@ -12,7 +12,8 @@ namespace {
 TEST(ParallelFor, VisitsEveryIndexExactlyOnce) {
   for (int threads : {1, 2, 5}) {
     std::vector<std::atomic<int>> hits(1001);
-    ParallelFor(hits.size(), [&](std::size_t i) { hits[i]++; }, threads);
+    ParallelFor(
+        hits.size(), [&](std::size_t i) { hits[i]++; }, threads);
     for (const auto& h : hits) ASSERT_EQ(h.load(), 1);
   }
 }

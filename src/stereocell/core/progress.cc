@@ -1,8 +1,7 @@
 #include "stereocell/core/progress.h"
 
-#include <unistd.h>
-
 #include <cstdio>
+#include <unistd.h>
 
 namespace stereocell {
 namespace {
@@ -40,8 +39,8 @@ void Progress::Done() {
     Draw(total_);
     std::fputc('\n', stderr);
   } else {
-    std::fprintf(stderr, "%s: %zu/%zu done\n", label_.c_str(),
-                 done_.load(), total_);
+    std::fprintf(
+        stderr, "%s: %zu/%zu done\n", label_.c_str(), done_.load(), total_);
   }
   std::fflush(stderr);
 }
@@ -49,12 +48,13 @@ void Progress::Done() {
 void Progress::Draw(std::size_t done) {
   constexpr int kWidth = 30;
   const double fraction =
-      total_ == 0 ? 1.0 : static_cast<double>(done) / static_cast<double>(total_);
+      total_ == 0 ? 1.0
+                  : static_cast<double>(done) / static_cast<double>(total_);
   const int filled = static_cast<int>(fraction * kWidth + 0.5);
   std::string bar(static_cast<std::size_t>(filled), '#');
   bar.resize(kWidth, ' ');
-  std::fprintf(stderr, "\r%s [%s] %zu/%zu", label_.c_str(), bar.c_str(), done,
-               total_);
+  std::fprintf(
+      stderr, "\r%s [%s] %zu/%zu", label_.c_str(), bar.c_str(), done, total_);
   std::fflush(stderr);
 }
 

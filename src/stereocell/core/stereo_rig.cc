@@ -36,8 +36,9 @@ bool CheckCamera(const CameraModel& camera,
   }
   const int n = static_cast<int>(camera.distortion.total());
   if (n != 0 && n != 4 && n != 5 && n != 8 && n != 12 && n != 14) {
-    return Fail(error, field + " distortion has " + std::to_string(n) +
-                           " coefficients (expected 0, 4, 5, 8, 12 or 14)");
+    return Fail(error,
+                field + " distortion has " + std::to_string(n) +
+                    " coefficients (expected 0, 4, 5, 8, 12 or 14)");
   }
   if (n > 0 && !AllFinite(camera.distortion)) {
     return Fail(error, field + " distortion has non-finite entries");
@@ -81,9 +82,8 @@ bool StereoRig::Check(std::string* error) const {
   if (has_rectification) {
     const Rectification& r = rectification;
     if (!AllFinite(r.rect_left_from_left) ||
-        !AllFinite(r.rect_right_from_right) ||
-        !AllFinite(r.projection_left) || !AllFinite(r.projection_right) ||
-        !AllFinite(r.disparity_to_depth)) {
+        !AllFinite(r.rect_right_from_right) || !AllFinite(r.projection_left) ||
+        !AllFinite(r.projection_right) || !AllFinite(r.disparity_to_depth)) {
       return Fail(error, "rectification has non-finite entries");
     }
     if (!(r.f_px() > 0)) {

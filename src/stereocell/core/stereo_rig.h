@@ -19,6 +19,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+
 #include <string>
 
 namespace stereocell {
@@ -66,7 +67,9 @@ struct StereoRig {
   std::string source;
 
   // Distance between the optical centres, millimetres.
-  double baseline_mm() const { return cv::norm(right_from_left_translation_mm); }
+  double baseline_mm() const {
+    return cv::norm(right_from_left_translation_mm);
+  }
 
   // Checks sizes, finiteness and plausibility; names the field at fault.
   bool Check(std::string* error) const;

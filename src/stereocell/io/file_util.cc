@@ -1,7 +1,6 @@
 #include "stereocell/io/file_util.h"
 
-#include <glob.h>
-#include <unistd.h>
+#include "stereocell/core/error.h"
 
 #include <algorithm>
 #include <atomic>
@@ -9,9 +8,9 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <glob.h>
 #include <sstream>
-
-#include "stereocell/core/error.h"
+#include <unistd.h>
 
 namespace stereocell::io {
 namespace fs = std::filesystem;
@@ -68,8 +67,8 @@ void WriteAtomically(const std::string& path,
   fs::path parent = target.parent_path();
   if (parent.empty()) parent = ".";
   if (!fs::is_directory(parent)) {
-    throw IoError::CannotWrite(path, "folder '" + parent.string() +
-                                         "' does not exist");
+    throw IoError::CannotWrite(
+        path, "folder '" + parent.string() + "' does not exist");
   }
   std::ostringstream name;
   name << "." << target.stem().string() << ".tmp" << getpid() << "_"

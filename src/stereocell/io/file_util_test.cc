@@ -1,12 +1,12 @@
 #include "stereocell/io/file_util.h"
 
+#include "stereocell/core/error.h"
+
 #include <gtest/gtest.h>
 
+#include "tests/testing/testing.h"
 #include <filesystem>
 #include <stdexcept>
-
-#include "stereocell/core/error.h"
-#include "tests/testing/testing.h"
 
 namespace stereocell::io {
 namespace {

@@ -1,11 +1,12 @@
 #include "stereocell/io/image_io.h"
 
-#include <filesystem>
-#include <opencv2/imgcodecs.hpp>
-#include <vector>
-
 #include "stereocell/core/error.h"
 #include "stereocell/io/file_util.h"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <filesystem>
+#include <vector>
 
 namespace stereocell::io {
 
@@ -16,7 +17,9 @@ cv::Mat ReadImage(const std::string& path, ImageMode mode) {
   if (mode == ImageMode::kUnchanged) flags = cv::IMREAD_UNCHANGED;
   cv::Mat image;
   try {
-    const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U,
+    const cv::Mat buffer(1,
+                         static_cast<int>(bytes.size()),
+                         CV_8U,
                          const_cast<char*>(bytes.data()));
     image = cv::imdecode(buffer, flags);
   } catch (const cv::Exception& e) {
@@ -24,8 +27,9 @@ cv::Mat ReadImage(const std::string& path, ImageMode mode) {
   }
   if (image.empty()) {
     throw InvalidInput::InFile(
-        path, "not a readable image (truncated, corrupt, or not an image "
-              "format OpenCV reads)");
+        path,
+        "not a readable image (truncated, corrupt, or not an image "
+        "format OpenCV reads)");
   }
   return image;
 }
@@ -34,8 +38,9 @@ void WriteImage(const std::string& path, const cv::Mat& image) {
   STEREOCELL_CHECK(!image.empty()) << "writing an empty image to " << path;
   std::string ext = std::filesystem::path(path).extension().string();
   if (ext.empty()) {
-    throw InvalidInput::InFile(path, "no extension: cannot pick an image "
-                                     "format (use .png)");
+    throw InvalidInput::InFile(path,
+                               "no extension: cannot pick an image "
+                               "format (use .png)");
   }
   std::vector<uchar> encoded;
   bool ok = false;
@@ -45,8 +50,7 @@ void WriteImage(const std::string& path, const cv::Mat& image) {
     throw IoError::CannotWrite(path, e.msg);
   }
   if (!ok) throw IoError::CannotWrite(path, "encoding as " + ext + " failed");
-  WriteFileAtomically(path,
-                      std::string(encoded.begin(), encoded.end()));
+  WriteFileAtomically(path, std::string(encoded.begin(), encoded.end()));
 }
 
 }  // namespace stereocell::io

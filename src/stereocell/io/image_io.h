@@ -4,6 +4,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+
 #include <string>
 
 namespace stereocell::io {

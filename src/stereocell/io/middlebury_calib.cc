@@ -1,12 +1,12 @@
 #include "stereocell/io/middlebury_calib.h"
 
+#include "stereocell/core/error.h"
+#include "stereocell/io/file_util.h"
+
 #include <algorithm>
 #include <cctype>
 #include <map>
 #include <sstream>
-
-#include "stereocell/core/error.h"
-#include "stereocell/io/file_util.h"
 
 namespace stereocell::io {
 namespace {
@@ -25,8 +25,8 @@ double ParseNumber(const std::string& value,
   double v = 0;
   std::string rest;
   if (!(s >> v) || (s >> rest)) {
-    throw InvalidInput::InFile(name, "key '" + key + "' = '" + value +
-                                         "' is not a number");
+    throw InvalidInput::InFile(
+        name, "key '" + key + "' = '" + value + "' is not a number");
   }
   return v;
 }
@@ -35,8 +35,8 @@ cv::Matx33d ParseMatrix(std::string value,
                         const std::string& key,
                         const std::string& name) {
   if (value.size() < 2 || value.front() != '[' || value.back() != ']') {
-    throw InvalidInput::InFile(name, "key '" + key +
-                                         "' is not a bracketed 3x3 matrix");
+    throw InvalidInput::InFile(
+        name, "key '" + key + "' is not a bracketed 3x3 matrix");
   }
   value = value.substr(1, value.size() - 2);
   std::replace(value.begin(), value.end(), ';', ' ');
@@ -44,8 +44,8 @@ cv::Matx33d ParseMatrix(std::string value,
   cv::Matx33d m;
   for (int i = 0; i < 9; ++i) {
     if (!(s >> m.val[i])) {
-      throw InvalidInput::InFile(name, "key '" + key +
-                                           "' has fewer than 9 numbers");
+      throw InvalidInput::InFile(name,
+                                 "key '" + key + "' has fewer than 9 numbers");
     }
   }
   std::string rest;
@@ -68,8 +68,8 @@ MiddleburyCalib ParseMiddleburyCalib(const std::string& text,
     if (line.empty() || line[0] == '#') continue;
     const auto eq = line.find('=');
     if (eq == std::string::npos) {
-      throw InvalidInput::InFile(name, "line '" + line +
-                                           "' is not of the form key=value");
+      throw InvalidInput::InFile(
+          name, "line '" + line + "' is not of the form key=value");
     }
     values[Trim(line.substr(0, eq))] = Trim(line.substr(eq + 1));
   }
@@ -93,8 +93,10 @@ MiddleburyCalib ParseMiddleburyCalib(const std::string& text,
   if (values.count("ndisp")) {
     calib.ndisp = static_cast<int>(ParseNumber(values["ndisp"], "ndisp", name));
   }
-  if (values.count("vmin")) calib.vmin = ParseNumber(values["vmin"], "vmin", name);
-  if (values.count("vmax")) calib.vmax = ParseNumber(values["vmax"], "vmax", name);
+  if (values.count("vmin"))
+    calib.vmin = ParseNumber(values["vmin"], "vmin", name);
+  if (values.count("vmax"))
+    calib.vmax = ParseNumber(values["vmax"], "vmax", name);
   if (!(calib.cam0(0, 0) > 0) || !(calib.cam1(0, 0) > 0)) {
     throw InvalidInput::InFile(name, "focal length must be positive");
   }
@@ -126,13 +128,25 @@ StereoRig MiddleburyRig(const MiddleburyCalib& calib) {
   const double cx0 = calib.cam0(0, 2), cy = calib.cam0(1, 2);
   const double cx1 = cx0 + calib.doffs_px;
   r.projection_left = cv::Matx34d(f, 0, cx0, 0, 0, f, cy, 0, 0, 0, 1, 0);
-  r.projection_right = cv::Matx34d(f, 0, cx1, -f * calib.baseline_mm, 0, f,
-                                   cy, 0, 0, 0, 1, 0);
+  r.projection_right =
+      cv::Matx34d(f, 0, cx1, -f * calib.baseline_mm, 0, f, cy, 0, 0, 0, 1, 0);
   const double tx = -calib.baseline_mm;
-  r.disparity_to_depth = cv::Matx44d(1, 0, 0, -cx0,  //
-                                     0, 1, 0, -cy,   //
-                                     0, 0, 0, f,     //
-                                     0, 0, -1.0 / tx, (cx0 - cx1) / tx);
+  r.disparity_to_depth = cv::Matx44d(1,
+                                     0,
+                                     0,
+                                     -cx0,  //
+                                     0,
+                                     1,
+                                     0,
+                                     -cy,  //
+                                     0,
+                                     0,
+                                     0,
+                                     f,  //
+                                     0,
+                                     0,
+                                     -1.0 / tx,
+                                     (cx0 - cx1) / tx);
   r.valid_roi_left = r.valid_roi_right = {0, 0, calib.width, calib.height};
   return rig;
 }

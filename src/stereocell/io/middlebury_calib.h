@@ -11,10 +11,11 @@
 // trims everything. Depth: Z[mm] = baseline * f / (d + doffs).
 #pragma once
 
-#include <opencv2/core.hpp>
-#include <string>
-
 #include "stereocell/core/stereo_rig.h"
+
+#include <opencv2/core.hpp>
+
+#include <string>
 
 namespace stereocell::io {
 

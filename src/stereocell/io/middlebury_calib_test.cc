@@ -1,11 +1,11 @@
 #include "stereocell/io/middlebury_calib.h"
 
+#include "stereocell/core/error.h"
+
 #include <gtest/gtest.h>
 
-#include <filesystem>
-
-#include "stereocell/core/error.h"
 #include "tests/testing/testing.h"
+#include <filesystem>
 
 namespace stereocell::io {
 namespace {
@@ -38,8 +38,8 @@ void ExpectQMatchesFormula(const MiddleburyCalib& calib) {
   const double f = calib.cam0(0, 0);
   for (double d : {1.0, 17.5, 80.25}) {
     const double x = 100.5, y = 200.25;
-    const cv::Vec4d h = rig.rectification.disparity_to_depth *
-                        cv::Vec4d(x, y, d, 1.0);
+    const cv::Vec4d h =
+        rig.rectification.disparity_to_depth * cv::Vec4d(x, y, d, 1.0);
     const double z = h[2] / h[3];
     const double expected_z = f * calib.baseline_mm / (d + calib.doffs_px);
     EXPECT_NEAR(z, expected_z, 1e-9 * expected_z);

@@ -1,9 +1,9 @@
 #include "stereocell/io/rig_yaml.h"
 
-#include <opencv2/core/persistence.hpp>
-
 #include "stereocell/core/error.h"
 #include "stereocell/io/file_util.h"
+
+#include <opencv2/core/persistence.hpp>
 
 namespace stereocell::io {
 namespace {
@@ -33,9 +33,10 @@ cv::Mat ReadMatrix(const cv::FileStorage& fs,
   if (vector_ok) m = m.reshape(1, rows).clone();
   if (m.rows != rows || m.cols != cols) {
     throw InvalidInput::InFile(
-        path, "key '" + key + "' is " + std::to_string(m.rows) + "x" +
-                  std::to_string(m.cols) + ", expected " +
-                  std::to_string(rows) + "x" + std::to_string(cols));
+        path,
+        "key '" + key + "' is " + std::to_string(m.rows) + "x" +
+            std::to_string(m.cols) + ", expected " + std::to_string(rows) +
+            "x" + std::to_string(cols));
   }
   if (!cv::checkRange(m)) {
     throw InvalidInput::InFile(path,
@@ -58,9 +59,10 @@ cv::Mat ReadDistortion(const cv::FileStorage& fs,
     m.release();
   }
   if (m.empty() || (m.rows != 1 && m.cols != 1)) {
-    throw InvalidInput::InFile(path, "key '" + key +
-                                         "' is not a vector of distortion "
-                                         "coefficients");
+    throw InvalidInput::InFile(path,
+                               "key '" + key +
+                                   "' is not a vector of distortion "
+                                   "coefficients");
   }
   m.convertTo(m, CV_64F);
   m = m.reshape(1, 1).clone();
@@ -85,8 +87,10 @@ int ReadInt(const cv::FileStorage& fs,
 cv::Rect ReadRoi(const cv::FileStorage& fs, const std::string& key) {
   const cv::FileNode node = fs[key];
   if (node.empty() || !node.isSeq() || node.size() != 4) return {};
-  return {static_cast<int>(node[0]), static_cast<int>(node[1]),
-          static_cast<int>(node[2]), static_cast<int>(node[3])};
+  return {static_cast<int>(node[0]),
+          static_cast<int>(node[1]),
+          static_cast<int>(node[2]),
+          static_cast<int>(node[3])};
 }
 
 }  // namespace
@@ -103,9 +107,9 @@ StereoRig ReadRigYaml(const std::string& path) {
         open == std::string::npos
             ? std::string()
             : " at line " + e.func.substr(open + 1, e.func.size() - open - 2);
-    throw InvalidInput::InFile(
-        path, "not a valid rig file (YAML/XML parse error" + where + ": " +
-                  e.err + ")");
+    throw InvalidInput::InFile(path,
+                               "not a valid rig file (YAML/XML parse error" +
+                                   where + ": " + e.err + ")");
   }
   if (!fs.isOpened()) {
     throw InvalidInput::InFile(path, "not a valid rig file (cannot parse)");
@@ -115,10 +119,11 @@ StereoRig ReadRigYaml(const std::string& path) {
     const cv::FileNode version = fs["version"];
     if (!version.empty() && version.isInt() &&
         static_cast<int>(version) > kRigFileVersion) {
-      throw InvalidInput::InFile(
-          path, "rig file version " + std::to_string(int(version)) +
-                    " is newer than this build reads (" +
-                    std::to_string(kRigFileVersion) + ")");
+      throw InvalidInput::InFile(path,
+                                 "rig file version " +
+                                     std::to_string(int(version)) +
+                                     " is newer than this build reads (" +
+                                     std::to_string(kRigFileVersion) + ")");
     }
     rig.image_size.width = ReadInt(fs, path, "image_width");
     rig.image_size.height = ReadInt(fs, path, "image_height");
@@ -130,8 +135,8 @@ StereoRig ReadRigYaml(const std::string& path) {
     const cv::Mat t = ReadMatrix(fs, path, "T", 3, 1);
     rig.right_from_left_translation_mm =
         cv::Vec3d(t.at<double>(0), t.at<double>(1), t.at<double>(2));
-    const bool has_any = !fs["R1"].empty() || !fs["P1"].empty() ||
-                         !fs["Q"].empty();
+    const bool has_any =
+        !fs["R1"].empty() || !fs["P1"].empty() || !fs["Q"].empty();
     if (has_any) {
       Rectification& r = rig.rectification;
       r.rect_left_from_left = cv::Matx33d(ReadMatrix(fs, path, "R1", 3, 3));
@@ -157,11 +162,12 @@ void WriteRigYaml(const std::string& path, const StereoRig& rig) {
   std::string error;
   STEREOCELL_CHECK(rig.Check(&error)) << error;
   WriteAtomically(path, [&](const std::string& temp) {
-    cv::FileStorage fs(temp, cv::FileStorage::WRITE |
-                                 cv::FileStorage::FORMAT_YAML);
+    cv::FileStorage fs(temp,
+                       cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
     if (!fs.isOpened()) throw IoError::CannotWrite(path, "cannot open");
     fs << "version" << kRigFileVersion;
-    fs << "units" << "mm";
+    fs << "units"
+       << "mm";
     fs << "source" << rig.source;
     fs << "image_width" << rig.image_size.width;
     fs << "image_height" << rig.image_size.height;
@@ -178,9 +184,8 @@ void WriteRigYaml(const std::string& path, const StereoRig& rig) {
       fs << "P1" << cv::Mat(r.projection_left);
       fs << "P2" << cv::Mat(r.projection_right);
       fs << "Q" << cv::Mat(r.disparity_to_depth);
-      for (const auto& [key, roi] :
-           {std::pair{"roi1", r.valid_roi_left},
-            std::pair{"roi2", r.valid_roi_right}}) {
+      for (const auto& [key, roi] : {std::pair{"roi1", r.valid_roi_left},
+                                     std::pair{"roi2", r.valid_roi_right}}) {
         fs << key << "[" << roi.x << roi.y << roi.width << roi.height << "]";
       }
     }

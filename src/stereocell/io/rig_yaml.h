@@ -11,9 +11,9 @@
 //   source                           free text, where the rig came from
 #pragma once
 
-#include <string>
-
 #include "stereocell/core/stereo_rig.h"
+
+#include <string>
 
 namespace stereocell::io {
 

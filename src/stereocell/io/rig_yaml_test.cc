@@ -1,14 +1,14 @@
 #include "stereocell/io/rig_yaml.h"
 
-#include <gtest/gtest.h>
+#include "stereocell/core/error.h"
+#include "stereocell/io/file_util.h"
 
-#include <filesystem>
+#include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core/persistence.hpp>
 
-#include "stereocell/core/error.h"
-#include "stereocell/io/file_util.h"
 #include "tests/testing/testing.h"
+#include <filesystem>
 
 namespace stereocell::io {
 namespace {
@@ -27,11 +27,23 @@ StereoRig ExampleRig() {
   Rectification& r = rig.rectification;
   cv::Rect roi1, roi2;
   cv::Mat R1, R2, P1, P2, Q;
-  cv::stereoRectify(rig.left.camera_matrix, rig.left.distortion,
-                    rig.right.camera_matrix, rig.right.distortion,
-                    rig.image_size, rig.right_from_left_rotation,
-                    rig.right_from_left_translation_mm, R1, R2, P1, P2, Q,
-                    cv::CALIB_ZERO_DISPARITY, 0, rig.image_size, &roi1, &roi2);
+  cv::stereoRectify(rig.left.camera_matrix,
+                    rig.left.distortion,
+                    rig.right.camera_matrix,
+                    rig.right.distortion,
+                    rig.image_size,
+                    rig.right_from_left_rotation,
+                    rig.right_from_left_translation_mm,
+                    R1,
+                    R2,
+                    P1,
+                    P2,
+                    Q,
+                    cv::CALIB_ZERO_DISPARITY,
+                    0,
+                    rig.image_size,
+                    &roi1,
+                    &roi2);
   r.rect_left_from_left = cv::Matx33d(R1);
   r.rect_right_from_right = cv::Matx33d(R2);
   r.projection_left = cv::Matx34d(P1);
@@ -50,9 +62,9 @@ TEST(RigYaml, RoundTripKeepsEveryField) {
   EXPECT_EQ(back.image_size, rig.image_size);
   EXPECT_LT(cv::norm(back.left.camera_matrix - rig.left.camera_matrix), 1e-9);
   EXPECT_LT(cv::norm(back.right.distortion, rig.right.distortion), 1e-12);
-  EXPECT_LT(cv::norm(back.right_from_left_rotation -
-                     rig.right_from_left_rotation),
-            1e-12);
+  EXPECT_LT(
+      cv::norm(back.right_from_left_rotation - rig.right_from_left_rotation),
+      1e-12);
   EXPECT_LT(cv::norm(back.right_from_left_translation_mm -
                      rig.right_from_left_translation_mm),
             1e-12);
@@ -60,7 +72,8 @@ TEST(RigYaml, RoundTripKeepsEveryField) {
   EXPECT_LT(cv::norm(back.rectification.disparity_to_depth -
                      rig.rectification.disparity_to_depth),
             1e-9);
-  EXPECT_EQ(back.rectification.valid_roi_left, rig.rectification.valid_roi_left);
+  EXPECT_EQ(back.rectification.valid_roi_left,
+            rig.rectification.valid_roi_left);
   EXPECT_EQ(back.source, "test");
   EXPECT_NEAR(back.rectification.baseline_mm(), rig.baseline_mm(), 1e-9);
 }

@@ -1,9 +1,9 @@
 #include "stereocell/io/ros_camera_info.h"
 
+#include "stereocell/io/file_util.h"
+
 #include <iomanip>
 #include <sstream>
-
-#include "stereocell/io/file_util.h"
 
 namespace stereocell::io {
 namespace {
@@ -13,8 +13,7 @@ void WriteMatrix(std::ostringstream& s,
                  int rows,
                  int cols,
                  const double* data) {
-  s << name << ":\n  rows: " << rows << "\n  cols: " << cols
-    << "\n  data: [";
+  s << name << ":\n  rows: " << rows << "\n  cols: " << cols << "\n  data: [";
   for (int i = 0; i < rows * cols; ++i) {
     s << (i ? ", " : "") << data[i];
   }
@@ -46,7 +45,10 @@ std::string RosCameraInfoYaml(const StereoRig& rig, RigSide side) {
   WriteMatrix(s, "camera_matrix", 3, 3, camera.camera_matrix.val);
   s << "distortion_model: "
     << (d.total() > 5 ? "rational_polynomial" : "plumb_bob") << "\n";
-  WriteMatrix(s, "distortion_coefficients", 1, static_cast<int>(d.total()),
+  WriteMatrix(s,
+              "distortion_coefficients",
+              1,
+              static_cast<int>(d.total()),
               d.ptr<double>());
   WriteMatrix(s, "rectification_matrix", 3, 3, rect.val);
   WriteMatrix(s, "projection_matrix", 3, 4, projection.val);
@@ -55,7 +57,8 @@ std::string RosCameraInfoYaml(const StereoRig& rig, RigSide side) {
 
 void WriteRosCameraInfo(const std::string& dir, const StereoRig& rig) {
   MakeDirectories(dir);
-  WriteFileAtomically(dir + "/left.yaml", RosCameraInfoYaml(rig, RigSide::kLeft));
+  WriteFileAtomically(dir + "/left.yaml",
+                      RosCameraInfoYaml(rig, RigSide::kLeft));
   WriteFileAtomically(dir + "/right.yaml",
                       RosCameraInfoYaml(rig, RigSide::kRight));
 }

@@ -2,9 +2,9 @@
 // camera, so a rig drops into a ROS stereo_image_proc pipeline.
 #pragma once
 
-#include <string>
-
 #include "stereocell/core/stereo_rig.h"
+
+#include <string>
 
 namespace stereocell::io {
 

@@ -1,9 +1,10 @@
 #include "stereocell/rectify/epipolar_check.h"
 
-#include <algorithm>
-#include <cmath>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
 
 namespace stereocell::rectify {
 namespace {
@@ -28,10 +29,12 @@ bool RefineMatch(const cv::Mat& left,
   constexpr int kHalf = 7, kSearch = 3;
   const cv::Point ia(cvRound(a.x), cvRound(a.y));
   const cv::Point ib(cvRound(b->x), cvRound(b->y));
-  const cv::Rect patch(ia.x - kHalf, ia.y - kHalf, 2 * kHalf + 1,
-                       2 * kHalf + 1);
-  const cv::Rect window(ib.x - kHalf - kSearch, ib.y - kHalf - kSearch,
-                        2 * (kHalf + kSearch) + 1, 2 * (kHalf + kSearch) + 1);
+  const cv::Rect patch(
+      ia.x - kHalf, ia.y - kHalf, 2 * kHalf + 1, 2 * kHalf + 1);
+  const cv::Rect window(ib.x - kHalf - kSearch,
+                        ib.y - kHalf - kSearch,
+                        2 * (kHalf + kSearch) + 1,
+                        2 * (kHalf + kSearch) + 1);
   const cv::Rect inside_l(0, 0, left.cols, left.rows);
   const cv::Rect inside_r(0, 0, right.cols, right.rows);
   if ((patch & inside_l) != patch || (window & inside_r) != window) {
@@ -52,7 +55,8 @@ bool RefineMatch(const cv::Mat& left,
   };
   const float* row = score.ptr<float>(peak.y);
   const float dx = vertex(row[peak.x - 1], row[peak.x], row[peak.x + 1]);
-  const float dy = vertex(score.at<float>(peak.y - 1, peak.x), row[peak.x],
+  const float dy = vertex(score.at<float>(peak.y - 1, peak.x),
+                          row[peak.x],
                           score.at<float>(peak.y + 1, peak.x));
   // The patch centre (integer ia) maps to this right position; carry a's
   // own fractional part across.
@@ -78,8 +82,8 @@ VerticalDisparity VerticalDisparityOf(const std::vector<cv::Point2f>& left,
   for (double d : dy) sum += d;
   out.mean_abs_px = sum / static_cast<double>(dy.size());
   out.max_abs_px = *std::max_element(dy.begin(), dy.end());
-  std::nth_element(dy.begin(), dy.begin() + static_cast<long>(dy.size() / 2),
-                   dy.end());
+  std::nth_element(
+      dy.begin(), dy.begin() + static_cast<long>(dy.size() / 2), dy.end());
   out.median_abs_px = dy[dy.size() / 2];
   return out;
 }
@@ -135,8 +139,8 @@ VerticalDisparity MeasureVerticalDisparity(
   std::vector<double> dy;
   for (std::size_t i = 0; i < pl.size(); ++i) dy.push_back(pl[i].y - pr[i].y);
   auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2),
-                     v.end());
+    std::nth_element(
+        v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
     return v[v.size() / 2];
   };
   const double m = median(dy);

@@ -2,9 +2,9 @@
 // epipolar lines and the valid rectangles.
 #pragma once
 
-#include <opencv2/core.hpp>
-
 #include "stereocell/core/stereo_rig.h"
+
+#include <opencv2/core.hpp>
 
 namespace stereocell::rectify {
 

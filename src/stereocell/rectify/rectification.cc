@@ -1,16 +1,19 @@
 #include "stereocell/rectify/rectification.h"
 
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgproc.hpp>
-
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace stereocell::rectify {
 
 bool RectifyOptions::Check(std::string* error) const {
   if (!(alpha == -1.0 || (alpha >= 0.0 && alpha <= 1.0))) {
-    return ViolatedConstraint(error, "RectifyOptions", "alpha", alpha,
+    return ViolatedConstraint(error,
+                              "RectifyOptions",
+                              "alpha",
+                              alpha,
                               "alpha == -1 or 0 <= alpha <= 1");
   }
   return true;
@@ -24,12 +27,23 @@ StereoRig WithRectification(const RectifyOptions& options,
   StereoRig out = rig;
   cv::Mat r1, r2, p1, p2, q;
   cv::Rect roi1, roi2;
-  cv::stereoRectify(rig.left.camera_matrix, rig.left.distortion,
-                    rig.right.camera_matrix, rig.right.distortion,
-                    rig.image_size, rig.right_from_left_rotation,
-                    rig.right_from_left_translation_mm, r1, r2, p1, p2, q,
-                    cv::CALIB_ZERO_DISPARITY, options.alpha, rig.image_size,
-                    &roi1, &roi2);
+  cv::stereoRectify(rig.left.camera_matrix,
+                    rig.left.distortion,
+                    rig.right.camera_matrix,
+                    rig.right.distortion,
+                    rig.image_size,
+                    rig.right_from_left_rotation,
+                    rig.right_from_left_translation_mm,
+                    r1,
+                    r2,
+                    p1,
+                    p2,
+                    q,
+                    cv::CALIB_ZERO_DISPARITY,
+                    options.alpha,
+                    rig.image_size,
+                    &roi1,
+                    &roi2);
   Rectification& r = out.rectification;
   r.rect_left_from_left = cv::Matx33d(r1);
   r.rect_right_from_right = cv::Matx33d(r2);
@@ -48,13 +62,21 @@ RectifyMaps BuildRectifyMaps(const StereoRig& rig) {
   RectifyMaps maps;
   maps.image_size = rig.image_size;
   const Rectification& r = rig.rectification;
-  cv::initUndistortRectifyMap(rig.left.camera_matrix, rig.left.distortion,
-                              r.rect_left_from_left, r.projection_left,
-                              rig.image_size, CV_32FC1, maps.left_x,
+  cv::initUndistortRectifyMap(rig.left.camera_matrix,
+                              rig.left.distortion,
+                              r.rect_left_from_left,
+                              r.projection_left,
+                              rig.image_size,
+                              CV_32FC1,
+                              maps.left_x,
                               maps.left_y);
-  cv::initUndistortRectifyMap(rig.right.camera_matrix, rig.right.distortion,
-                              r.rect_right_from_right, r.projection_right,
-                              rig.image_size, CV_32FC1, maps.right_x,
+  cv::initUndistortRectifyMap(rig.right.camera_matrix,
+                              rig.right.distortion,
+                              r.rect_right_from_right,
+                              r.projection_right,
+                              rig.image_size,
+                              CV_32FC1,
+                              maps.right_x,
                               maps.right_y);
   return maps;
 }
@@ -86,9 +108,17 @@ RectifiedPair RectifyPair(const RectifyMaps& maps,
                        "same resolution");
   }
   RectifiedPair out;
-  cv::remap(left, out.left, maps.left_x, maps.left_y, cv::INTER_LINEAR,
+  cv::remap(left,
+            out.left,
+            maps.left_x,
+            maps.left_y,
+            cv::INTER_LINEAR,
             cv::BORDER_CONSTANT);
-  cv::remap(right, out.right, maps.right_x, maps.right_y, cv::INTER_LINEAR,
+  cv::remap(right,
+            out.right,
+            maps.right_x,
+            maps.right_y,
+            cv::INTER_LINEAR,
             cv::BORDER_CONSTANT);
   return out;
 }
@@ -102,7 +132,10 @@ std::vector<cv::Point2f> RectifyPoints(const StereoRig& rig,
   const Rectification& r = rig.rectification;
   std::vector<cv::Point2f> out;
   if (points.empty()) return out;
-  cv::undistortPoints(points, out, camera.camera_matrix, camera.distortion,
+  cv::undistortPoints(points,
+                      out,
+                      camera.camera_matrix,
+                      camera.distortion,
                       left ? r.rect_left_from_left : r.rect_right_from_right,
                       left ? r.projection_left : r.projection_right);
   return out;

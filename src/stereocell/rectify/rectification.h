@@ -4,11 +4,12 @@
 // and points.
 #pragma once
 
+#include "stereocell/core/stereo_rig.h"
+
 #include <opencv2/core.hpp>
+
 #include <string>
 #include <vector>
-
-#include "stereocell/core/stereo_rig.h"
 
 namespace stereocell::rectify {
 

@@ -1,18 +1,18 @@
 #include "stereocell/rectify/rectification.h"
 
-#include <gtest/gtest.h>
-
-#include <filesystem>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
-#include <random>
-
 #include "stereocell/calib/image_pairs.h"
 #include "stereocell/calib/stereo_calibration.h"
 #include "stereocell/core/error.h"
 #include "stereocell/rectify/epipolar_check.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include "tests/testing/testing.h"
+#include <filesystem>
+#include <random>
 
 namespace stereocell::rectify {
 namespace {
@@ -41,12 +41,20 @@ TEST(Rectification, ProjectedPointsLandOnOneRowWithTheTrueDepth) {
     points.emplace_back(0.3 * z * uni(rng), 0.2 * z * uni(rng), z);
   }
   std::vector<cv::Point2d> left_d, right_d;
-  cv::projectPoints(points, cv::Vec3d(), cv::Vec3d(), rig.left.camera_matrix,
-                    rig.left.distortion, left_d);
+  cv::projectPoints(points,
+                    cv::Vec3d(),
+                    cv::Vec3d(),
+                    rig.left.camera_matrix,
+                    rig.left.distortion,
+                    left_d);
   cv::Vec3d rvec;
   cv::Rodrigues(rig.right_from_left_rotation, rvec);
-  cv::projectPoints(points, rvec, rig.right_from_left_translation_mm,
-                    rig.right.camera_matrix, rig.right.distortion, right_d);
+  cv::projectPoints(points,
+                    rvec,
+                    rig.right_from_left_translation_mm,
+                    rig.right.camera_matrix,
+                    rig.right.distortion,
+                    right_d);
   std::vector<cv::Point2f> lf(left_d.begin(), left_d.end()),
       rf(right_d.begin(), right_d.end());
   const auto l = RectifyPoints(rig, Side::kLeft, lf);
@@ -103,8 +111,8 @@ TEST(Rectification, TopDownRigCornersShareRowsAfterRectification) {
   options.board = calib::ParseBoardSize("8x5", 15.0);
   options.quiet = true;
   options.estimate_uncertainty = false;
-  const auto pairs = calib::LoadImagePairs(dir + "/left*.png",
-                                           dir + "/right*.png", true);
+  const auto pairs =
+      calib::LoadImagePairs(dir + "/left*.png", dir + "/right*.png", true);
   calib::CalibSummary summary;
   const StereoRig rig = WithRectification(
       RectifyOptions{}, calib::CalibrateStereo(options, pairs, &summary));
@@ -121,9 +129,10 @@ TEST(Rectification, TopDownRigCornersShareRowsAfterRectification) {
       if ((l->back() - l->front()).dot(r->back() - r->front()) < 0) {
         std::reverse(r->begin(), r->end());
       }
-      const VerticalDisparity vd = VerticalDisparityOf(
-          RectifyPoints(rig, Side::kLeft, *l),
-          RectifyPoints(rig, Side::kRight, *r), "chessboard");
+      const VerticalDisparity vd =
+          VerticalDisparityOf(RectifyPoints(rig, Side::kLeft, *l),
+                              RectifyPoints(rig, Side::kRight, *r),
+                              "chessboard");
       EXPECT_LE(vd.mean_abs_px, 0.2) << pairs[p].left_name;
       ++pairs_checked;
     }
