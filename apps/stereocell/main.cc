@@ -42,9 +42,7 @@ std::string UserMessage(const std::string& what, bool verbose) {
   return end == std::string::npos ? what : what.substr(end + 2);
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   CLI::App app{
       "stereocell: from a calibrated stereo rig over a work table to a 3D "
       "model of the table.\nUnits: millimetres and pixels. Run "
@@ -91,4 +89,16 @@ int main(int argc, char** argv) {
         app, e.what(), static_cast<int>(stereocell::ExitCode::kFailure));
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (...) {
+    // Only reached if setting up the command line itself failed.
+    std::fputs("stereocell: error: unexpected internal error\n", stderr);
+    return static_cast<int>(stereocell::ExitCode::kFailure);
+  }
 }

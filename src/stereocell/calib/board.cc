@@ -78,20 +78,14 @@ double MinCornerSpacing(const std::vector<cv::Point2f>& corners,
   double spacing = 1e9;
   for (int r = 0; r < board.rows; ++r) {
     for (int c = 0; c < board.cols; ++c) {
-      const cv::Point2f p =
-          corners[static_cast<std::size_t>(r * board.cols + c)];
+      const cv::Point2f p = corners[board.index(c, r)];
       if (c + 1 < board.cols) {
         spacing = std::min<double>(
-            spacing,
-            cv::norm(
-                p - corners[static_cast<std::size_t>(r * board.cols + c + 1)]));
+            spacing, cv::norm(p - corners[board.index(c + 1, r)]));
       }
       if (r + 1 < board.rows) {
         spacing = std::min<double>(
-            spacing,
-            cv::norm(
-                p -
-                corners[static_cast<std::size_t>((r + 1) * board.cols + c)]));
+            spacing, cv::norm(p - corners[board.index(c, r + 1)]));
       }
     }
   }
@@ -247,9 +241,7 @@ double BoardContinuationScore(const cv::Mat& gray,
 
 double GridIrregularity(const std::vector<cv::Point2f>& corners,
                         const BoardSpec& board) {
-  auto at = [&](int c, int r) {
-    return corners[static_cast<std::size_t>(r * board.cols + c)];
-  };
+  auto at = [&](int c, int r) { return corners[board.index(c, r)]; };
   double worst = 0;
   auto visit = [&](cv::Point2f a, cv::Point2f b, cv::Point2f c) {
     const double spacing = cv::norm(c - a) / 2;

@@ -22,6 +22,11 @@ struct BoardSpec {
   double square_mm = 1.0;  // side of one square
 
   cv::Size pattern_size() const { return {cols, rows}; }
+  // Index of corner (c, r) in a row-major corner list.
+  std::size_t index(int c, int r) const {
+    return static_cast<std::size_t>(r) * static_cast<std::size_t>(cols) +
+           static_cast<std::size_t>(c);
+  }
   int corner_count() const { return cols * rows; }
   bool Check(std::string* error) const;
 };

@@ -24,16 +24,16 @@ Coverage ComputeCoverage(const std::vector<std::vector<cv::Point2f>>& views,
   Coverage coverage;
   if (views.empty()) return coverage;
   constexpr int kCellsX = 8, kCellsY = 6;
-  std::vector<bool> cell(kCellsX * kCellsY, false);
+  std::vector<bool> cell(std::size_t{kCellsX} * kCellsY, false);
   double min_x = 1, max_x = 0, min_y = 1, max_y = 0, min_s = 1, max_s = 0,
          min_k = 1, max_k = 0;
   const double w = image_size.width, h = image_size.height;
   for (const auto& corners : views) {
     const cv::Point2f up_left = corners[0];
-    const cv::Point2f up_right = corners[static_cast<std::size_t>(cols - 1)];
+    const cv::Point2f up_right = corners[static_cast<std::size_t>(cols) - 1];
     const cv::Point2f down_right = corners.back();
-    const cv::Point2f down_left =
-        corners[static_cast<std::size_t>((rows - 1) * cols)];
+    const cv::Point2f down_left = corners[static_cast<std::size_t>(rows - 1) *
+                                          static_cast<std::size_t>(cols)];
     const std::vector<cv::Point2f> quad = {
         up_left, up_right, down_right, down_left};
     const double area = std::abs(cv::contourArea(quad));
@@ -44,7 +44,8 @@ Coverage ComputeCoverage(const std::vector<std::vector<cv::Point2f>>& views,
           std::clamp(static_cast<int>(p.x / w * kCellsX), 0, kCellsX - 1);
       const int cy =
           std::clamp(static_cast<int>(p.y / h * kCellsY), 0, kCellsY - 1);
-      cell[static_cast<std::size_t>(cy * kCellsX + cx)] = true;
+      cell[static_cast<std::size_t>(cy) * kCellsX +
+           static_cast<std::size_t>(cx)] = true;
     }
     mean *= 1.0f / static_cast<float>(corners.size());
     const double size = std::sqrt(area / (w * h));

@@ -338,6 +338,7 @@ StereoRig CalibrateFromObservations(
       return {};
     }
     std::vector<StereoObservation> views;
+    views.reserve(active.size());
     for (std::size_t i : active) views.push_back(observations[i]);
     solve = SolveViews(options.board, views, image_size);
     for (std::size_t k = 0; k < active.size(); ++k) {
@@ -368,6 +369,7 @@ StereoRig CalibrateFromObservations(
     active = kept;
   }
   std::vector<StereoObservation> used;
+  used.reserve(active.size());
   for (std::size_t i : active) used.push_back(observations[i]);
   StereoRig rig = solve.rig;
   rig.source = "stereocell calibrate";
@@ -553,6 +555,7 @@ StereoRig CalibrateStereo(const CalibOptions& options,
         double rms[2];
         for (std::size_t d = 0; d < 2; ++d) {
           std::vector<StereoObservation> views;
+          views.reserve(common.size());
           for (std::size_t p : common) views.push_back(observation(d, p));
           rms[d] = SolveViews(options.board, views, size).rms_px;
         }

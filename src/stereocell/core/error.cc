@@ -39,6 +39,9 @@ CheckFailure::CheckFailure(const char* file, int line, const char* condition) {
           << "] Check failed: " << condition << ". ";
 }
 
+// Throwing from this destructor is the point of the class: the exception
+// leaves at the end of the STEREOCELL_CHECK statement.
+// NOLINTNEXTLINE(bugprone-exception-escape)
 CheckFailure::~CheckFailure() noexcept(false) {
   throw InvalidArgument(stream_.str());
 }

@@ -78,6 +78,7 @@ class CheckFailure {
   CheckFailure(const char* file, int line, const char* condition);
   CheckFailure(const CheckFailure&) = delete;
   CheckFailure& operator=(const CheckFailure&) = delete;
+  // NOLINTNEXTLINE(bugprone-exception-escape): throws by design.
   [[noreturn]] ~CheckFailure() noexcept(false);
 
   template <typename T>

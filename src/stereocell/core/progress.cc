@@ -1,5 +1,6 @@
 #include "stereocell/core/progress.h"
 
+#include <cmath>
 #include <cstdio>
 #include <unistd.h>
 
@@ -50,7 +51,7 @@ void Progress::Draw(std::size_t done) {
   const double fraction =
       total_ == 0 ? 1.0
                   : static_cast<double>(done) / static_cast<double>(total_);
-  const int filled = static_cast<int>(fraction * kWidth + 0.5);
+  const int filled = static_cast<int>(std::lround(fraction * kWidth));
   std::string bar(static_cast<std::size_t>(filled), '#');
   bar.resize(kWidth, ' ');
   std::fprintf(

@@ -5,11 +5,11 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <glob.h>
 #include <sstream>
+#include <system_error>
 #include <unistd.h>
 
 namespace stereocell::io {
@@ -26,7 +26,7 @@ void RequireReadableFile(const std::string& path) {
     throw InvalidInput::InFile(path, "file is empty");
   }
   if (access(path.c_str(), R_OK) != 0) {
-    throw IoError::CannotRead(path, std::strerror(errno));
+    throw IoError::CannotRead(path, std::generic_category().message(errno));
   }
 }
 
@@ -104,7 +104,8 @@ void WriteFileAtomically(const std::string& path, const std::string& bytes) {
 std::string ReadFile(const std::string& path) {
   RequireReadableFile(path);
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError::CannotRead(path, std::strerror(errno));
+  if (!in)
+    throw IoError::CannotRead(path, std::generic_category().message(errno));
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();

@@ -29,7 +29,8 @@ cv::Mat ReadMatrix(const cv::FileStorage& fs,
   m.convertTo(m, CV_64F);
   // A vector may be stored as a row or a column.
   const bool vector_ok = (rows == 1 || cols == 1) &&
-                         m.total() == static_cast<std::size_t>(rows * cols);
+                         m.total() == static_cast<std::size_t>(rows) *
+                                          static_cast<std::size_t>(cols);
   if (vector_ok) m = m.reshape(1, rows).clone();
   if (m.rows != rows || m.cols != cols) {
     throw InvalidInput::InFile(

@@ -145,6 +145,7 @@ VerticalDisparity MeasureVerticalDisparity(
   };
   const double m = median(dy);
   std::vector<double> deviation;
+  deviation.reserve(dy.size());
   for (double d : dy) deviation.push_back(std::abs(d - m));
   const double limit = std::max(1.0, 4 * 1.4826 * median(deviation));
   std::vector<cv::Point2f> il, ir;
