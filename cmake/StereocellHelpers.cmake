@@ -38,13 +38,15 @@ function(stereocell_add_test)
   target_link_libraries(${exe} PRIVATE ${ARG_LINK_LIBS} stereocell_testing
                         GTest::gtest GTest::gtest_main)
   stereocell_set_warnings(${exe})
-  add_test(NAME ${ARG_NAME} COMMAND ${exe})
-  # A GTEST_SKIP'd test prints "[  SKIPPED ]"; CTest then reports it as
-  # skipped (never as passed).
-  set_tests_properties(${ARG_NAME} PROPERTIES
-    SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
-    ENVIRONMENT "STEREOCELL_SOURCE_DIR=${PROJECT_SOURCE_DIR};STEREOCELL_BINARY_DIR=${PROJECT_BINARY_DIR}")
-  if(ARG_LABELS)
-    set_tests_properties(${ARG_NAME} PROPERTIES LABELS "${ARG_LABELS}")
-  endif()
+  # One CTest test per GoogleTest case, named "<module>/<Suite>.<Case>", so
+  # `ctest -R calib/` works and a case that calls GTEST_SKIP (real data
+  # missing) is reported as skipped while its neighbours still count as
+  # passed.
+  get_filename_component(module ${ARG_NAME} DIRECTORY)
+  gtest_discover_tests(${exe}
+    TEST_PREFIX "${module}/"
+    DISCOVERY_MODE PRE_TEST
+    PROPERTIES
+      SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
+      LABELS "${module};${ARG_LABELS}")
 endfunction()

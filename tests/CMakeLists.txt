@@ -1,6 +1,10 @@
 add_library(stereocell_testing STATIC testing/testing.cc testing/cli_runner.cc)
 target_include_directories(stereocell_testing PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(stereocell_testing PUBLIC GTest::gtest)
+# Where tests find the sources (for ../shared/data) and the built CLI.
+target_compile_definitions(stereocell_testing PRIVATE
+  STEREOCELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  STEREOCELL_BINARY_DIR="${PROJECT_BINARY_DIR}")
 stereocell_set_warnings(stereocell_testing)
 
 add_subdirectory(e2e)

@@ -11,11 +11,8 @@ std::string DataDir() {
   if (const char* env = std::getenv("STEREOCELL_DATA"); env && *env) {
     return fs::exists(env) ? std::string(env) : std::string();
   }
-  std::string source = ".";
-  if (const char* env = std::getenv("STEREOCELL_SOURCE_DIR"); env && *env) {
-    source = env;
-  }
-  const fs::path candidate = fs::path(source) / ".." / "shared" / "data";
+  const fs::path candidate =
+      fs::path(STEREOCELL_SOURCE_DIR) / ".." / "shared" / "data";
   if (fs::exists(candidate)) return fs::canonical(candidate).string();
   return {};
 }
@@ -34,9 +31,6 @@ TempDir::~TempDir() {
   fs::remove_all(path_, ec);
 }
 
-std::string CliPath() {
-  const char* env = std::getenv("STEREOCELL_BINARY_DIR");
-  return std::string(env ? env : ".") + "/stereocell";
-}
+std::string CliPath() { return STEREOCELL_BINARY_DIR "/stereocell"; }
 
 }  // namespace stereocell::testing
