@@ -167,23 +167,32 @@ double SampleSquare(const cv::Mat& gray,
   return sum / n;
 }
 
+// Least-squares homography from board coordinates (corner (c, r) at
+// (c, r), in squares) to the image.
+std::optional<cv::Matx33d> ImageFromBoard(
+    const BoardSpec& board, const std::vector<cv::Point2f>& corners) {
+  std::vector<cv::Point2f> grid;
+  grid.reserve(corners.size());
+  for (int r = 0; r < board.rows; ++r) {
+    for (int c = 0; c < board.cols; ++c) grid.emplace_back(c, r);
+  }
+  const cv::Mat h = cv::findHomography(grid, corners, 0);
+  if (h.empty()) return std::nullopt;
+  return cv::Matx33d(h);
+}
+
 }  // namespace
 
 double BoardContinuationScore(const cv::Mat& gray,
                               const BoardSpec& board,
                               const std::vector<cv::Point2f>& corners) {
-  std::vector<cv::Point2f> grid;
-  for (int r = 0; r < board.rows; ++r) {
-    for (int c = 0; c < board.cols; ++c) grid.emplace_back(c, r);
-  }
-  const cv::Mat h = cv::findHomography(grid, corners, 0);
-  if (h.empty()) return 0.0;
-  const cv::Matx33d image_from_board(h);
+  const auto image_from_board = ImageFromBoard(board, corners);
+  if (!image_from_board) return 0.0;
   // White and black levels from the squares inside the corner grid.
   std::vector<double> even, odd;
   for (int r = 0; r + 1 < board.rows; ++r) {
     for (int c = 0; c + 1 < board.cols; ++c) {
-      const double v = SampleSquare(gray, image_from_board, c + 0.5, r + 0.5);
+      const double v = SampleSquare(gray, *image_from_board, c + 0.5, r + 0.5);
       if (!std::isnan(v)) ((r + c) % 2 == 0 ? even : odd).push_back(v);
     }
   }
@@ -215,11 +224,11 @@ double BoardContinuationScore(const cv::Mat& gray,
     for (int k = 0; k < n; ++k) {
       const double t = k - 0.5;
       const double inner = SampleSquare(gray,
-                                        image_from_board,
+                                        *image_from_board,
                                         side.along_x ? t : side.inner,
                                         side.along_x ? side.inner : t);
       const double outer = SampleSquare(gray,
-                                        image_from_board,
+                                        *image_from_board,
                                         side.along_x ? t : side.outer,
                                         side.along_x ? side.outer : t);
       if (std::isnan(inner) || std::isnan(outer)) continue;
@@ -267,13 +276,8 @@ double GridIrregularity(const std::vector<cv::Point2f>& corners,
 double InnerSquareConsistency(const cv::Mat& gray,
                               const BoardSpec& board,
                               const std::vector<cv::Point2f>& corners) {
-  std::vector<cv::Point2f> grid;
-  for (int r = 0; r < board.rows; ++r) {
-    for (int c = 0; c < board.cols; ++c) grid.emplace_back(c, r);
-  }
-  const cv::Mat h = cv::findHomography(grid, corners, 0);
-  if (h.empty()) return 0.0;
-  const cv::Matx33d image_from_board(h);
+  const auto image_from_board = ImageFromBoard(board, corners);
+  if (!image_from_board) return 0.0;
   // Five small patches per cell: the centre and 0.25 cell towards each
   // side. On a real board all five lie in one square; on a lattice that
   // skips corners (cells of 1x3 squares, say) the off-centre ones fall in
@@ -285,7 +289,7 @@ double InnerSquareConsistency(const cv::Mat& gray,
     for (int c = 0; c + 1 < board.cols; ++c) {
       for (const auto& o : offsets) {
         values[(r + c) % 2].push_back(SampleSquare(
-            gray, image_from_board, c + 0.5 + o[0], r + 0.5 + o[1], 0.08));
+            gray, *image_from_board, c + 0.5 + o[0], r + 0.5 + o[1], 0.08));
       }
     }
   }

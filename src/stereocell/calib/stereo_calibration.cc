@@ -66,27 +66,18 @@ Solve SolveViews(const BoardSpec& board,
   Solve solve;
   StereoRig& rig = solve.rig;
   rig.image_size = image_size;
-  cv::Mat k1, d1, k2, d2, per_view;
-  std::vector<cv::Mat> rvecs, tvecs;
-  cv::Mat std_in, std_ex;
-  solve.left_rms_px = cv::calibrateCamera(object,
-                                          left,
-                                          image_size,
-                                          k1,
-                                          d1,
-                                          rvecs,
-                                          tvecs,
-                                          std_in,
-                                          std_ex,
-                                          per_view,
-                                          0,
-                                          Criteria());
-  solve.left_view_px.assign(per_view.begin<double>(), per_view.end<double>());
-  solve.right_rms_px = cv::calibrateCamera(object,
-                                           right,
+  // One camera: RMS, and the per-view errors into `view_px`.
+  auto calibrate_one = [&](const std::vector<std::vector<cv::Point2f>>& pts,
+                           cv::Mat& k,
+                           cv::Mat& d,
+                           std::vector<double>* view_px) {
+    std::vector<cv::Mat> rvecs, tvecs;
+    cv::Mat std_in, std_ex, per_view;
+    const double rms = cv::calibrateCamera(object,
+                                           pts,
                                            image_size,
-                                           k2,
-                                           d2,
+                                           k,
+                                           d,
                                            rvecs,
                                            tvecs,
                                            std_in,
@@ -94,7 +85,12 @@ Solve SolveViews(const BoardSpec& board,
                                            per_view,
                                            0,
                                            Criteria());
-  solve.right_view_px.assign(per_view.begin<double>(), per_view.end<double>());
+    view_px->assign(per_view.begin<double>(), per_view.end<double>());
+    return rms;
+  };
+  cv::Mat k1, d1, k2, d2, per_view;
+  solve.left_rms_px = calibrate_one(left, k1, d1, &solve.left_view_px);
+  solve.right_rms_px = calibrate_one(right, k2, d2, &solve.right_view_px);
   cv::Mat r, t, e, f;
   solve.rms_px = cv::stereoCalibrate(object,
                                      left,

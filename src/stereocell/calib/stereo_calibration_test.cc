@@ -83,11 +83,17 @@ SyntheticRig MakeSyntheticViews(int views, double noise_px, unsigned seed) {
   return out;
 }
 
+// Options matching MakeSyntheticViews' board.
+CalibOptions SyntheticOptions() {
+  CalibOptions options;
+  options.board = ParseBoardSize("9x6", 25);
+  options.quiet = true;
+  return options;
+}
+
 TEST(StereoCalibration, RecoversAKnownRigFromNoisySyntheticCorners) {
   const SyntheticRig synthetic = MakeSyntheticViews(15, 0.1, 7);
-  CalibOptions options;
-  options.board.cols = 9, options.board.rows = 6, options.board.square_mm = 25;
-  options.quiet = true;
+  const CalibOptions options = SyntheticOptions();
   CalibSummary summary;
   const StereoRig rig = CalibrateFromObservations(
       options, synthetic.observations, synthetic.truth.image_size, &summary);
@@ -113,9 +119,7 @@ TEST(StereoCalibration, DropsAPairThatIsNotSynchronised) {
   // Move the right corners of one pair as if the board moved between the
   // two exposures.
   for (auto& p : synthetic.observations[4].right) p += cv::Point2f(0, 6.0f);
-  CalibOptions options;
-  options.board.cols = 9, options.board.rows = 6, options.board.square_mm = 25;
-  options.quiet = true;
+  const CalibOptions options = SyntheticOptions();
   CalibSummary summary;
   const StereoRig rig = CalibrateFromObservations(
       options, synthetic.observations, synthetic.truth.image_size, &summary);
@@ -131,9 +135,7 @@ TEST(StereoCalibration, DropsAPairThatIsNotSynchronised) {
 TEST(StereoCalibration, SwappedCamerasAreReported) {
   SyntheticRig synthetic = MakeSyntheticViews(10, 0.1, 3);
   for (auto& obs : synthetic.observations) std::swap(obs.left, obs.right);
-  CalibOptions options;
-  options.board.cols = 9, options.board.rows = 6, options.board.square_mm = 25;
-  options.quiet = true;
+  const CalibOptions options = SyntheticOptions();
   CalibSummary summary;
   const StereoRig rig = CalibrateFromObservations(
       options, synthetic.observations, synthetic.truth.image_size, &summary);

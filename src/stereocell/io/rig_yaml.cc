@@ -8,11 +8,10 @@
 namespace stereocell::io {
 namespace {
 
-cv::Mat ReadMatrix(const cv::FileStorage& fs,
-                   const std::string& path,
-                   const std::string& key,
-                   int rows,
-                   int cols) {
+// The matrix stored under `key`, as finite CV_64F values.
+cv::Mat ReadAnyMatrix(const cv::FileStorage& fs,
+                      const std::string& path,
+                      const std::string& key) {
   const cv::FileNode node = fs[key];
   if (node.empty() || node.isNone()) {
     throw InvalidInput::InFile(path, "missing key '" + key + "'");
@@ -26,7 +25,21 @@ cv::Mat ReadMatrix(const cv::FileStorage& fs,
   if (m.empty()) {
     throw InvalidInput::InFile(path, "key '" + key + "' is not a matrix");
   }
+  m = m.reshape(1);
   m.convertTo(m, CV_64F);
+  if (!cv::checkRange(m)) {
+    throw InvalidInput::InFile(path,
+                               "key '" + key + "' has non-finite entries");
+  }
+  return m;
+}
+
+cv::Mat ReadMatrix(const cv::FileStorage& fs,
+                   const std::string& path,
+                   const std::string& key,
+                   int rows,
+                   int cols) {
+  cv::Mat m = ReadAnyMatrix(fs, path, key);
   // A vector may be stored as a row or a column.
   const bool vector_ok = (rows == 1 || cols == 1) &&
                          m.total() == static_cast<std::size_t>(rows) *
@@ -39,39 +52,20 @@ cv::Mat ReadMatrix(const cv::FileStorage& fs,
             std::to_string(m.cols) + ", expected " + std::to_string(rows) +
             "x" + std::to_string(cols));
   }
-  if (!cv::checkRange(m)) {
-    throw InvalidInput::InFile(path,
-                               "key '" + key + "' has non-finite entries");
-  }
   return m;
 }
 
 cv::Mat ReadDistortion(const cv::FileStorage& fs,
                        const std::string& path,
                        const std::string& key) {
-  const cv::FileNode node = fs[key];
-  if (node.empty() || node.isNone()) {
-    throw InvalidInput::InFile(path, "missing key '" + key + "'");
-  }
-  cv::Mat m;
-  try {
-    node >> m;
-  } catch (const cv::Exception&) {
-    m.release();
-  }
-  if (m.empty() || (m.rows != 1 && m.cols != 1)) {
+  const cv::Mat m = ReadAnyMatrix(fs, path, key);
+  if (m.rows != 1 && m.cols != 1) {
     throw InvalidInput::InFile(path,
                                "key '" + key +
                                    "' is not a vector of distortion "
                                    "coefficients");
   }
-  m.convertTo(m, CV_64F);
-  m = m.reshape(1, 1).clone();
-  if (!cv::checkRange(m)) {
-    throw InvalidInput::InFile(path,
-                               "key '" + key + "' has non-finite entries");
-  }
-  return m;
+  return m.reshape(1, 1).clone();
 }
 
 int ReadInt(const cv::FileStorage& fs,
