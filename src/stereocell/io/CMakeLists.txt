@@ -1,6 +1,6 @@
 stereocell_add_library(
   NAME stereocell_io
-  SRCS file_util.cc image_io.cc middlebury_calib.cc rig_yaml.cc
+  SRCS file_util.cc image_io.cc middlebury_calib.cc pfm.cc rig_yaml.cc
        ros_camera_info.cc
   PUBLIC_LINK_LIBS stereocell_core opencv_core opencv_imgcodecs
                    nlohmann_json::nlohmann_json)
@@ -11,3 +11,4 @@ stereocell_add_test(NAME io/rig_yaml_test SRCS rig_yaml_test.cc
                     LINK_LIBS stereocell_io opencv_calib3d)
 stereocell_add_test(NAME io/middlebury_calib_test SRCS middlebury_calib_test.cc
                     LINK_LIBS stereocell_io opencv_calib3d)
+stereocell_add_test(NAME io/pfm_test SRCS pfm_test.cc LINK_LIBS stereocell_io)
