@@ -9,6 +9,7 @@
 
 #include "apps/stereocell/cmd_calibrate.h"
 #include "apps/stereocell/cmd_rectify.h"
+#include "apps/stereocell/cmd_synth.h"
 #include <cstdio>
 #include <string>
 
@@ -16,8 +17,13 @@ namespace {
 
 // The chosen subcommand's name, for the error line.
 std::string CommandName(const CLI::App& app) {
-  for (const CLI::App* sub : app.get_subcommands()) return sub->get_name();
-  return "";
+  std::string name;
+  const CLI::App* level = &app;
+  while (!level->get_subcommands().empty()) {
+    level = level->get_subcommands().front();
+    name += (name.empty() ? "" : " ") + level->get_name();
+  }
+  return name;
 }
 
 int Fail(const CLI::App& app, std::string message, int code) {
@@ -51,6 +57,7 @@ int Run(int argc, char** argv) {
   app.set_version_flag("--version", "stereocell 0.1.0");
   stereocell::cli::SetupCalibrate(&app);
   stereocell::cli::SetupRectify(&app);
+  stereocell::cli::SetupSynth(&app);
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

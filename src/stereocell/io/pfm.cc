@@ -1,12 +1,12 @@
 #include "stereocell/io/pfm.h"
 
+#include "stereocell/core/error.h"
+#include "stereocell/io/file_util.h"
+
 #include <cctype>
 #include <cstdint>
 #include <cstring>
 #include <sstream>
-
-#include "stereocell/core/error.h"
-#include "stereocell/io/file_util.h"
 
 namespace stereocell::io {
 
@@ -16,8 +16,8 @@ cv::Mat ReadPfm(const std::string& path) {
   // character, then the raw floats.
   std::size_t pos = 0;
   auto token = [&]() {
-    while (pos < bytes.size() && std::isspace(static_cast<unsigned char>(
-                                     bytes[pos]))) {
+    while (pos < bytes.size() &&
+           std::isspace(static_cast<unsigned char>(bytes[pos]))) {
       ++pos;
     }
     const std::size_t start = pos;
@@ -29,8 +29,9 @@ cv::Mat ReadPfm(const std::string& path) {
   };
   const std::string magic = token();
   if (magic == "PF") {
-    throw InvalidInput::InFile(path, "3-channel PFM; expected a 1-channel "
-                                     "'Pf' map");
+    throw InvalidInput::InFile(path,
+                               "3-channel PFM; expected a 1-channel "
+                               "'Pf' map");
   }
   if (magic != "Pf") {
     throw InvalidInput::InFile(path, "not a PFM file (expected 'Pf' header)");
@@ -48,18 +49,19 @@ cv::Mat ReadPfm(const std::string& path) {
     throw InvalidInput::InFile(path, "malformed PFM header (size or scale)");
   }
   if (width * height > kMaxPfmPixels) {
-    throw InvalidInput::InFile(
-        path, "PFM of " + std::to_string(width) + "x" +
-                  std::to_string(height) + " exceeds the limit of " +
-                  std::to_string(kMaxPfmPixels) + " pixels");
+    throw InvalidInput::InFile(path,
+                               "PFM of " + std::to_string(width) + "x" +
+                                   std::to_string(height) +
+                                   " exceeds the limit of " +
+                                   std::to_string(kMaxPfmPixels) + " pixels");
   }
   ++pos;  // the single whitespace after the scale
   const std::size_t needed =
       static_cast<std::size_t>(width * height) * sizeof(float);
   if (pos > bytes.size() || bytes.size() - pos < needed) {
-    throw InvalidInput::InFile(path, "truncated PFM: expected " +
-                                         std::to_string(needed) +
-                                         " bytes of data");
+    throw InvalidInput::InFile(
+        path,
+        "truncated PFM: expected " + std::to_string(needed) + " bytes of data");
   }
   const bool little = scale < 0;
   cv::Mat image(static_cast<int>(height), static_cast<int>(width), CV_32F);
@@ -67,7 +69,8 @@ cv::Mat ReadPfm(const std::string& path) {
   for (int r = 0; r < image.rows; ++r) {
     // Rows are stored bottom to top.
     float* row = image.ptr<float>(image.rows - 1 - r);
-    std::memcpy(row, data + static_cast<std::size_t>(r) * width * 4,
+    std::memcpy(row,
+                data + static_cast<std::size_t>(r) * width * 4,
                 static_cast<std::size_t>(width) * 4);
     if (!little) {
       for (int c = 0; c < image.cols; ++c) {
@@ -92,7 +95,8 @@ void WritePfm(const std::string& path, const cv::Mat& image) {
   bytes.resize(header + row_bytes * static_cast<std::size_t>(image.rows));
   for (int r = 0; r < image.rows; ++r) {
     std::memcpy(&bytes[header + static_cast<std::size_t>(r) * row_bytes],
-                image.ptr<float>(image.rows - 1 - r), row_bytes);
+                image.ptr<float>(image.rows - 1 - r),
+                row_bytes);
   }
   WriteFileAtomically(path, bytes);
 }

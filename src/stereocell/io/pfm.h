@@ -7,6 +7,7 @@
 #pragma once
 
 #include <opencv2/core.hpp>
+
 #include <string>
 
 namespace stereocell::io {

@@ -1,14 +1,14 @@
 #include "stereocell/io/pfm.h"
 
+#include "stereocell/core/error.h"
+#include "stereocell/io/file_util.h"
+
 #include <gtest/gtest.h>
 
+#include "tests/testing/testing.h"
 #include <cmath>
 #include <cstring>
 #include <filesystem>
-
-#include "stereocell/core/error.h"
-#include "stereocell/io/file_util.h"
-#include "tests/testing/testing.h"
 
 namespace stereocell::io {
 namespace {

@@ -1,0 +1,238 @@
+#include "apps/stereocell/cmd_synth.h"
+
+#include "stereocell/calib/board.h"
+#include "stereocell/core/error.h"
+#include "stereocell/core/progress.h"
+#include "stereocell/io/file_util.h"
+#include "stereocell/io/image_io.h"
+#include "stereocell/io/pfm.h"
+#include "stereocell/io/rig_yaml.h"
+#include "stereocell/rectify/rectification.h"
+#include "stereocell/synth/render.h"
+#include "stereocell/synth/stage.h"
+
+#include "apps/stereocell/cli_common.h"
+#include <cstdio>
+#include <memory>
+
+namespace stereocell::cli {
+namespace {
+
+struct SynthArgs {
+  std::string out_dir = "synth";
+  unsigned seed = 1;
+  int objects = 5;
+  std::string texture = "high";
+  bool walls = false;
+  double stage_distance_mm = 650;
+  double baseline_mm = 0;
+  int width = 1280, height = 960;
+  int samples = 2;
+  int views = 12;
+  std::string board = "9x6";
+  double square_mm = 25;
+  CommonFlags common;
+};
+
+synth::SynthRig MakeRig(const SynthArgs& args) {
+  synth::SynthRigOptions options;
+  options.image_size = {args.width, args.height};
+  options.focal_px = 1050.0 * args.width / 1280.0;
+  options.baseline_mm = args.baseline_mm;
+  options.stage_distance_mm = args.stage_distance_mm;
+  return synth::RandomRig(options, args.seed);
+}
+
+void AddRigOptions(CLI::App* cmd, SynthArgs* args) {
+  cmd->add_option("-o,--out", args->out_dir, "Output folder")
+      ->capture_default_str();
+  cmd->add_option("--seed", args->seed, "Random seed (same seed, same scene)")
+      ->capture_default_str();
+  cmd->add_option("--stage-distance-mm",
+                  args->stage_distance_mm,
+                  "Height of the left camera above the table")
+      ->capture_default_str();
+  cmd->add_option("--baseline-mm",
+                  args->baseline_mm,
+                  "Baseline; 0 picks one in [40, 120] from the seed")
+      ->capture_default_str();
+  cmd->add_option("--width", args->width, "Image width")
+      ->capture_default_str()
+      ->check(CLI::Range(64, 8192));
+  cmd->add_option("--height", args->height, "Image height")
+      ->capture_default_str()
+      ->check(CLI::Range(48, 8192));
+  AddCommonFlags(cmd, &args->common);
+}
+
+void RunStage(const SynthArgs& args) {
+  ApplyCommonFlags(args.common);
+  synth::StageOptions stage_options;
+  stage_options.objects = args.objects;
+  stage_options.texture = args.texture == "low" ? synth::TextureKind::kLow
+                                                : synth::TextureKind::kHigh;
+  stage_options.walls = args.walls;
+  const synth::SynthRig rig = MakeRig(args);
+  const synth::Scene scene = synth::RandomStage(stage_options, rig, args.seed);
+  synth::RenderOptions render;
+  render.samples_per_axis = args.samples;
+  render.noise_seed = args.seed;
+  Progress progress("rendering stage", 3, args.common.quiet);
+  const auto left = synth::RenderView(scene,
+                                      rig.rig.left,
+                                      rig.rig.image_size,
+                                      rig.table_from_left_rotation,
+                                      rig.table_from_left_translation_mm,
+                                      render);
+  progress.Step();
+  render.noise_seed = args.seed + 1000u;
+  const auto right = synth::RenderView(scene,
+                                       rig.rig.right,
+                                       rig.rig.image_size,
+                                       rig.table_from_right_rotation(),
+                                       rig.table_from_right_translation_mm(),
+                                       render);
+  progress.Step();
+  const StereoRig rectified = rectify::WithRectification({}, rig.rig);
+  const auto truth =
+      synth::RenderRectifiedTruth(scene,
+                                  rectified,
+                                  rig.table_from_left_rotation,
+                                  rig.table_from_left_translation_mm,
+                                  rig.table_from_right_translation_mm());
+  progress.Step();
+  progress.Done();
+  const std::string& dir = args.out_dir;
+  io::MakeDirectories(dir);
+  auto image = [&](const std::string& name, const cv::Mat& m) {
+    io::WriteImage(dir + "/" + name, m);
+    ReportWritten(dir + "/" + name);
+  };
+  image("left.png", left.image);
+  image("right.png", right.image);
+  io::WriteRigYaml(dir + "/rig.yaml", rectified);
+  ReportWritten(dir + "/rig.yaml");
+  io::WritePfm(dir + "/depth.pfm", left.depth);
+  ReportWritten(dir + "/depth.pfm");
+  io::WritePfm(dir + "/disparity.pfm", truth.disparity);
+  ReportWritten(dir + "/disparity.pfm");
+  image("visibility.png", truth.visibility);
+  nlohmann::json json = synth::StageTruthJson(scene, rig);
+  json["seed"] = args.seed;
+  json["rig_file"] = "rig.yaml";
+  json["disparity_frame"] =
+      "left rectified image of rig.yaml's rectification, px";
+  WriteJson(dir + "/truth.json", json);
+  if (!args.common.json_path.empty()) WriteJson(args.common.json_path, json);
+}
+
+void RunBoards(const SynthArgs& args) {
+  ApplyCommonFlags(args.common);
+  synth::BoardViewOptions options;
+  options.views = args.views;
+  const auto board = calib::ParseBoardSize(args.board, args.square_mm);
+  options.cols = board.cols;
+  options.rows = board.rows;
+  options.square_mm = board.square_mm;
+  const synth::SynthRig rig = MakeRig(args);
+  const auto scenes = synth::RandomBoardScenes(options, rig, args.seed);
+  synth::RenderOptions render;
+  render.samples_per_axis = args.samples;
+  const std::string& dir = args.out_dir;
+  io::MakeDirectories(dir);
+  Progress progress(
+      "rendering chessboard views", scenes.size(), args.common.quiet);
+  std::vector<std::string> written;
+  for (std::size_t i = 0; i < scenes.size(); ++i) {
+    char name[32];
+    render.noise_seed = args.seed * 100u + static_cast<unsigned>(i);
+    const auto left = synth::RenderView(scenes[i],
+                                        rig.rig.left,
+                                        rig.rig.image_size,
+                                        rig.table_from_left_rotation,
+                                        rig.table_from_left_translation_mm,
+                                        render);
+    std::snprintf(name, sizeof(name), "/left_%02zu.png", i + 1);
+    io::WriteImage(dir + name, left.image);
+    written.push_back(dir + name);
+    render.noise_seed += 50000u;
+    const auto right = synth::RenderView(scenes[i],
+                                         rig.rig.right,
+                                         rig.rig.image_size,
+                                         rig.table_from_right_rotation(),
+                                         rig.table_from_right_translation_mm(),
+                                         render);
+    std::snprintf(name, sizeof(name), "/right_%02zu.png", i + 1);
+    io::WriteImage(dir + name, right.image);
+    written.push_back(dir + name);
+    progress.Step();
+  }
+  progress.Done();
+  for (const auto& path : written) ReportWritten(path);
+  io::WriteRigYaml(dir + "/rig.yaml", rectify::WithRectification({}, rig.rig));
+  ReportWritten(dir + "/rig.yaml");
+  if (!args.common.json_path.empty()) {
+    WriteJson(args.common.json_path,
+              {{"views", scenes.size()},
+               {"board", args.board},
+               {"square_mm", args.square_mm},
+               {"baseline_mm", rig.rig.baseline_mm()},
+               {"focal_px", rig.rig.left.fx()}});
+  }
+}
+
+}  // namespace
+
+void SetupSynth(CLI::App* app) {
+  CLI::App* synth = app->add_subcommand(
+      "synth", "Render ground-truth stereo scenes through a known rig");
+  synth->require_subcommand(1);
+  {
+    auto args = std::make_shared<SynthArgs>();
+    CLI::App* cmd = synth->add_subcommand(
+        "stage",
+        "A work stage with boxes, cylinders and prisms -> left.png, "
+        "right.png, rig.yaml, truth.json, depth.pfm, disparity.pfm, "
+        "visibility.png");
+    AddRigOptions(cmd, args.get());
+    cmd->add_option("--objects", args->objects, "Number of objects")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 20));
+    cmd->add_option("--texture",
+                    args->texture,
+                    "high: textured table and objects; low: flat colours")
+        ->check(CLI::IsMember({"high", "low"}))
+        ->capture_default_str();
+    cmd->add_flag("--walls", args->walls, "Walls at the table's edges");
+    cmd->add_option(
+           "--samples", args->samples, "Supersampling: SxS rays a pixel")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 8));
+    cmd->callback([args] { RunStage(*args); });
+  }
+  {
+    auto args = std::make_shared<SynthArgs>();
+    args->samples = 3;
+    args->out_dir = "boards";
+    CLI::App* cmd = synth->add_subcommand(
+        "boards",
+        "Chessboard pairs at random poses -> left_NN.png, right_NN.png and "
+        "the true rig.yaml");
+    AddRigOptions(cmd, args.get());
+    cmd->add_option("--views", args->views, "Number of pairs")
+        ->capture_default_str()
+        ->check(CLI::Range(3, 60));
+    cmd->add_option("--board", args->board, "Inner corners COLSxROWS")
+        ->capture_default_str();
+    cmd->add_option("--square-mm", args->square_mm, "Square side")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd->add_option(
+           "--samples", args->samples, "Supersampling: SxS rays a pixel")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 8));
+    cmd->callback([args] { RunBoards(*args); });
+  }
+}
+
+}  // namespace stereocell::cli

@@ -1,0 +1,272 @@
+#include "stereocell/synth/stage.h"
+
+#include "stereocell/core/error.h"
+#include "stereocell/core/options.h"
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <random>
+
+namespace stereocell::synth {
+namespace {
+
+cv::Vec3d HueColour(double hue_deg, double saturation, double value) {
+  cv::Mat hsv(1, 1, CV_32FC3, cv::Scalar(hue_deg, saturation, value)), bgr;
+  cv::cvtColor(hsv, bgr, cv::COLOR_HSV2BGR);
+  const cv::Vec3f c = bgr.at<cv::Vec3f>(0, 0);
+  return {c[0], c[1], c[2]};
+}
+
+// Where the left camera's view crosses the table: the x/y extent covered
+// by both cameras, shrunk by `keep`.
+cv::Rect2d SharedTableArea(const SynthRig& rig, double keep) {
+  const double z = rig.table_from_left_translation_mm[2];
+  const double f = rig.rig.left.fx();
+  const double half_w = 0.5 * rig.rig.image_size.width * z / f * keep;
+  const double half_h = 0.5 * rig.rig.image_size.height * z / f * keep;
+  const double b = rig.rig.baseline_mm();
+  return {-half_w + b, -half_h, 2 * half_w - b, 2 * half_h};
+}
+
+}  // namespace
+
+bool StageOptions::Check(std::string* error) const {
+  if (objects < 0 || objects > 20) {
+    return ViolatedConstraint(
+        error, "StageOptions", "objects", objects, "0 <= objects <= 20");
+  }
+  return true;
+}
+
+bool BoardViewOptions::Check(std::string* error) const {
+  if (views < 3 || views > 60) {
+    return ViolatedConstraint(
+        error, "BoardViewOptions", "views", views, "3 <= views <= 60");
+  }
+  if (cols < 3 || rows < 3 || cols == rows) {
+    return ViolatedConstraint(error,
+                              "BoardViewOptions",
+                              "cols",
+                              cols,
+                              "cols, rows >= 3 and cols != rows");
+  }
+  if (!(square_mm > 0)) {
+    return ViolatedConstraint(
+        error, "BoardViewOptions", "square_mm", square_mm, "square_mm > 0");
+  }
+  return true;
+}
+
+Scene RandomStage(const StageOptions& options,
+                  const SynthRig& rig,
+                  uint32_t seed) {
+  CheckOptionsOrThrow(options);
+  std::mt19937 rng(seed * 747796405u + 2891336453u);
+  std::uniform_real_distribution<double> uni(0, 1);
+  Scene scene;
+  scene.table_texture = options.texture;
+  scene.table_seed = seed * 31u + 7u;
+  const cv::Rect2d area = SharedTableArea(rig, 0.8);
+  struct Placed {
+    cv::Point2d centre;
+    double radius;
+  };
+  std::vector<Placed> placed;
+  const double hue0 = 360 * uni(rng);
+  for (int attempt = 0;
+       attempt < 2000 &&
+       static_cast<int>(scene.objects.size()) < options.objects;
+       ++attempt) {
+    StageObject object;
+    const int kind = static_cast<int>(uni(rng) * 4);  // box twice as likely
+    object.type = kind == 2   ? ObjectType::kCylinder
+                  : kind == 3 ? ObjectType::kPrism
+                              : ObjectType::kBox;
+    const double a = 40 + 70 * uni(rng);
+    const bool square = object.type == ObjectType::kBox && uni(rng) < 0.4;
+    object.size_mm = {a,
+                      object.type == ObjectType::kBox
+                          ? (square ? a : 40 + 70 * uni(rng))
+                          : a};
+    if (object.type == ObjectType::kBox && !square &&
+        std::abs(object.size_mm.x - object.size_mm.y) < 12) {
+      object.size_mm.y = object.size_mm.x + 20;  // clearly a rectangle
+    }
+    object.height_mm = 15 + 105 * uni(rng);
+    object.yaw_deg = object.type == ObjectType::kCylinder ? 0 : 180 * uni(rng);
+    const double radius = 0.5 * std::hypot(object.size_mm.x, object.size_mm.y);
+    if (area.width < 2 * radius || area.height < 2 * radius) continue;
+    object.centre_mm = {
+        area.x + radius + (area.width - 2 * radius) * uni(rng),
+        area.y + radius + (area.height - 2 * radius) * uni(rng)};
+    bool overlaps = false;
+    for (const auto& p : placed) {
+      overlaps |=
+          cv::norm(p.centre - object.centre_mm) < p.radius + radius + 15;
+    }
+    if (overlaps) continue;
+    const double hue = std::fmod(
+        hue0 + 360.0 * scene.objects.size() / std::max(1, options.objects) +
+            20 * uni(rng),
+        360.0);
+    object.colour =
+        HueColour(hue, 0.55 + 0.4 * uni(rng), 0.6 + 0.35 * uni(rng));
+    object.texture_seed =
+        seed * 101u + static_cast<uint32_t>(scene.objects.size());
+    placed.push_back({object.centre_mm, radius});
+    scene.objects.push_back(object);
+  }
+  if (options.walls) {
+    const cv::Rect2d view = SharedTableArea(rig, 1.15);
+    scene.walls = {{{1, 0}, -view.x, 250},
+                   {{-1, 0}, view.x + view.width, 250},
+                   {{0, 1}, -view.y, 250},
+                   {{0, -1}, view.y + view.height, 250}};
+  }
+  return scene;
+}
+
+std::vector<Scene> RandomBoardScenes(const BoardViewOptions& options,
+                                     const SynthRig& synth_rig,
+                                     uint32_t seed) {
+  CheckOptionsOrThrow(options);
+  const StereoRig& rig = synth_rig.rig;
+  std::mt19937 rng(seed * 1103515245u + 12345u);
+  std::uniform_real_distribution<double> uni(-1, 1);
+  BoardTarget board;
+  board.cols = options.cols;
+  board.rows = options.rows;
+  board.square_mm = options.square_mm;
+  board.margin_mm = options.square_mm;
+  // The board's outline, with its margin (board frame).
+  const double lo = -board.square_mm - board.margin_mm;
+  const double hx = board.cols * board.square_mm + board.margin_mm;
+  const double hy = board.rows * board.square_mm + board.margin_mm;
+  const std::vector<cv::Point3d> outline = {
+      {lo, lo, 0}, {hx, lo, 0}, {hx, hy, 0}, {lo, hy, 0}};
+  const cv::Point3d middle((board.cols - 1) * board.square_mm / 2,
+                           (board.rows - 1) * board.square_mm / 2,
+                           0);
+  const double w = rig.image_size.width, h = rig.image_size.height;
+  std::vector<Scene> scenes;
+  Scene base;
+  base.table_texture = TextureKind::kLow;
+  base.table_seed = seed * 13u + 5u;
+  base.table_colour = {0.42, 0.45, 0.47};
+  for (int attempt = 0;
+       attempt < 20000 && static_cast<int>(scenes.size()) < options.views;
+       ++attempt) {
+    // Pose in the left camera frame: centre at a target image position
+    // (cycling over a 3x3 grid so views spread), depth 300-600 mm.
+    const int cell = static_cast<int>(scenes.size()) % 9;
+    const double u = w * (0.2 + 0.3 * (cell % 3)) + 0.08 * w * uni(rng);
+    const double v = h * (0.2 + 0.3 * (cell / 3)) + 0.08 * h * uni(rng);
+    const double z = 450 + 150 * uni(rng);
+    const cv::Vec3d centre((u - rig.left.cx()) * z / rig.left.fx(),
+                           (v - rig.left.cy()) * z / rig.left.fy(),
+                           z);
+    cv::Matx33d rotation;
+    const double tilt = 0.7 * uni(rng);
+    cv::Rodrigues(cv::Vec3d(tilt * std::cos(3 * uni(rng)),
+                            tilt * std::sin(3 * uni(rng)),
+                            M_PI * uni(rng)),
+                  rotation);
+    const cv::Vec3d translation = centre - rotation * cv::Vec3d(middle);
+    // The board faces the cameras: its normal (board z) points away.
+    if ((rotation * cv::Vec3d(0, 0, 1))[2] < 0.3) continue;
+    std::vector<cv::Point2d> left, right;
+    cv::Vec3d rvec;
+    cv::Rodrigues(rotation, rvec);
+    cv::projectPoints(outline,
+                      rvec,
+                      translation,
+                      rig.left.camera_matrix,
+                      rig.left.distortion,
+                      left);
+    const cv::Matx33d r2 = rig.right_from_left_rotation * rotation;
+    const cv::Vec3d t2 = rig.right_from_left_rotation * translation +
+                         rig.right_from_left_translation_mm;
+    cv::Vec3d rvec2;
+    cv::Rodrigues(r2, rvec2);
+    cv::projectPoints(outline,
+                      rvec2,
+                      t2,
+                      rig.right.camera_matrix,
+                      rig.right.distortion,
+                      right);
+    bool inside = true;
+    for (const auto* pts : {&left, &right}) {
+      for (const auto& p : *pts) {
+        inside &= p.x > 8 && p.y > 8 && p.x < w - 9 && p.y < h - 9;
+      }
+    }
+    if (!inside) continue;
+    Scene scene = base;
+    board.table_from_board_rotation =
+        synth_rig.table_from_left_rotation * rotation;
+    board.table_from_board_translation_mm =
+        synth_rig.table_from_left_rotation * translation +
+        synth_rig.table_from_left_translation_mm;
+    scene.board = board;
+    scenes.push_back(scene);
+  }
+  if (static_cast<int>(scenes.size()) < options.views) {
+    throw NotConverged("could place only " + std::to_string(scenes.size()) +
+                       " chessboard views inside both images");
+  }
+  return scenes;
+}
+
+nlohmann::json StageTruthJson(const Scene& scene, const SynthRig& rig) {
+  nlohmann::json j;
+  j["units"] = "mm, degrees";
+  j["frames"] =
+      "table: z up from the table plane, origin under the left optical "
+      "centre; left: the left camera (z forward)";
+  auto matrix = [](const cv::Matx33d& m) {
+    return nlohmann::json{{m(0, 0), m(0, 1), m(0, 2)},
+                          {m(1, 0), m(1, 1), m(1, 2)},
+                          {m(2, 0), m(2, 1), m(2, 2)}};
+  };
+  const cv::Vec3d& t = rig.table_from_left_translation_mm;
+  j["table_from_left"] = {{"rotation", matrix(rig.table_from_left_rotation)},
+                          {"translation_mm", {t[0], t[1], t[2]}}};
+  // The table plane n . X = d in the left camera frame.
+  const cv::Matx33d left_from_table = rig.table_from_left_rotation.t();
+  const cv::Vec3d n = left_from_table * cv::Vec3d(0, 0, 1);
+  const double d = n.dot(left_from_table * (cv::Vec3d(0, 0, 0) - t));
+  j["table_plane_in_left"] = {{"normal", {n[0], n[1], n[2]}}, {"offset_mm", d}};
+  j["stage_distance_mm"] = t[2];
+  j["table_texture"] =
+      scene.table_texture == TextureKind::kHigh ? "high" : "low";
+  j["objects"] = nlohmann::json::array();
+  for (std::size_t i = 0; i < scene.objects.size(); ++i) {
+    const StageObject& o = scene.objects[i];
+    nlohmann::json object = {
+        {"id", i},
+        {"type", ObjectTypeName(o.type)},
+        {"top_shape", o.TopShape()},
+        {"centre_mm", {o.centre_mm.x, o.centre_mm.y, o.height_mm / 2}},
+        {"top_centre_mm", {o.centre_mm.x, o.centre_mm.y, o.height_mm}},
+        {"height_mm", o.height_mm},
+        {"yaw_deg", o.yaw_deg}};
+    switch (o.type) {
+      case ObjectType::kBox:
+        object["size_mm"] = {o.size_mm.x, o.size_mm.y};
+        break;
+      case ObjectType::kCylinder:
+        object["diameter_mm"] = o.size_mm.x;
+        break;
+      case ObjectType::kPrism:
+        object["side_mm"] = o.size_mm.x;
+        break;
+    }
+    j["objects"].push_back(object);
+  }
+  j["walls"] = scene.walls.size();
+  return j;
+}
+
+}  // namespace stereocell::synth

@@ -1,0 +1,48 @@
+// Random work stages and chessboard views for a synthetic rig, and the
+// ground truth that describes them.
+#pragma once
+
+#include "stereocell/synth/scene.h"
+#include "stereocell/synth/synthetic_rig.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace stereocell::synth {
+
+struct StageOptions {
+  int objects = 5;
+  TextureKind texture = TextureKind::kHigh;
+  bool walls = false;
+  bool Check(std::string* error) const;
+};
+
+// Objects (boxes, cylinders, prisms) placed without overlap where both
+// cameras see the table, with random sizes (footprint 40-110 mm, height
+// 15-120 mm), yaws and colours.
+Scene RandomStage(const StageOptions& options,
+                  const SynthRig& rig,
+                  uint32_t seed);
+
+struct BoardViewOptions {
+  int views = 12;
+  int cols = 9, rows = 6;  // inner corners
+  double square_mm = 25;
+  bool Check(std::string* error) const;
+};
+
+// Board poses (table_from_board) over a plain table, each fully inside both
+// images, tilted up to 40 degrees, 300-600 mm from the cameras, spread over
+// the image. The returned scenes share the table and differ in the board.
+std::vector<Scene> RandomBoardScenes(const BoardViewOptions& options,
+                                     const SynthRig& rig,
+                                     uint32_t seed);
+
+// truth.json of a stage: the rig pose, the table plane in the left camera
+// frame, and every object (type, top shape, centre and top centre in the
+// table frame, size, height, yaw), millimetres and degrees.
+nlohmann::json StageTruthJson(const Scene& scene, const SynthRig& rig);
+
+}  // namespace stereocell::synth
