@@ -38,6 +38,18 @@ void WriteJson(const std::string& path, const nlohmann::json& json) {
   ReportWritten(path);
 }
 
+void WriteJson(io::OutputSet* outputs,
+               const std::string& path,
+               const nlohmann::json& json) {
+  outputs->Write(path, [&](const std::string& temp) {
+    io::WriteFileAtomically(temp, json.dump(2) + "\n");
+  });
+}
+
+void CommitAndReport(io::OutputSet* outputs) {
+  for (const auto& path : outputs->Commit()) ReportWritten(path);
+}
+
 void MakeParentDirectories(const std::string& path) {
   io::MakeDirectories(std::filesystem::path(path).parent_path().string());
 }

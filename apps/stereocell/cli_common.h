@@ -2,6 +2,8 @@
 // artifacts it wrote, and writing JSON summaries atomically.
 #pragma once
 
+#include "stereocell/io/file_util.h"
+
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
@@ -26,6 +28,14 @@ void ReportWritten(const std::string& path);
 
 // Writes `json` (indented) atomically and reports it.
 void WriteJson(const std::string& path, const nlohmann::json& json);
+
+// Writes `json` into a registered file of `outputs`.
+void WriteJson(io::OutputSet* outputs,
+               const std::string& path,
+               const nlohmann::json& json);
+
+// Commits `outputs` and reports each written file.
+void CommitAndReport(io::OutputSet* outputs);
 
 // Creates the folder that will hold `path`, if it has one.
 void MakeParentDirectories(const std::string& path);

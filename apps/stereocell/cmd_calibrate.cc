@@ -5,6 +5,7 @@
 #include "stereocell/calib/stereo_calibration.h"
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
+#include "stereocell/io/file_util.h"
 #include "stereocell/io/rig_yaml.h"
 #include "stereocell/io/ros_camera_info.h"
 #include "stereocell/rectify/rectification.h"
@@ -89,6 +90,20 @@ void RunCalibrate(const CalibrateArgs& args) {
 
   const std::string& left = args.swap ? args.right_glob : args.left_glob;
   const std::string& right = args.swap ? args.left_glob : args.right_glob;
+  // Every output is checked before the long work, and written only if all
+  // of it succeeds.
+  std::vector<std::string> inputs = io::ExpandGlob(left);
+  for (const auto& path : io::ExpandGlob(right)) inputs.push_back(path);
+  io::OutputSet outputs(inputs);
+  outputs.Add(args.out);
+  const std::string ros_left = args.ros_dir + "/left.yaml";
+  const std::string ros_right = args.ros_dir + "/right.yaml";
+  if (!args.ros_dir.empty()) {
+    outputs.Add(ros_left);
+    outputs.Add(ros_right);
+  }
+  if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
+
   const auto pairs = calib::LoadImagePairs(left, right, options.quiet);
   calib::CalibSummary summary;
   StereoRig rig = calib::CalibrateStereo(options, pairs, &summary);
@@ -98,19 +113,24 @@ void RunCalibrate(const CalibrateArgs& args) {
                        "; no rig written");
   }
   rig = rectify::WithRectification(rectify_options, rig);
-  MakeParentDirectories(args.out);
-  io::WriteRigYaml(args.out, rig);
-  ReportWritten(args.out);
+  outputs.Write(args.out,
+                [&](const std::string& temp) { io::WriteRigYaml(temp, rig); });
   if (!args.ros_dir.empty()) {
-    io::WriteRosCameraInfo(args.ros_dir, rig);
-    ReportWritten(args.ros_dir + "/left.yaml");
-    ReportWritten(args.ros_dir + "/right.yaml");
+    outputs.Write(ros_left, [&](const std::string& temp) {
+      io::WriteFileAtomically(temp,
+                              io::RosCameraInfoYaml(rig, io::RigSide::kLeft));
+    });
+    outputs.Write(ros_right, [&](const std::string& temp) {
+      io::WriteFileAtomically(temp,
+                              io::RosCameraInfoYaml(rig, io::RigSide::kRight));
+    });
   }
   if (!args.common.json_path.empty()) {
     nlohmann::json json = calib::CalibSummaryToJson(summary, rig);
     json["rig_file"] = args.out;
-    WriteJson(args.common.json_path, json);
+    WriteJson(&outputs, args.common.json_path, json);
   }
+  CommitAndReport(&outputs);
 }
 
 }  // namespace stereocell::cli

@@ -1,9 +1,10 @@
 #include "apps/stereocell/cmd_rectify.h"
 
 #include "stereocell/core/error.h"
+#include "stereocell/core/options.h"
 #include "stereocell/io/file_util.h"
 #include "stereocell/io/image_io.h"
-#include "stereocell/io/rig_yaml.h"
+#include "stereocell/io/rig_file.h"
 #include "stereocell/rectify/epipolar_check.h"
 #include "stereocell/rectify/preview.h"
 #include "stereocell/rectify/rectification.h"
@@ -41,11 +42,22 @@ void SetupRectify(CLI::App* app) {
 
 void RunRectify(const RectifyArgs& args) {
   ApplyCommonFlags(args.common);
-  StereoRig rig = io::ReadRigYaml(args.rig);
+  rectify::RectifyOptions rectify_options;
+  rectify_options.alpha = args.alpha;
+  CheckOptionsOrThrow(rectify_options);
+  if (args.out_dir.empty()) throw InvalidInput("the output folder is empty");
+  io::OutputSet outputs({args.left, args.right, args.rig});
+  const std::string left_out = args.out_dir + "/left_rect.png";
+  const std::string right_out = args.out_dir + "/right_rect.png";
+  const std::string preview_out = args.out_dir + "/preview.png";
+  for (const auto* path : {&left_out, &right_out, &preview_out}) {
+    outputs.Add(*path);
+  }
+  if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
+
+  StereoRig rig = io::ReadAnyRig(args.rig);
   if (!rig.has_rectification) {
-    rectify::RectifyOptions options;
-    options.alpha = args.alpha;
-    rig = rectify::WithRectification(options, rig);
+    rig = rectify::WithRectification(rectify_options, rig);
   }
   std::optional<calib::BoardSpec> board;
   if (!args.board.empty()) board = calib::ParseBoardSize(args.board, 1.0);
@@ -55,6 +67,7 @@ void RunRectify(const RectifyArgs& args) {
     throw InvalidInput("'" + args.left + "' and '" + args.right +
                        "' have different pixel formats (channels or depth)");
   }
+  rectify::CheckPairSize(rig.image_size, left, right, args.left, args.right);
   const rectify::RectifyMaps maps = rectify::BuildRectifyMaps(rig);
   const rectify::RectifiedPair rect =
       rectify::RectifyPair(maps, left, right, args.left, args.right);
@@ -67,17 +80,13 @@ void RunRectify(const RectifyArgs& args) {
       rectify::MeasureVerticalDisparity(left8, right8, board);
   const cv::Mat preview =
       rectify::SideBySidePreview(left8, right8, rig.rectification);
-
-  io::MakeDirectories(args.out_dir);
-  const std::string left_out = args.out_dir + "/left_rect.png";
-  const std::string right_out = args.out_dir + "/right_rect.png";
-  const std::string preview_out = args.out_dir + "/preview.png";
-  io::WriteImage(left_out, rect.left);
-  ReportWritten(left_out);
-  io::WriteImage(right_out, rect.right);
-  ReportWritten(right_out);
-  io::WriteImage(preview_out, preview);
-  ReportWritten(preview_out);
+  auto image = [&](const std::string& path, const cv::Mat& m) {
+    outputs.Write(path,
+                  [&](const std::string& temp) { io::WriteImage(temp, m); });
+  };
+  image(left_out, rect.left);
+  image(right_out, rect.right);
+  image(preview_out, preview);
 
   char line[256];
   if (vd.method == "none") {
@@ -94,12 +103,6 @@ void RunRectify(const RectifyArgs& args) {
                   vd.mean_abs_px,
                   vd.median_abs_px,
                   vd.max_abs_px);
-  }
-  Say(args.common, line);
-  if (vd.method != "none" && vd.median_abs_px > 1.0) {
-    Say(args.common,
-        "warning: rows do not line up (median vertical disparity above 1 "
-        "px): is this pair from the calibrated rig, in the same order?");
   }
   if (!args.common.json_path.empty()) {
     const Rectification& r = rig.rectification;
@@ -121,7 +124,14 @@ void RunRectify(const RectifyArgs& args) {
                              {"mean_abs_px", vd.mean_abs_px},
                              {"median_abs_px", vd.median_abs_px},
                              {"max_abs_px", vd.max_abs_px}}}};
-    WriteJson(args.common.json_path, json);
+    WriteJson(&outputs, args.common.json_path, json);
+  }
+  CommitAndReport(&outputs);
+  Say(args.common, line);
+  if (vd.method != "none" && vd.median_abs_px > 1.0) {
+    Say(args.common,
+        "warning: rows do not line up (median vertical disparity above 1 "
+        "px): is this pair from the calibrated rig, in the same order?");
   }
 }
 

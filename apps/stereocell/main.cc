@@ -73,15 +73,10 @@ int Run(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    Fail(app, e.what(), 2);
-    std::fprintf(stderr,
-                 "run 'stereocell %s --help' for usage\n",
-                 CommandName(app).c_str());
-    return static_cast<int>(stereocell::ExitCode::kUsage);
-  } catch (const stereocell::InvalidArgument& e) {
-    // Invalid flag values reach the library as broken preconditions.
+    const std::string name = CommandName(app);
     return Fail(app,
-                UserMessage(e.what(), verbose),
+                std::string(e.what()) + " (run 'stereocell " +
+                    (name.empty() ? "" : name + " ") + "--help' for usage)",
                 static_cast<int>(stereocell::ExitCode::kUsage));
   } catch (const stereocell::Error& e) {
     return Fail(app,

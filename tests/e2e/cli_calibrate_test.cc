@@ -10,6 +10,7 @@
 #include "tests/testing/testing.h"
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 
 namespace stereocell {
 namespace {
@@ -191,14 +192,55 @@ TEST(CliCalibrate, BadInputGivesOneErrorLineAndNoRig) {
       rig);
 }
 
+TEST(CliCalibrate, OutputsAreCheckedBeforeWorkAndInputsAreKept) {
+  TempDir dir;
+  for (int i = 0; i < 3; ++i) {
+    WriteGray(dir / ("left" + std::to_string(i) + ".png"), 64, 48, 40);
+    WriteGray(dir / ("right" + std::to_string(i) + ".png"), 64, 48, 40);
+  }
+  const std::string before = std::to_string(fs::file_size(dir / "left0.png"));
+  // The output is one of the inputs.
+  ExpectBadInput(
+      RunCli(Calibrate(
+          dir / "left*.png", dir / "right*.png", "9x6", dir / "left0.png")),
+      "calibrate",
+      "is also an input",
+      dir / "nothing");
+  EXPECT_EQ(std::to_string(fs::file_size(dir / "left0.png")), before);
+  // The output is a folder.
+  fs::create_directory(dir / "folder");
+  ExpectBadInput(
+      RunCli(Calibrate(
+          dir / "left*.png", dir / "right*.png", "9x6", dir / "folder")),
+      "calibrate",
+      "is a folder",
+      dir / "nothing");
+  // A truncated PNG: our own error line, not the decoder's.
+  const std::string bytes = [&] {
+    std::ifstream in(dir / "right1.png", std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  }();
+  {
+    std::ofstream(dir / "right1.png", std::ios::binary) << bytes.substr(0, 60);
+  }
+  ExpectBadInput(
+      RunCli(Calibrate(
+          dir / "left*.png", dir / "right*.png", "9x6", dir / "rig.yaml")),
+      "calibrate",
+      "truncated PNG",
+      dir / "rig.yaml");
+}
+
 TEST(CliCalibrate, UsageErrorsExitWithTwo) {
   TempDir dir;
   const auto r = RunCli(
       Calibrate(dir / "l*.png", dir / "r*.png", "9by6", dir / "rig.yaml"));
   EXPECT_EQ(r.exit_code, 2) << r.err;
   EXPECT_NE(r.err.find("inner corners"), std::string::npos) << r.err;
+  EXPECT_EQ(r.err_lines().size(), 1u) << r.err;
   const auto missing = RunCli({"calibrate", "--left", "x"});
   EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_EQ(missing.err_lines().size(), 1u) << missing.err;
   EXPECT_NE(missing.err.find("stereocell calibrate: error:"), std::string::npos)
       << missing.err;
   EXPECT_EQ(RunCli({"calibrate", "--help"}).exit_code, 0);

@@ -28,9 +28,9 @@ bool BoardSpec::Check(std::string* error) const {
         "rows != cols (a square grid of inner corners has no orientation, "
         "so left and right corners cannot be paired reliably)");
   }
-  if (!(square_mm > 0) || !std::isfinite(square_mm)) {
+  if (!(square_mm > 0) || !(square_mm <= 10000)) {
     return ViolatedConstraint(
-        error, "BoardSpec", "square_mm", square_mm, "square_mm > 0");
+        error, "BoardSpec", "square_mm", square_mm, "0 < square_mm <= 10000");
   }
   return true;
 }
@@ -43,13 +43,14 @@ BoardSpec ParseBoardSize(const std::string& text, double square_mm) {
   std::string rest;
   if (!(s >> board.cols >> x >> board.rows) || (x != 'x' && x != 'X') ||
       (s >> rest)) {
-    throw InvalidArgument("--board '" + text +
-                          "': expected COLSxROWS of inner corners (where four "
-                          "squares meet), e.g. 9x6 for a board of 10x7 "
-                          "squares");
+    throw InvalidConfiguration(
+        "--board '" + text +
+        "': expected COLSxROWS of inner corners (where four "
+        "squares meet), e.g. 9x6 for a board of 10x7 "
+        "squares");
   }
   std::string error;
-  if (!board.Check(&error)) throw InvalidArgument(error);
+  if (!board.Check(&error)) throw InvalidConfiguration(error);
   return board;
 }
 

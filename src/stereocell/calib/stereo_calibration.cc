@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 namespace stereocell::calib {
@@ -42,6 +43,8 @@ struct Solve {
   double rms_px = 0;
   double left_rms_px = 0, right_rms_px = 0;
   std::vector<double> left_view_px, right_view_px, stereo_view_px;
+  // Standard deviation of each camera's fx from calibrateCamera.
+  double left_focal_std_px = 0, right_focal_std_px = 0;
   cv::Matx33d fundamental;
 };
 
@@ -70,7 +73,8 @@ Solve SolveViews(const BoardSpec& board,
   auto calibrate_one = [&](const std::vector<std::vector<cv::Point2f>>& pts,
                            cv::Mat& k,
                            cv::Mat& d,
-                           std::vector<double>* view_px) {
+                           std::vector<double>* view_px,
+                           double* focal_std_px) {
     std::vector<cv::Mat> rvecs, tvecs;
     cv::Mat std_in, std_ex, per_view;
     const double rms = cv::calibrateCamera(object,
@@ -86,11 +90,14 @@ Solve SolveViews(const BoardSpec& board,
                                            0,
                                            Criteria());
     view_px->assign(per_view.begin<double>(), per_view.end<double>());
+    *focal_std_px = std_in.empty() ? 0.0 : std_in.at<double>(0);
     return rms;
   };
   cv::Mat k1, d1, k2, d2, per_view;
-  solve.left_rms_px = calibrate_one(left, k1, d1, &solve.left_view_px);
-  solve.right_rms_px = calibrate_one(right, k2, d2, &solve.right_view_px);
+  solve.left_rms_px = calibrate_one(
+      left, k1, d1, &solve.left_view_px, &solve.left_focal_std_px);
+  solve.right_rms_px = calibrate_one(
+      right, k2, d2, &solve.right_view_px, &solve.right_focal_std_px);
   cv::Mat r, t, e, f;
   solve.rms_px = cv::stereoCalibrate(object,
                                      left,
@@ -320,9 +327,38 @@ StereoRig CalibrateFromObservations(
                      obs.right.size() == obs.left.size())
         << "observation " << obs.left_name << " has the wrong corner count";
   }
-  // `active` indexes the used observations.
-  std::vector<std::size_t> active(observations.size());
-  std::iota(active.begin(), active.end(), 0);
+  // `active` indexes the used observations. A pair whose corners repeat an
+  // earlier pair's (within 0.5 px RMS on both sides) adds no information
+  // but would make the views look more numerous and the leave-one-out
+  // spread smaller than it is.
+  std::vector<std::size_t> active;
+  auto rms_distance = [](const std::vector<cv::Point2f>& a,
+                         const std::vector<cv::Point2f>& b) {
+    double ss = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const cv::Point2f d = a[i] - b[i];
+      ss += d.dot(d);
+    }
+    return std::sqrt(ss / static_cast<double>(a.size()));
+  };
+  for (std::size_t i = 0; i < observations.size(); ++i) {
+    std::optional<std::size_t> same;
+    for (std::size_t j : active) {
+      if (rms_distance(observations[i].left, observations[j].left) < 0.5 &&
+          rms_distance(observations[i].right, observations[j].right) < 0.5) {
+        same = j;
+        break;
+      }
+    }
+    if (same) {
+      summary->views[i].used = false;
+      summary->views[i].reject_reason = "the board is where it is in " +
+                                        observations[*same].left_name +
+                                        " (a duplicate view adds nothing)";
+    } else {
+      active.push_back(i);
+    }
+  }
   Solve solve;
   for (int round = 0;; ++round) {
     if (static_cast<int>(active.size()) < options.min_pairs) {
@@ -376,6 +412,8 @@ StereoRig CalibrateFromObservations(
   summary->epipolar_px = MeanEpipolarDistance(rig, used);
   summary->baseline_mm = rig.baseline_mm();
   summary->focal_px = rig.left.fx();
+  const double focal_std = std::max(solve.left_focal_std_px / rig.left.fx(),
+                                    solve.right_focal_std_px / rig.right.fx());
   std::vector<std::vector<cv::Point2f>> left, right;
   for (const auto& obs : used) {
     left.push_back(obs.left);
@@ -393,6 +431,13 @@ StereoRig CalibrateFromObservations(
   if (!rig.Check(&error)) {
     summary->usable = false;
     summary->message = "calibration produced an invalid rig: " + error;
+  } else if (focal_std > 0.02) {
+    summary->usable = false;
+    summary->message = Format(
+        "the views are too alike to determine the lenses (focal length "
+        "uncertain by %.1f %%); take pairs with the board tilted, near the "
+        "image corners and at other distances",
+        100 * focal_std);
   } else if (summary->rms_px > options.max_rms_px) {
     summary->usable = false;
     summary->message = Format(

@@ -24,6 +24,9 @@ IoError IoError::CannotWrite(const std::string& path, const std::string& why) {
 }
 
 ExitCode ExitCodeFor(const std::exception& e) {
+  if (dynamic_cast<const InvalidConfiguration*>(&e) != nullptr) {
+    return ExitCode::kUsage;
+  }
   if (dynamic_cast<const InvalidInput*>(&e) != nullptr ||
       dynamic_cast<const IoError*>(&e) != nullptr) {
     return ExitCode::kBadInput;

@@ -29,6 +29,13 @@ class InvalidArgument : public Error {
   using Error::Error;
 };
 
+// An options struct failed its Check(), or a user-given setting is
+// malformed: a usage error at the CLI (exit 2).
+class InvalidConfiguration : public InvalidArgument {
+ public:
+  using InvalidArgument::InvalidArgument;
+};
+
 // The data a user gave is malformed, inconsistent or unusable.
 class InvalidInput : public Error {
  public:

@@ -46,7 +46,9 @@ TEST(Error, OptionsCheckNamesFieldValueAndRule) {
   EXPECT_EQ(error,
             "Invalid configuration. DemoOptions::num_disparities = 100. "
             "Violated constraint: num_disparities % 16 == 0");
-  EXPECT_THROW(CheckOptionsOrThrow(options), InvalidArgument);
+  EXPECT_THROW(CheckOptionsOrThrow(options), InvalidConfiguration);
+  EXPECT_EQ(ExitCodeFor(InvalidConfiguration("x")), ExitCode::kUsage);
+  EXPECT_EQ(ExitCodeFor(InvalidArgument("x")), ExitCode::kFailure);
   options.num_disparities = 96;
   EXPECT_NO_THROW(CheckOptionsOrThrow(options));
 }

@@ -27,7 +27,7 @@ bool ViolatedConstraint(std::string* error,
   return false;
 }
 
-// Calls options.Check() and throws InvalidArgument with its message.
+// Calls options.Check() and throws InvalidConfiguration with its message.
 template <typename Options>
 void CheckOptionsOrThrow(const Options& options);
 
@@ -43,7 +43,7 @@ template <typename Options>
 void CheckOptionsOrThrow(const Options& options) {
   std::string error;
   if (!options.Check(&error)) {
-    throw InvalidArgument(error);
+    throw InvalidConfiguration(error);
   }
 }
 

@@ -34,6 +34,13 @@ bool CheckCamera(const CameraModel& camera,
       << ", fy = " << camera.fy() << ")";
     return Fail(error, s.str());
   }
+  const cv::Matx33d& k = camera.camera_matrix;
+  if (k(1, 0) != 0 || k(2, 0) != 0 || k(2, 1) != 0 || k(2, 2) != 1) {
+    return Fail(error,
+                field +
+                    " camera matrix must have the form "
+                    "[fx s cx; 0 fy cy; 0 0 1]");
+  }
   const int n = static_cast<int>(camera.distortion.total());
   if (n != 0 && n != 4 && n != 5 && n != 8 && n != 12 && n != 14) {
     return Fail(error,
@@ -58,10 +65,12 @@ double Rectification::doffs_px() const {
 }
 
 bool StereoRig::Check(std::string* error) const {
-  if (image_size.width <= 0 || image_size.height <= 0) {
+  if (image_size.width < kMinImageSide || image_size.height < kMinImageSide ||
+      image_size.width > kMaxImageSide || image_size.height > kMaxImageSide) {
     std::ostringstream s;
-    s << "image size must be positive (got " << image_size.width << "x"
-      << image_size.height << ")";
+    s << "image size " << image_size.width << "x" << image_size.height
+      << " is outside " << kMinImageSide << ".." << kMaxImageSide
+      << " pixels a side";
     return Fail(error, s.str());
   }
   if (!CheckCamera(left, "left", error)) return false;
@@ -85,6 +94,13 @@ bool StereoRig::Check(std::string* error) const {
         !AllFinite(r.rect_right_from_right) || !AllFinite(r.projection_left) ||
         !AllFinite(r.projection_right) || !AllFinite(r.disparity_to_depth)) {
       return Fail(error, "rectification has non-finite entries");
+    }
+    for (const cv::Matx33d* m :
+         {&r.rect_left_from_left, &r.rect_right_from_right}) {
+      if (cv::norm(m->t() * *m - cv::Matx33d::eye()) > 1e-6 ||
+          cv::determinant(*m) < 0) {
+        return Fail(error, "rectification R1/R2 is not a rotation matrix");
+      }
     }
     if (!(r.f_px() > 0)) {
       return Fail(error, "rectified focal length P1(0,0) must be positive");

@@ -54,6 +54,11 @@ struct Rectification {
   double doffs_px() const;
 };
 
+// Image sides stereocell accepts, pixels (larger images are refused rather
+// than allocated).
+inline constexpr int kMinImageSide = 32;
+inline constexpr int kMaxImageSide = 16384;
+
 struct StereoRig {
   cv::Size image_size;  // pixels, both cameras
   CameraModel left;

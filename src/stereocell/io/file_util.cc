@@ -15,12 +15,37 @@
 namespace stereocell::io {
 namespace fs = std::filesystem;
 
+namespace {
+
+std::string TemporaryPathFor(const std::string& path) {
+  static std::atomic<int> counter{0};
+  const fs::path target(path);
+  fs::path parent = target.parent_path();
+  if (parent.empty()) parent = ".";
+  std::ostringstream name;
+  name << "." << target.stem().string() << ".tmp" << getpid() << "_"
+       << counter++ << target.extension().string();
+  return (parent / name.str()).string();
+}
+
+std::string Canonical(const std::string& path) {
+  std::error_code ec;
+  const fs::path p = fs::weakly_canonical(fs::absolute(path), ec);
+  return ec ? path : p.string();
+}
+
+}  // namespace
+
 void RequireReadableFile(const std::string& path) {
   std::error_code ec;
   const auto status = fs::status(path, ec);
   if (ec || !fs::exists(status)) throw IoError::Missing(path);
   if (fs::is_directory(status)) {
     throw InvalidInput::InFile(path, "is a folder, expected a file");
+  }
+  if (!fs::is_regular_file(status)) {
+    throw InvalidInput::InFile(path,
+                               "is not a regular file (a pipe or device?)");
   }
   if (fs::file_size(path, ec) == 0 && !ec) {
     throw InvalidInput::InFile(path, "file is empty");
@@ -62,7 +87,6 @@ void MakeDirectories(const std::string& dir) {
 
 void WriteAtomically(const std::string& path,
                      const std::function<void(const std::string&)>& write) {
-  static std::atomic<int> counter{0};
   const fs::path target(path);
   fs::path parent = target.parent_path();
   if (parent.empty()) parent = ".";
@@ -70,10 +94,7 @@ void WriteAtomically(const std::string& path,
     throw IoError::CannotWrite(
         path, "folder '" + parent.string() + "' does not exist");
   }
-  std::ostringstream name;
-  name << "." << target.stem().string() << ".tmp" << getpid() << "_"
-       << counter++ << target.extension().string();
-  const fs::path temp = parent / name.str();
+  const fs::path temp = TemporaryPathFor(path);
   try {
     write(temp.string());
   } catch (...) {
@@ -87,9 +108,94 @@ void WriteAtomically(const std::string& path,
   }
   fs::rename(temp, target, ec);
   if (ec) {
+    const std::string why = ec.message();
     fs::remove(temp, ec);
-    throw IoError::CannotWrite(path, ec.message());
+    throw IoError::CannotWrite(path, why);
   }
+}
+
+OutputSet::OutputSet(const std::vector<std::string>& inputs) {
+  for (const auto& input : inputs) inputs_.push_back(Canonical(input));
+}
+
+OutputSet::~OutputSet() {
+  std::error_code ec;
+  for (const auto& temp : temporaries_) {
+    if (!temp.empty()) fs::remove(temp, ec);
+  }
+  if (committed_) return;
+  // Folders this set created, deepest first, if nothing else is in them.
+  for (auto it = created_.rbegin(); it != created_.rend(); ++it) {
+    if (fs::is_empty(*it, ec)) fs::remove(*it, ec);
+  }
+}
+
+void OutputSet::Add(const std::string& path) {
+  if (path.empty()) throw InvalidInput("an output path is empty");
+  const std::string canonical = Canonical(path);
+  for (const auto& input : inputs_) {
+    if (input == canonical) {
+      throw InvalidInput::InFile(path,
+                                 "is also an input of this run; "
+                                 "refusing to overwrite it");
+    }
+  }
+  for (const auto& other : canonical_) {
+    if (other == canonical) {
+      throw InvalidInput::InFile(path, "is given for two outputs");
+    }
+  }
+  if (fs::is_directory(path)) {
+    throw InvalidInput::InFile(path, "is a folder; expected a file name");
+  }
+  // The nearest existing folder on the way must be writable; missing
+  // folders are created only when a file is written.
+  fs::path folder = fs::path(canonical).parent_path();
+  while (!folder.empty() && !fs::exists(folder)) folder = folder.parent_path();
+  if (!fs::is_directory(folder) || access(folder.c_str(), W_OK) != 0) {
+    throw IoError::CannotWrite(
+        path, "'" + folder.string() + "' is not a writable folder");
+  }
+  targets_.push_back(path);
+  canonical_.push_back(canonical);
+  temporaries_.emplace_back();
+}
+
+void OutputSet::Write(const std::string& path,
+                      const std::function<void(const std::string&)>& write) {
+  const auto it = std::find(targets_.begin(), targets_.end(), path);
+  STEREOCELL_CHECK(it != targets_.end()) << path << " was not added";
+  std::string& temp =
+      temporaries_[static_cast<std::size_t>(it - targets_.begin())];
+  if (temp.empty()) temp = TemporaryPathFor(path);
+  // Create the missing folders, remembering them for the destructor.
+  std::vector<fs::path> missing;
+  for (fs::path f = fs::path(temp).parent_path(); !f.empty() && !fs::exists(f);
+       f = f.parent_path()) {
+    missing.push_back(f);
+  }
+  MakeDirectories(fs::path(temp).parent_path().string());
+  for (auto it = missing.rbegin(); it != missing.rend(); ++it) {
+    created_.push_back(it->string());
+  }
+  write(temp);
+  if (!fs::exists(temp)) {
+    throw IoError::CannotWrite(path, "the writer produced no file");
+  }
+}
+
+std::vector<std::string> OutputSet::Commit() {
+  std::vector<std::string> written;
+  for (std::size_t i = 0; i < targets_.size(); ++i) {
+    if (temporaries_[i].empty()) continue;
+    std::error_code ec;
+    fs::rename(temporaries_[i], targets_[i], ec);
+    if (ec) throw IoError::CannotWrite(targets_[i], ec.message());
+    temporaries_[i].clear();
+    written.push_back(targets_[i]);
+  }
+  committed_ = true;
+  return written;
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& bytes) {

@@ -31,6 +31,38 @@ void WriteAtomically(const std::string& path,
 // Atomically writes `bytes` to `path`.
 void WriteFileAtomically(const std::string& path, const std::string& bytes);
 
+// A set of output files written all-or-nothing: each file is written to a
+// temporary name beside its target, and only Commit() renames them into
+// place. Destroying an uncommitted set removes its temporaries, so a run
+// that fails midway leaves no output file at all. Paths are checked when
+// they are added, before any long work: not empty, not a folder, not one
+// of the protected inputs, not added twice; their folders are created.
+class OutputSet {
+ public:
+  // `inputs`: files this run reads, which it must never overwrite.
+  explicit OutputSet(const std::vector<std::string>& inputs);
+  ~OutputSet();
+  OutputSet(const OutputSet&) = delete;
+  OutputSet& operator=(const OutputSet&) = delete;
+
+  // Validates and registers `path`; throws InvalidInput / IoError.
+  void Add(const std::string& path);
+  // Calls write(temp_path) for a registered path.
+  void Write(const std::string& path,
+             const std::function<void(const std::string&)>& write);
+  // Renames every written file into place, in the order added; returns the
+  // paths written.
+  std::vector<std::string> Commit();
+
+ private:
+  std::vector<std::string> inputs_;       // canonical
+  std::vector<std::string> targets_;      // as given
+  std::vector<std::string> canonical_;    // of targets_
+  std::vector<std::string> temporaries_;  // "" until written
+  std::vector<std::string> created_;      // folders made, outermost first
+  bool committed_ = false;
+};
+
 // Reads a whole file; throws IoError naming the path.
 std::string ReadFile(const std::string& path);
 

@@ -81,5 +81,42 @@ TEST(FileUtil, MissingAndEmptyFilesAreNamed) {
   EXPECT_THROW(RequireReadableFile(dir.path()), InvalidInput);
 }
 
+TEST(OutputSet, NothingIsWrittenUnlessCommitted) {
+  testing::TempDir dir;
+  WriteFileAtomically(dir / "input.png", "x");
+  {
+    OutputSet outputs({dir / "input.png"});
+    outputs.Add(dir / "new/a.json");
+    outputs.Add(dir / "b.json");
+    outputs.Write(dir / "new/a.json",
+                  [](const std::string& t) { WriteFileAtomically(t, "a"); });
+    // Destroyed without Commit: as if the run failed after the first file.
+  }
+  EXPECT_FALSE(fs::exists(dir / "new")) << "created folder left behind";
+  EXPECT_FALSE(fs::exists(dir / "b.json"));
+  OutputSet outputs({dir / "input.png"});
+  outputs.Add(dir / "new/a.json");
+  outputs.Write(dir / "new/a.json",
+                [](const std::string& t) { WriteFileAtomically(t, "a"); });
+  EXPECT_FALSE(fs::exists(dir / "new/a.json"));
+  EXPECT_EQ(outputs.Commit(), std::vector<std::string>{dir / "new/a.json"});
+  EXPECT_EQ(ReadFile(dir / "new/a.json"), "a");
+}
+
+TEST(OutputSet, RefusesInputsDuplicatesAndFolders) {
+  testing::TempDir dir;
+  WriteFileAtomically(dir / "input.png", "x");
+  OutputSet outputs({dir / "input.png"});
+  EXPECT_THROW(outputs.Add(dir / "input.png"), InvalidInput);
+  EXPECT_THROW(outputs.Add(dir.path() + "/./input.png"), InvalidInput);
+  EXPECT_THROW(outputs.Add(dir.path()), InvalidInput);
+  EXPECT_THROW(outputs.Add(""), InvalidInput);
+  outputs.Add(dir / "out.json");
+  EXPECT_THROW(outputs.Add(dir / "out.json"), InvalidInput);
+  // Below a file, not a folder.
+  EXPECT_THROW(outputs.Add(dir / "input.png/out.json"), IoError);
+  EXPECT_EQ(ReadFile(dir / "input.png"), "x");
+}
+
 }  // namespace
 }  // namespace stereocell::io

@@ -79,13 +79,31 @@ int ReadInt(const cv::FileStorage& fs,
   return static_cast<int>(node);
 }
 
-cv::Rect ReadRoi(const cv::FileStorage& fs, const std::string& key) {
+// An optional [x, y, w, h] rectangle that must lie inside the image.
+cv::Rect ReadRoi(const cv::FileStorage& fs,
+                 const std::string& path,
+                 const std::string& key,
+                 cv::Size image_size) {
   const cv::FileNode node = fs[key];
-  if (node.empty() || !node.isSeq() || node.size() != 4) return {};
-  return {static_cast<int>(node[0]),
-          static_cast<int>(node[1]),
-          static_cast<int>(node[2]),
-          static_cast<int>(node[3])};
+  if (node.empty()) return {0, 0, image_size.width, image_size.height};
+  bool ok = node.isSeq() && node.size() == 4;
+  for (int i = 0; ok && i < 4; ++i) ok = node[i].isInt();
+  if (!ok) {
+    throw InvalidInput::InFile(path,
+                               "key '" + key +
+                                   "' must be [x, y, width, height] "
+                                   "integers");
+  }
+  const cv::Rect roi(static_cast<int>(node[0]),
+                     static_cast<int>(node[1]),
+                     static_cast<int>(node[2]),
+                     static_cast<int>(node[3]));
+  if (roi.width < 0 || roi.height < 0 ||
+      (roi & cv::Rect({0, 0}, image_size)) != roi) {
+    throw InvalidInput::InFile(path,
+                               "key '" + key + "' lies outside the image");
+  }
+  return roi;
 }
 
 }  // namespace
@@ -96,15 +114,19 @@ StereoRig ReadRigYaml(const std::string& path) {
   try {
     fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_AUTO);
   } catch (const cv::Exception& e) {
-    // e.func ends in "(LINE)" for parse errors.
+    // For parse errors OpenCV puts "<file>(<line>)" in e.func.
+    std::string where;
     const auto open = e.func.rfind('(');
-    const std::string where =
-        open == std::string::npos
-            ? std::string()
-            : " at line " + e.func.substr(open + 1, e.func.size() - open - 2);
-    throw InvalidInput::InFile(path,
-                               "not a valid rig file (YAML/XML parse error" +
-                                   where + ": " + e.err + ")");
+    if (open != std::string::npos && e.func.back() == ')') {
+      const std::string line =
+          e.func.substr(open + 1, e.func.size() - open - 2);
+      if (!line.empty() &&
+          line.find_first_not_of("0123456789") == std::string::npos) {
+        where = " at line " + line;
+      }
+    }
+    throw InvalidInput::InFile(
+        path, "not a valid rig file (parse error" + where + ": " + e.err + ")");
   }
   if (!fs.isOpened()) {
     throw InvalidInput::InFile(path, "not a valid rig file (cannot parse)");
@@ -139,9 +161,13 @@ StereoRig ReadRigYaml(const std::string& path) {
       r.projection_left = cv::Matx34d(ReadMatrix(fs, path, "P1", 3, 4));
       r.projection_right = cv::Matx34d(ReadMatrix(fs, path, "P2", 3, 4));
       r.disparity_to_depth = cv::Matx44d(ReadMatrix(fs, path, "Q", 4, 4));
-      r.valid_roi_left = ReadRoi(fs, "roi1");
-      r.valid_roi_right = ReadRoi(fs, "roi2");
+      r.valid_roi_left = ReadRoi(fs, path, "roi1", rig.image_size);
+      r.valid_roi_right = ReadRoi(fs, path, "roi2", rig.image_size);
       rig.has_rectification = true;
+    }
+    const cv::FileNode units = fs["units"];
+    if (!units.empty() && (!units.isString() || std::string(units) != "mm")) {
+      throw InvalidInput::InFile(path, "units must be \"mm\"");
     }
     const cv::FileNode source = fs["source"];
     if (!source.empty() && source.isString()) rig.source = std::string(source);

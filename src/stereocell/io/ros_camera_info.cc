@@ -36,6 +36,8 @@ std::string RosCameraInfoYaml(const StereoRig& rig, RigSide side) {
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) projection(r, c) = camera.camera_matrix(r, c);
   }
+  // ROS measures lengths in metres: P(0,3) = -fx' * B with B in metres.
+  for (int r = 0; r < 3; ++r) projection(r, 3) /= 1000.0;
   cv::Mat d = camera.distortion.clone().reshape(1, 1);
   std::ostringstream s;
   s << std::setprecision(12);

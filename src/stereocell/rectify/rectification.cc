@@ -89,24 +89,31 @@ std::string SizeText(cv::Size size) {
 
 }  // namespace
 
-RectifiedPair RectifyPair(const RectifyMaps& maps,
-                          const cv::Mat& left,
-                          const cv::Mat& right,
-                          const std::string& left_name,
-                          const std::string& right_name) {
+void CheckPairSize(cv::Size rig_size,
+                   const cv::Mat& left,
+                   const cv::Mat& right,
+                   const std::string& left_name,
+                   const std::string& right_name) {
   if (left.size() != right.size()) {
     throw InvalidInput("'" + left_name + "' is " + SizeText(left.size()) +
                        " but '" + right_name + "' is " +
                        SizeText(right.size()) +
                        ": a stereo pair must have one size");
   }
-  if (left.size() != maps.image_size) {
+  if (left.size() != rig_size) {
     throw InvalidInput("'" + left_name + "' is " + SizeText(left.size()) +
-                       " but the rig was calibrated at " +
-                       SizeText(maps.image_size) +
+                       " but the rig was calibrated at " + SizeText(rig_size) +
                        ": use images from the calibrated cameras at the "
                        "same resolution");
   }
+}
+
+RectifiedPair RectifyPair(const RectifyMaps& maps,
+                          const cv::Mat& left,
+                          const cv::Mat& right,
+                          const std::string& left_name,
+                          const std::string& right_name) {
+  CheckPairSize(maps.image_size, left, right, left_name, right_name);
   RectifiedPair out;
   cv::remap(left,
             out.left,

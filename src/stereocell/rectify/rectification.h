@@ -39,6 +39,13 @@ struct RectifiedPair {
   cv::Mat right;
 };
 
+// Throws InvalidInput unless both images have `rig_size`; names the files.
+void CheckPairSize(cv::Size rig_size,
+                   const cv::Mat& left,
+                   const cv::Mat& right,
+                   const std::string& left_name,
+                   const std::string& right_name);
+
 // Remaps a pair (bilinear). Throws InvalidInput when the images are not the
 // rig's size or differ from each other; `left_name` / `right_name` are used
 // in the message.
