@@ -103,27 +103,42 @@ void RunStage(const SynthArgs& args) {
   progress.Step();
   progress.Done();
   const std::string& dir = args.out_dir;
-  io::MakeDirectories(dir);
+  io::OutputSet outputs({});
+  const std::vector<std::string> names = {"left.png",
+                                          "right.png",
+                                          "rig.yaml",
+                                          "depth.pfm",
+                                          "disparity.pfm",
+                                          "visibility.png",
+                                          "truth.json"};
+  for (const auto& name : names) outputs.Add(dir + "/" + name);
+  if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
   auto image = [&](const std::string& name, const cv::Mat& m) {
-    io::WriteImage(dir + "/" + name, m);
-    ReportWritten(dir + "/" + name);
+    outputs.Write(dir + "/" + name,
+                  [&](const std::string& temp) { io::WriteImage(temp, m); });
+  };
+  auto pfm = [&](const std::string& name, const cv::Mat& m) {
+    outputs.Write(dir + "/" + name,
+                  [&](const std::string& temp) { io::WritePfm(temp, m); });
   };
   image("left.png", left.image);
   image("right.png", right.image);
-  io::WriteRigYaml(dir + "/rig.yaml", rectified);
-  ReportWritten(dir + "/rig.yaml");
-  io::WritePfm(dir + "/depth.pfm", left.depth);
-  ReportWritten(dir + "/depth.pfm");
-  io::WritePfm(dir + "/disparity.pfm", truth.disparity);
-  ReportWritten(dir + "/disparity.pfm");
+  outputs.Write(dir + "/rig.yaml", [&](const std::string& temp) {
+    io::WriteRigYaml(temp, rectified);
+  });
+  pfm("depth.pfm", left.depth);
+  pfm("disparity.pfm", truth.disparity);
   image("visibility.png", truth.visibility);
   nlohmann::json json = synth::StageTruthJson(scene, rig);
   json["seed"] = args.seed;
   json["rig_file"] = "rig.yaml";
   json["disparity_frame"] =
       "left rectified image of rig.yaml's rectification, px";
-  WriteJson(dir + "/truth.json", json);
-  if (!args.common.json_path.empty()) WriteJson(args.common.json_path, json);
+  WriteJson(&outputs, dir + "/truth.json", json);
+  if (!args.common.json_path.empty()) {
+    WriteJson(&outputs, args.common.json_path, json);
+  }
+  CommitAndReport(&outputs);
 }
 
 void RunBoards(const SynthArgs& args) {
@@ -139,46 +154,52 @@ void RunBoards(const SynthArgs& args) {
   synth::RenderOptions render;
   render.samples_per_axis = args.samples;
   const std::string& dir = args.out_dir;
-  io::MakeDirectories(dir);
+  io::OutputSet outputs({});
+  auto name = [&](const char* side, std::size_t i) {
+    char buffer[32];
+    std::snprintf(buffer, sizeof(buffer), "/%s_%02zu.png", side, i + 1);
+    return dir + buffer;
+  };
+  for (std::size_t i = 0; i < scenes.size(); ++i) {
+    outputs.Add(name("left", i));
+    outputs.Add(name("right", i));
+  }
+  outputs.Add(dir + "/rig.yaml");
+  if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
   Progress progress(
       "rendering chessboard views", scenes.size(), args.common.quiet);
-  std::vector<std::string> written;
   for (std::size_t i = 0; i < scenes.size(); ++i) {
-    char name[32];
-    render.noise_seed = args.seed * 100u + static_cast<unsigned>(i);
-    const auto left = synth::RenderView(scenes[i],
-                                        rig.rig.left,
-                                        rig.rig.image_size,
-                                        rig.table_from_left_rotation,
-                                        rig.table_from_left_translation_mm,
-                                        render);
-    std::snprintf(name, sizeof(name), "/left_%02zu.png", i + 1);
-    io::WriteImage(dir + name, left.image);
-    written.push_back(dir + name);
-    render.noise_seed += 50000u;
-    const auto right = synth::RenderView(scenes[i],
-                                         rig.rig.right,
-                                         rig.rig.image_size,
-                                         rig.table_from_right_rotation(),
-                                         rig.table_from_right_translation_mm(),
-                                         render);
-    std::snprintf(name, sizeof(name), "/right_%02zu.png", i + 1);
-    io::WriteImage(dir + name, right.image);
-    written.push_back(dir + name);
+    for (const bool left : {true, false}) {
+      render.noise_seed =
+          args.seed * 100u + static_cast<unsigned>(i) + (left ? 0u : 50000u);
+      const auto view = synth::RenderView(
+          scenes[i],
+          left ? rig.rig.left : rig.rig.right,
+          rig.rig.image_size,
+          left ? rig.table_from_left_rotation : rig.table_from_right_rotation(),
+          left ? rig.table_from_left_translation_mm
+               : rig.table_from_right_translation_mm(),
+          render);
+      outputs.Write(
+          name(left ? "left" : "right", i),
+          [&](const std::string& temp) { io::WriteImage(temp, view.image); });
+    }
     progress.Step();
   }
   progress.Done();
-  for (const auto& path : written) ReportWritten(path);
-  io::WriteRigYaml(dir + "/rig.yaml", rectify::WithRectification({}, rig.rig));
-  ReportWritten(dir + "/rig.yaml");
+  outputs.Write(dir + "/rig.yaml", [&](const std::string& temp) {
+    io::WriteRigYaml(temp, rectify::WithRectification({}, rig.rig));
+  });
   if (!args.common.json_path.empty()) {
-    WriteJson(args.common.json_path,
+    WriteJson(&outputs,
+              args.common.json_path,
               {{"views", scenes.size()},
                {"board", args.board},
                {"square_mm", args.square_mm},
                {"baseline_mm", rig.rig.baseline_mm()},
                {"focal_px", rig.rig.left.fx()}});
   }
+  CommitAndReport(&outputs);
 }
 
 }  // namespace

@@ -160,7 +160,8 @@ std::vector<Scene> RandomBoardScenes(const BoardViewOptions& options,
        ++attempt) {
     // Pose in the left camera frame: centre at a target image position
     // (cycling over a 3x3 grid so views spread), depth 300-600 mm.
-    const int cell = static_cast<int>(scenes.size()) % 9;
+    // Move on to the next cell when one refuses a board for a while.
+    const int cell = static_cast<int>(scenes.size() + attempt / 300) % 9;
     const double u = w * (0.2 + 0.3 * (cell % 3)) + 0.08 * w * uni(rng);
     const double v = h * (0.2 + 0.3 * (cell / 3)) + 0.08 * h * uni(rng);
     const double z = 450 + 150 * uni(rng);
