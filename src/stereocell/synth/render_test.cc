@@ -269,18 +269,51 @@ TEST(Render, CalibrationOnSynthBoardsRecoversTheTrueRig) {
                  std::to_string(100 * (estimated.left.fx() / f - 1)));
   RecordProperty("baseline_error_pct",
                  std::to_string(100 * (estimated.baseline_mm() / b - 1)));
-  // Rows line up after rectification with the estimated rig.
-  const auto maps = rectify::BuildRectifyMaps(estimated);
+  // Rows line up after rectification with the estimated rig: the exact
+  // projections of every view's true board corners (no detector error)
+  // moved through the estimated rectification.
   int checked = 0;
-  for (std::size_t i = 0; i < pairs.size(); ++i) {
-    if (!summary.views[i].used) continue;
-    const auto rect = rectify::RectifyPair(maps, pairs[i].left, pairs[i].right);
-    const auto vd = rectify::MeasureVerticalDisparity(
-        rect.left, rect.right, calib_options.board);
-    if (vd.method != "chessboard") continue;
-    EXPECT_LE(vd.mean_abs_px, 0.1) << i;
+  double sum = 0;
+  for (const Scene& scene : scenes) {
+    const BoardTarget& board = *scene.board;
+    std::vector<cv::Point3d> in_left, in_right;
+    for (int r = 0; r < board.rows; ++r) {
+      for (int c = 0; c < board.cols; ++c) {
+        const cv::Vec3d in_table =
+            board.table_from_board_rotation *
+                cv::Vec3d(c * board.square_mm, r * board.square_mm, 0) +
+            board.table_from_board_translation_mm;
+        const cv::Vec3d l = truth.table_from_left_rotation.t() *
+                            (in_table - truth.table_from_left_translation_mm);
+        in_left.emplace_back(l);
+        in_right.emplace_back(truth.rig.right_from_left_rotation * l +
+                              truth.rig.right_from_left_translation_mm);
+      }
+    }
+    std::vector<cv::Point2d> pl_d, pr_d;
+    cv::projectPoints(in_left,
+                      cv::Vec3d(),
+                      cv::Vec3d(),
+                      truth.rig.left.camera_matrix,
+                      truth.rig.left.distortion,
+                      pl_d);
+    cv::projectPoints(in_right,
+                      cv::Vec3d(),
+                      cv::Vec3d(),
+                      truth.rig.right.camera_matrix,
+                      truth.rig.right.distortion,
+                      pr_d);
+    const std::vector<cv::Point2f> pl(pl_d.begin(), pl_d.end()),
+        pr(pr_d.begin(), pr_d.end());
+    const auto vd = rectify::VerticalDisparityOf(
+        rectify::RectifyPoints(estimated, rectify::Side::kLeft, pl),
+        rectify::RectifyPoints(estimated, rectify::Side::kRight, pr),
+        "true corners");
+    EXPECT_LE(vd.mean_abs_px, 0.1) << checked;
+    sum += vd.mean_abs_px;
     ++checked;
   }
+  RecordProperty("rectified_vertical_px", std::to_string(sum / checked));
   EXPECT_GE(checked, 8);
 }
 
