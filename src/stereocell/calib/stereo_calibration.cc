@@ -45,13 +45,43 @@ struct Solve {
   std::vector<double> left_view_px, right_view_px, stereo_view_px;
   // Standard deviation of each camera's fx from calibrateCamera.
   double left_focal_std_px = 0, right_focal_std_px = 0;
-  cv::Matx33d fundamental;
 };
 
 constexpr int kStereoFlags = cv::CALIB_USE_INTRINSIC_GUESS;
 
 cv::TermCriteria Criteria() {
   return {cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 1e-6};
+}
+
+// stereoCalibrate refining the intrinsics k1 d1 k2 d2 in place, from
+// their current values; returns the RMS and fills r, t, per-view errors.
+double StereoStep(const std::vector<std::vector<cv::Point3f>>& object,
+                  const std::vector<std::vector<cv::Point2f>>& left,
+                  const std::vector<std::vector<cv::Point2f>>& right,
+                  cv::Size image_size,
+                  cv::Mat& k1,
+                  cv::Mat& d1,
+                  cv::Mat& k2,
+                  cv::Mat& d2,
+                  cv::Mat& r,
+                  cv::Mat& t,
+                  cv::Mat& per_view) {
+  cv::Mat e, f;
+  return cv::stereoCalibrate(object,
+                             left,
+                             right,
+                             k1,
+                             d1,
+                             k2,
+                             d2,
+                             image_size,
+                             r,
+                             t,
+                             e,
+                             f,
+                             per_view,
+                             kStereoFlags,
+                             Criteria());
 }
 
 // Per-camera calibration of each side, then stereo calibration refining
@@ -98,22 +128,9 @@ Solve SolveViews(const BoardSpec& board,
       left, k1, d1, &solve.left_view_px, &solve.left_focal_std_px);
   solve.right_rms_px = calibrate_one(
       right, k2, d2, &solve.right_view_px, &solve.right_focal_std_px);
-  cv::Mat r, t, e, f;
-  solve.rms_px = cv::stereoCalibrate(object,
-                                     left,
-                                     right,
-                                     k1,
-                                     d1,
-                                     k2,
-                                     d2,
-                                     image_size,
-                                     r,
-                                     t,
-                                     e,
-                                     f,
-                                     per_view,
-                                     kStereoFlags,
-                                     Criteria());
+  cv::Mat r, t;
+  solve.rms_px = StereoStep(
+      object, left, right, image_size, k1, d1, k2, d2, r, t, per_view);
   for (int i = 0; i < per_view.rows; ++i) {
     const double a = per_view.at<double>(i, 0), b = per_view.at<double>(i, 1);
     solve.stereo_view_px.push_back(std::sqrt((a * a + b * b) / 2));
@@ -125,7 +142,6 @@ Solve SolveViews(const BoardSpec& board,
   rig.right_from_left_rotation = cv::Matx33d(r);
   rig.right_from_left_translation_mm =
       cv::Vec3d(t.at<double>(0), t.at<double>(1), t.at<double>(2));
-  solve.fundamental = cv::Matx33d(f);
   return solve;
 }
 
@@ -152,21 +168,18 @@ void EstimateUncertainty(const CalibOptions& options,
         cv::Mat k1(rig.left.camera_matrix), d1 = rig.left.distortion.clone();
         cv::Mat k2(rig.right.camera_matrix), d2 = rig.right.distortion.clone();
         k1 = k1.clone(), k2 = k2.clone();
-        cv::Mat r, t, e, f;
-        cv::stereoCalibrate(object,
-                            left,
-                            right,
-                            k1,
-                            d1,
-                            k2,
-                            d2,
-                            rig.image_size,
-                            r,
-                            t,
-                            e,
-                            f,
-                            kStereoFlags,
-                            Criteria());
+        cv::Mat r, t, per_view;
+        StereoStep(object,
+                   left,
+                   right,
+                   rig.image_size,
+                   k1,
+                   d1,
+                   k2,
+                   d2,
+                   r,
+                   t,
+                   per_view);
         baseline[skip] = cv::norm(t);
         focal[skip] = k1.at<double>(0, 0);
         progress.Step();
