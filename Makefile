@@ -2,7 +2,8 @@
 #   make deps   install the Debian 12 packages the project needs (if missing)
 #   make        Release build into build/ (CLI at build/stereocell)
 #   make test   deps + build + every test (ctest)
-#   make demo   deps + build + the main job
+#   make demo   deps + build + the main job (synthetic rig, known answers)
+#   make tutorial  the calibration tutorial on the real top-down rig
 #   make bench  benchmarks (never part of make test)
 #   make format clang-format every C++ file in place
 
@@ -10,7 +11,7 @@ BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all build deps test demo bench format configure clean
+.PHONY: all build deps test demo tutorial bench format configure clean
 
 all: build
 
@@ -31,7 +32,11 @@ test: deps
 
 demo: deps
 	$(MAKE) build
-	bash scripts/demo.sh $(BUILD_DIR)/stereocell
+	$(BUILD_DIR)/stereocell demo -o out/demo
+
+tutorial: deps
+	$(MAKE) build
+	bash scripts/demo.sh $(BUILD_DIR)/stereocell $(BUILD_DIR)/tutorial
 
 bench: deps
 	$(MAKE) build

@@ -2,10 +2,12 @@ add_executable(stereocell
   main.cc
   cli_common.cc
   cmd_calibrate.cc
+  cmd_demo.cc
   cmd_rectify.cc
   cmd_synth.cc)
 target_include_directories(stereocell PRIVATE ${PROJECT_SOURCE_DIR})
-target_link_libraries(stereocell PRIVATE stereocell_rectify stereocell_synth CLI11::CLI11)
+target_link_libraries(stereocell PRIVATE stereocell_rectify stereocell_synth stereocell_stereo
+                      stereocell_eval CLI11::CLI11)
 stereocell_set_warnings(stereocell)
 # The CLI lives at build/stereocell.
 set_target_properties(stereocell PROPERTIES

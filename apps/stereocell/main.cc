@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 
 #include "apps/stereocell/cmd_calibrate.h"
+#include "apps/stereocell/cmd_demo.h"
 #include "apps/stereocell/cmd_rectify.h"
 #include "apps/stereocell/cmd_synth.h"
 #include <cstdio>
@@ -58,6 +59,7 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupCalibrate(&app);
   stereocell::cli::SetupRectify(&app);
   stereocell::cli::SetupSynth(&app);
+  stereocell::cli::SetupDemo(&app);
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

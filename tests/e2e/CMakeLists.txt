@@ -1,3 +1,5 @@
 # Subprocess tests of the CLI: exit codes, error lines, artifacts.
 stereocell_add_test(NAME e2e/cli_calibrate_test SRCS cli_calibrate_test.cc
                     LINK_LIBS stereocell_io opencv_imgproc)
+stereocell_add_test(NAME e2e/cli_demo_test SRCS cli_demo_test.cc
+                    LINK_LIBS stereocell_io)

@@ -1,0 +1,315 @@
+#include "apps/stereocell/cmd_demo.h"
+
+#include "stereocell/calib/calib_report.h"
+#include "stereocell/calib/stereo_calibration.h"
+#include "stereocell/core/error.h"
+#include "stereocell/core/progress.h"
+#include "stereocell/eval/disparity_metrics.h"
+#include "stereocell/io/image_io.h"
+#include "stereocell/io/pfm.h"
+#include "stereocell/io/rig_yaml.h"
+#include "stereocell/rectify/rectification.h"
+#include "stereocell/stereo/opencv_matcher.h"
+#include "stereocell/synth/render.h"
+#include "stereocell/synth/stage.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include "apps/stereocell/cli_common.h"
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+
+namespace stereocell::cli {
+namespace {
+
+struct DemoArgs {
+  std::string out_dir = "out/demo";
+  unsigned seed = 1;
+  int views = 10;
+  int objects = 5;
+  CommonFlags common;
+};
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since)
+      .count();
+}
+
+void RunDemo(const DemoArgs& args) {
+  ApplyCommonFlags(args.common);
+  const auto start = std::chrono::steady_clock::now();
+  const std::string& dir = args.out_dir;
+  io::OutputSet outputs({});
+  auto add = [&](const std::string& name) {
+    outputs.Add(dir + "/" + name);
+    return dir + "/" + name;
+  };
+  auto image = [&](const std::string& name, const cv::Mat& m) {
+    outputs.Write(dir + "/" + name,
+                  [&](const std::string& t) { io::WriteImage(t, m); });
+  };
+  auto pfm = [&](const std::string& name, const cv::Mat& m) {
+    outputs.Write(dir + "/" + name,
+                  [&](const std::string& t) { io::WritePfm(t, m); });
+  };
+  auto board_name = [](const char* side, int i) {
+    char buffer[40];
+    std::snprintf(buffer, sizeof(buffer), "boards/%s_%02d.png", side, i + 1);
+    return std::string(buffer);
+  };
+  for (int i = 0; i < args.views; ++i) {
+    add(board_name("left", i));
+    add(board_name("right", i));
+  }
+  for (const char* name : {"rig_true.yaml",
+                           "rig.yaml",
+                           "calib.json",
+                           "stage/left.png",
+                           "stage/right.png",
+                           "stage/truth.json",
+                           "rectified/left_rect.png",
+                           "rectified/right_rect.png",
+                           "disparity.pfm",
+                           "disparity.png",
+                           "disparity_truth.pfm",
+                           "disparity_truth.png",
+                           "summary.json"}) {
+    add(name);
+  }
+  if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
+
+  // 1. A true rig and chessboard views through it.
+  synth::SynthRigOptions rig_options;
+  const synth::SynthRig truth = synth::RandomRig(rig_options, args.seed);
+  synth::BoardViewOptions board_options;
+  board_options.views = args.views;
+  const auto boards = synth::RandomBoardScenes(board_options, truth, args.seed);
+  synth::RenderOptions render;
+  render.samples_per_axis = 2;
+  auto render_view = [&](const synth::Scene& scene, bool left, uint32_t noise) {
+    render.noise_seed = noise;
+    return synth::RenderView(scene,
+                             left ? truth.rig.left : truth.rig.right,
+                             truth.rig.image_size,
+                             left ? truth.table_from_left_rotation
+                                  : truth.table_from_right_rotation(),
+                             left ? truth.table_from_left_translation_mm
+                                  : truth.table_from_right_translation_mm(),
+                             render);
+  };
+  std::vector<calib::StereoImagePair> pairs;
+  {
+    Progress progress(
+        "rendering chessboard views", boards.size(), args.common.quiet);
+    for (int i = 0; i < args.views; ++i) {
+      const cv::Mat l = render_view(boards[i], true, 2 * i).image;
+      const cv::Mat r = render_view(boards[i], false, 2 * i + 1).image;
+      image(board_name("left", i), l);
+      image(board_name("right", i), r);
+      calib::StereoImagePair pair;
+      pair.left_name = dir + "/" + board_name("left", i);
+      pair.right_name = dir + "/" + board_name("right", i);
+      cv::cvtColor(l, pair.left, cv::COLOR_BGR2GRAY);
+      cv::cvtColor(r, pair.right, cv::COLOR_BGR2GRAY);
+      pairs.push_back(pair);
+      progress.Step();
+    }
+  }
+  const double t_boards = Seconds(start);
+
+  // 2. Calibrate from the boards (not from the true rig).
+  calib::CalibOptions calib_options;
+  calib_options.board = calib::ParseBoardSize("9x6", board_options.square_mm);
+  calib_options.quiet = args.common.quiet;
+  calib_options.estimate_uncertainty = false;
+  calib::CalibSummary calib_summary;
+  StereoRig estimated =
+      calib::CalibrateStereo(calib_options, pairs, &calib_summary);
+  if (!calib_summary.usable) {
+    throw NotConverged("demo calibration failed: " + calib_summary.message);
+  }
+  estimated = rectify::WithRectification({}, estimated);
+  const StereoRig true_rig = rectify::WithRectification({}, truth.rig);
+  outputs.Write(dir + "/rig_true.yaml",
+                [&](const std::string& t) { io::WriteRigYaml(t, true_rig); });
+  outputs.Write(dir + "/rig.yaml",
+                [&](const std::string& t) { io::WriteRigYaml(t, estimated); });
+  WriteJson(&outputs,
+            dir + "/calib.json",
+            calib::CalibSummaryToJson(calib_summary, estimated));
+  const double t_calib = Seconds(start);
+
+  // 3. A work stage, rectified with the estimated rig.
+  synth::StageOptions stage_options;
+  stage_options.objects = args.objects;
+  const synth::Scene stage =
+      synth::RandomStage(stage_options, truth, args.seed);
+  Progress stage_progress("rendering the stage", 2, args.common.quiet);
+  const cv::Mat stage_left = render_view(stage, true, 7001).image;
+  stage_progress.Step();
+  const cv::Mat stage_right = render_view(stage, false, 7002).image;
+  stage_progress.Done();
+  image("stage/left.png", stage_left);
+  image("stage/right.png", stage_right);
+  WriteJson(
+      &outputs, dir + "/stage/truth.json", synth::StageTruthJson(stage, truth));
+  const auto maps = rectify::BuildRectifyMaps(estimated);
+  const auto rect = rectify::RectifyPair(maps, stage_left, stage_right);
+  image("rectified/left_rect.png", rect.left);
+  image("rectified/right_rect.png", rect.right);
+
+  // 4. Disparity over the range the stage can produce: from the table to
+  // 200 mm above it.
+  const double f = estimated.rectification.f_px();
+  const double b = estimated.rectification.baseline_mm();
+  const double nearest_mm = truth.table_from_left_translation_mm[2] - 200.0;
+  stereo::OpenCvSgbmOptions sgbm;
+  sgbm.range.num_disparities =
+      16 * static_cast<int>(std::ceil(f * b / nearest_mm / 16.0));
+  const cv::Mat disparity =
+      stereo::ComputeOpenCvSgbm(sgbm, rect.left, rect.right);
+  const double t_disparity = Seconds(start);
+
+  // 5. Against the truth, in the estimated rectified frame.
+  const synth::RectifiedTruth gt =
+      synth::RenderRectifiedTruth(stage,
+                                  estimated,
+                                  truth.table_from_left_rotation,
+                                  truth.table_from_left_translation_mm,
+                                  truth.table_from_right_translation_mm());
+  const cv::Mat visible = gt.visibility == 255;
+  const eval::DisparityScore score =
+      eval::ScoreDisparity(disparity, gt.disparity, visible, 2.0);
+  std::vector<double> depth_errors;
+  for (int y = 0; y < disparity.rows; ++y) {
+    for (int x = 0; x < disparity.cols; ++x) {
+      const float d = disparity.at<float>(y, x);
+      const float z_true = gt.depth.at<float>(y, x);
+      if (!std::isfinite(d) || d <= 0 || !std::isfinite(z_true) ||
+          !visible.at<uchar>(y, x)) {
+        continue;
+      }
+      depth_errors.push_back(std::abs(f * b / d - z_true));
+    }
+  }
+  double depth_median = NAN;
+  if (!depth_errors.empty()) {
+    auto mid =
+        depth_errors.begin() + static_cast<long>(depth_errors.size() / 2);
+    std::nth_element(depth_errors.begin(), mid, depth_errors.end());
+    depth_median = *mid;
+  }
+  const double max_d = sgbm.range.num_disparities;
+  pfm("disparity.pfm", disparity);
+  image("disparity.png", stereo::ColourizeDisparity(disparity, max_d));
+  pfm("disparity_truth.pfm", gt.disparity);
+  image("disparity_truth.png", stereo::ColourizeDisparity(gt.disparity, max_d));
+
+  const double focal_error_pct =
+      100 * (estimated.left.fx() / truth.rig.left.fx() - 1);
+  const double baseline_error_pct =
+      100 * (estimated.baseline_mm() / truth.rig.baseline_mm() - 1);
+  const double pp_error_px =
+      std::hypot(estimated.left.cx() - truth.rig.left.cx(),
+                 estimated.left.cy() - truth.rig.left.cy());
+  const double total_s = Seconds(start);
+  nlohmann::json summary = {
+      {"seed", args.seed},
+      {"calibration",
+       {{"rms_px", calib_summary.rms_px},
+        {"epipolar_px", calib_summary.epipolar_px},
+        {"pairs_used", calib_summary.pairs_used},
+        {"focal_error_pct", focal_error_pct},
+        {"baseline_error_pct", baseline_error_pct},
+        {"principal_point_error_px", pp_error_px},
+        {"true_baseline_mm", truth.rig.baseline_mm()},
+        {"baseline_mm", estimated.baseline_mm()}}},
+      {"disparity",
+       {{"matcher", "opencv-sgbm3way (padded)"},
+        {"num_disparities", sgbm.range.num_disparities},
+        {"bad2_pct", score.bad_pct},
+        {"bad2_valid_pct", score.bad_valid_pct},
+        {"coverage_pct", score.coverage_pct},
+        {"mean_abs_error_px", score.mean_abs_error_px},
+        {"evaluated_px", score.evaluated}}},
+      {"depth", {{"median_abs_error_mm", depth_median}}},
+      {"timing_s",
+       {{"boards", t_boards},
+        {"calibration", t_calib - t_boards},
+        {"stage_and_disparity", t_disparity - t_calib},
+        {"total", total_s}}},
+      {"artifacts",
+       {{"rig", dir + "/rig.yaml"},
+        {"rig_true", dir + "/rig_true.yaml"},
+        {"calibration_report", dir + "/calib.json"},
+        {"stage_left", dir + "/stage/left.png"},
+        {"stage_right", dir + "/stage/right.png"},
+        {"stage_truth", dir + "/stage/truth.json"},
+        {"rectified_left", dir + "/rectified/left_rect.png"},
+        {"disparity", dir + "/disparity.pfm"},
+        {"disparity_png", dir + "/disparity.png"},
+        {"disparity_truth", dir + "/disparity_truth.pfm"}}}};
+  WriteJson(&outputs, dir + "/summary.json", summary);
+  if (!args.common.json_path.empty()) {
+    WriteJson(&outputs, args.common.json_path, summary);
+  }
+  CommitAndReport(&outputs);
+
+  char table[2048];
+  std::snprintf(
+      table,
+      sizeof(table),
+      "\nstereocell demo (seed %u), compared with the synthetic truth\n"
+      "  stage                result                      truth / reference\n"
+      "  calibration          RMS %.3f px, %d pairs        -\n"
+      "  focal length         %.2f px (%+.3f %%)       %.2f px\n"
+      "  baseline             %.3f mm (%+.3f %%)       %.3f mm\n"
+      "  principal point      off by %.2f px              -\n"
+      "  disparity (SGBM)     bad-2 %.2f %% dense        (%.2f %% of valid, "
+      "%.1f %% coverage)\n"
+      "  depth                median |error| %.2f mm      at ~%.0f mm\n"
+      "  time                 %.1f s\n",
+      args.seed,
+      calib_summary.rms_px,
+      calib_summary.pairs_used,
+      estimated.left.fx(),
+      focal_error_pct,
+      truth.rig.left.fx(),
+      estimated.baseline_mm(),
+      baseline_error_pct,
+      truth.rig.baseline_mm(),
+      pp_error_px,
+      score.bad_pct,
+      score.bad_valid_pct,
+      score.coverage_pct,
+      depth_median,
+      truth.table_from_left_translation_mm[2],
+      total_s);
+  Say(args.common, table);
+}
+
+}  // namespace
+
+void SetupDemo(CLI::App* app) {
+  auto args = std::make_shared<DemoArgs>();
+  CLI::App* cmd = app->add_subcommand(
+      "demo",
+      "The main job on a synthetic rig: render boards and a stage, "
+      "calibrate, rectify, match, and compare every result with the truth");
+  cmd->add_option("-o,--out", args->out_dir, "Output folder")
+      ->capture_default_str();
+  cmd->add_option("--seed", args->seed, "Scene seed")->capture_default_str();
+  cmd->add_option("--views", args->views, "Chessboard pairs")
+      ->capture_default_str()
+      ->check(CLI::Range(4, 40));
+  cmd->add_option("--objects", args->objects, "Objects on the stage")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 20));
+  AddCommonFlags(cmd, &args->common);
+  cmd->callback([args] { RunDemo(*args); });
+}
+
+}  // namespace stereocell::cli

@@ -1,0 +1,24 @@
+// Middlebury-style disparity metrics against ground truth.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+namespace stereocell::eval {
+
+struct DisparityScore {
+  int evaluated = 0;             // pixels with ground truth in the mask
+  double bad_pct = 0;            // |d - gt| > threshold, invalid counted bad
+  double bad_valid_pct = 0;      // the same among pixels with an estimate
+  double coverage_pct = 0;       // share of evaluated pixels with an estimate
+  double mean_abs_error_px = 0;  // over pixels with an estimate
+};
+
+// Scores `estimate` (CV_32F, NaN invalid) against `truth` (CV_32F,
+// non-finite = unknown) on pixels where `mask` (CV_8U, may be empty) is
+// nonzero.
+DisparityScore ScoreDisparity(const cv::Mat& estimate,
+                              const cv::Mat& truth,
+                              const cv::Mat& mask,
+                              double threshold_px);
+
+}  // namespace stereocell::eval
