@@ -7,7 +7,7 @@ add_executable(stereocell
   cmd_synth.cc)
 target_include_directories(stereocell PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(stereocell PRIVATE stereocell_rectify stereocell_synth stereocell_stereo
-                      stereocell_eval CLI11::CLI11)
+                      stereocell_eval stereocell_cloud CLI11::CLI11)
 stereocell_set_warnings(stereocell)
 # The CLI lives at build/stereocell.
 set_target_properties(stereocell PROPERTIES

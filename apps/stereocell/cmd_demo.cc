@@ -2,11 +2,13 @@
 
 #include "stereocell/calib/calib_report.h"
 #include "stereocell/calib/stereo_calibration.h"
+#include "stereocell/cloud/point_cloud.h"
 #include "stereocell/core/error.h"
 #include "stereocell/core/progress.h"
 #include "stereocell/eval/disparity_metrics.h"
 #include "stereocell/io/image_io.h"
 #include "stereocell/io/pfm.h"
+#include "stereocell/io/ply.h"
 #include "stereocell/io/rig_yaml.h"
 #include "stereocell/rectify/rectification.h"
 #include "stereocell/stereo/opencv_matcher.h"
@@ -76,6 +78,7 @@ void RunDemo(const DemoArgs& args) {
                            "disparity.png",
                            "disparity_truth.pfm",
                            "disparity_truth.png",
+                           "cloud.ply",
                            "summary.json"}) {
     add(name);
   }
@@ -183,18 +186,25 @@ void RunDemo(const DemoArgs& args) {
   const cv::Mat visible = gt.visibility == 255;
   const eval::DisparityScore score =
       eval::ScoreDisparity(disparity, gt.disparity, visible, 2.0);
+  // 6. The metric cloud (left rectified frame, mm) and its depth error.
+  const cloud::OrganizedCloud points = cloud::Reproject(
+      disparity, estimated.rectification.disparity_to_depth, rect.left);
   std::vector<double> depth_errors;
   for (int y = 0; y < disparity.rows; ++y) {
     for (int x = 0; x < disparity.cols; ++x) {
-      const float d = disparity.at<float>(y, x);
+      const float z = points.points.at<cv::Vec3f>(y, x)[2];
       const float z_true = gt.depth.at<float>(y, x);
-      if (!std::isfinite(d) || d <= 0 || !std::isfinite(z_true) ||
+      if (!std::isfinite(z) || !std::isfinite(z_true) ||
           !visible.at<uchar>(y, x)) {
         continue;
       }
-      depth_errors.push_back(std::abs(f * b / d - z_true));
+      depth_errors.push_back(std::abs(z - z_true));
     }
   }
+  int cloud_points = 0;
+  outputs.Write(dir + "/cloud.ply", [&](const std::string& t) {
+    cloud_points = io::WritePlyPoints(t, points.points, points.colours);
+  });
   double depth_median = NAN;
   if (!depth_errors.empty()) {
     auto mid =
@@ -236,6 +246,7 @@ void RunDemo(const DemoArgs& args) {
         {"mean_abs_error_px", score.mean_abs_error_px},
         {"evaluated_px", score.evaluated}}},
       {"depth", {{"median_abs_error_mm", depth_median}}},
+      {"cloud", {{"points", cloud_points}, {"frame", points.frame}}},
       {"timing_s",
        {{"boards", t_boards},
         {"calibration", t_calib - t_boards},
@@ -251,7 +262,8 @@ void RunDemo(const DemoArgs& args) {
         {"rectified_left", dir + "/rectified/left_rect.png"},
         {"disparity", dir + "/disparity.pfm"},
         {"disparity_png", dir + "/disparity.png"},
-        {"disparity_truth", dir + "/disparity_truth.pfm"}}}};
+        {"disparity_truth", dir + "/disparity_truth.pfm"},
+        {"cloud", dir + "/cloud.ply"}}}};
   WriteJson(&outputs, dir + "/summary.json", summary);
   if (!args.common.json_path.empty()) {
     WriteJson(&outputs, args.common.json_path, summary);
@@ -270,7 +282,8 @@ void RunDemo(const DemoArgs& args) {
       "  principal point      off by %.2f px              -\n"
       "  disparity (SGBM)     bad-2 %.2f %% dense        (%.2f %% of valid, "
       "%.1f %% coverage)\n"
-      "  depth                median |error| %.2f mm      at ~%.0f mm\n"
+      "  depth (cloud)        median |error| %.2f mm      at ~%.0f mm\n"
+      "  cloud                %d points (rect_left, mm)\n"
       "  time                 %.1f s\n",
       args.seed,
       calib_summary.rms_px,
@@ -287,6 +300,7 @@ void RunDemo(const DemoArgs& args) {
       score.coverage_pct,
       depth_median,
       truth.table_from_left_translation_mm[2],
+      cloud_points,
       total_s);
   Say(args.common, table);
 }

@@ -1,6 +1,6 @@
 stereocell_add_library(
   NAME stereocell_io
-  SRCS file_util.cc image_io.cc middlebury_calib.cc pfm.cc rig_file.cc
+  SRCS file_util.cc image_io.cc middlebury_calib.cc pfm.cc ply.cc rig_file.cc
        rig_yaml.cc
        ros_camera_info.cc
   PUBLIC_LINK_LIBS stereocell_core opencv_core opencv_imgcodecs

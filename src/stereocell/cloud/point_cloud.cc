@@ -1,0 +1,56 @@
+#include "stereocell/cloud/point_cloud.h"
+
+#include "stereocell/core/error.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+
+namespace stereocell::cloud {
+
+int OrganizedCloud::CountValid() const {
+  int n = 0;
+  for (int y = 0; y < points.rows; ++y) {
+    for (int x = 0; x < points.cols; ++x) {
+      n += std::isfinite(points.at<cv::Vec3f>(y, x)[2]);
+    }
+  }
+  return n;
+}
+
+OrganizedCloud Reproject(const cv::Mat& disparity,
+                         const cv::Matx44d& q,
+                         const cv::Mat& left_colour,
+                         double max_depth_mm) {
+  STEREOCELL_CHECK(disparity.type() == CV_32FC1);
+  STEREOCELL_CHECK(left_colour.empty() ||
+                   left_colour.size() == disparity.size());
+  OrganizedCloud cloud;
+  cloud.points.create(disparity.size(), CV_32FC3);
+  if (left_colour.empty()) {
+    cloud.colours = cv::Mat(disparity.size(), CV_8UC3, cv::Scalar::all(200));
+  } else if (left_colour.channels() == 1) {
+    cv::cvtColor(left_colour, cloud.colours, cv::COLOR_GRAY2BGR);
+  } else {
+    cloud.colours = left_colour.clone();
+  }
+  const cv::Vec3f none(NAN, NAN, NAN);
+  for (int y = 0; y < disparity.rows; ++y) {
+    for (int x = 0; x < disparity.cols; ++x) {
+      const float d = disparity.at<float>(y, x);
+      cv::Vec3f& p = cloud.points.at<cv::Vec3f>(y, x);
+      p = none;
+      if (!std::isfinite(d) || d <= 0) continue;
+      const cv::Vec4d h = q * cv::Vec4d(x, y, d, 1.0);
+      if (!(h[3] > 0)) continue;
+      const double z = h[2] / h[3];
+      if (!(z > 0 && z <= max_depth_mm)) continue;
+      p = cv::Vec3f(static_cast<float>(h[0] / h[3]),
+                    static_cast<float>(h[1] / h[3]),
+                    static_cast<float>(z));
+    }
+  }
+  return cloud;
+}
+
+}  // namespace stereocell::cloud
