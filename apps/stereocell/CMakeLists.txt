@@ -1,6 +1,7 @@
 add_executable(stereocell
   main.cc
   cli_common.cc
+  cmd_bench.cc
   cmd_calibrate.cc
   cmd_demo.cc
   cmd_rectify.cc

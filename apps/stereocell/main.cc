@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
 
+#include "apps/stereocell/cmd_bench.h"
 #include "apps/stereocell/cmd_calibrate.h"
 #include "apps/stereocell/cmd_demo.h"
 #include "apps/stereocell/cmd_rectify.h"
@@ -60,6 +61,7 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupRectify(&app);
   stereocell::cli::SetupSynth(&app);
   stereocell::cli::SetupDemo(&app);
+  stereocell::cli::SetupBench(&app);
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

@@ -3,3 +3,5 @@ stereocell_add_test(NAME e2e/cli_calibrate_test SRCS cli_calibrate_test.cc
                     LINK_LIBS stereocell_io opencv_imgproc)
 stereocell_add_test(NAME e2e/cli_demo_test SRCS cli_demo_test.cc
                     LINK_LIBS stereocell_io)
+stereocell_add_test(NAME e2e/cli_bench_test SRCS cli_bench_test.cc
+                    LINK_LIBS stereocell_io)

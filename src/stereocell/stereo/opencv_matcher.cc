@@ -1,5 +1,6 @@
 #include "stereocell/stereo/opencv_matcher.h"
 
+#include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
 
 #include <opencv2/calib3d.hpp>
@@ -46,6 +47,31 @@ bool OpenCvSgbmOptions::Check(std::string* error) const {
                               "1 <= pre_filter_cap <= 63");
   }
   return true;
+}
+
+OpenCvSgbmOptions OpenCvPreset(const std::string& name, DisparityRange range) {
+  OpenCvSgbmOptions o;
+  o.range = range;
+  if (name == "opencv-sgbm3way" || name == "opencv-sgbm") {
+    o.block_size = 3;
+    o.pad_left = false;
+    o.three_way = name == "opencv-sgbm3way";
+  } else if (name == "opencv-sgbm3way-tuned") {
+    o.gray = true;
+    o.block_size = 5;
+    o.p1 = 2 * 25;
+    o.p2 = 32 * 25;
+    o.uniqueness_ratio = 0;
+    o.disp12_max_diff = -1;
+    o.speckle_window = 0;
+    o.pre_filter_cap = 23;
+    o.pad_left = true;
+  } else {
+    throw InvalidConfiguration("unknown matcher '" + name +
+                               "' (known: opencv-sgbm3way, opencv-sgbm, "
+                               "opencv-sgbm3way-tuned)");
+  }
+  return o;
 }
 
 cv::Mat ComputeOpenCvSgbm(const OpenCvSgbmOptions& options,

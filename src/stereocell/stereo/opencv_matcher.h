@@ -29,6 +29,18 @@ struct OpenCvSgbmOptions {
   bool Check(std::string* error) const;
 };
 
+// Named configurations:
+// - "opencv-sgbm3way": OpenCV's usual settings (colour, block 3, P1 = 8 cn
+//   b^2, P2 = 32 cn b^2, uniqueness 10, speckle 100/32, disp12MaxDiff 1),
+//   no padding: what users get today.
+// - "opencv-sgbm": the same settings with MODE_SGBM (5 directions).
+// - "opencv-sgbm3way-tuned": the best OpenCV configuration measured on the
+//   Middlebury eval3 training set: grey, block 5, P1 = 2 * 25, P2 = 32 * 25,
+//   uniqueness 0, no left-right check, no speckle filter, preFilterCap 23,
+//   padded on the left by num_disparities.
+// Throws InvalidConfiguration for an unknown name.
+OpenCvSgbmOptions OpenCvPreset(const std::string& name, DisparityRange range);
+
 // Computes the left disparity map.
 cv::Mat ComputeOpenCvSgbm(const OpenCvSgbmOptions& options,
                           const cv::Mat& left,

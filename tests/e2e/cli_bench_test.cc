@@ -1,0 +1,57 @@
+// `stereocell bench` reproduces the independently measured figure for
+// OpenCV's default SGBM on MiddEval3 (21.80 % dense bad-2, data README),
+// which checks the readers, the mask and the metric together.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/testing/cli_runner.h"
+#include "tests/testing/testing.h"
+#include <fstream>
+
+namespace stereocell {
+namespace {
+
+TEST(CliBench, ReproducesTheReferenceFigureForOpenCvDefault) {
+  STEREOCELL_REQUIRE_DATA(data, "middlebury/eval3-trainingQ");
+  testing::TempDir out;
+  const auto r = testing::RunCli({"bench",
+                                  "--data",
+                                  data,
+                                  "--matchers",
+                                  "opencv-sgbm3way,opencv-sgbm3way-tuned",
+                                  "--repeat",
+                                  "1",
+                                  "--json",
+                                  out / "b.json",
+                                  "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(out / "b.json");
+  const auto json = nlohmann::json::parse(in);
+  const auto& def = json["matchers"]["opencv-sgbm3way"];
+  EXPECT_NEAR(def["mean_bad2_pct"].get<double>(), 21.80, 0.3);
+  EXPECT_EQ(def["scenes"].size(), 9u);
+  for (const auto& [scene, s] : def["scenes"].items()) {
+    for (const char* key :
+         {"bad2_pct", "bad1_pct", "avgerr_px", "coverage_pct", "ms"}) {
+      EXPECT_TRUE(s.contains(key)) << scene << " " << key;
+    }
+  }
+  // The tuned preset is clearly better (stated: 11.37 %).
+  EXPECT_LT(
+      json["matchers"]["opencv-sgbm3way-tuned"]["mean_bad2_pct"].get<double>(),
+      13.0);
+}
+
+TEST(CliBench, BadInput) {
+  testing::TempDir out;
+  const auto missing = testing::RunCli({"bench", "--data", out / "none", "-q"});
+  EXPECT_EQ(missing.exit_code, 3) << missing.err;
+  EXPECT_EQ(missing.err_lines().size(), 1u) << missing.err;
+  const auto unknown = testing::RunCli(
+      {"bench", "--data", out.path(), "--matchers", "nope", "-q"});
+  EXPECT_EQ(unknown.exit_code, 2) << unknown.err;
+  EXPECT_NE(unknown.err.find("unknown matcher 'nope'"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace stereocell
