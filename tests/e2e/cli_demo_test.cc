@@ -22,8 +22,12 @@ TEST(CliDemo, RunsTheMainJobAndMeetsItsFigures) {
   EXPECT_LT(c["rms_px"].get<double>(), 0.3);
   EXPECT_LT(std::abs(c["baseline_error_pct"].get<double>()), 0.3);
   EXPECT_LT(std::abs(c["focal_error_pct"].get<double>()), 0.3);
+  // Every rendered board was found and used.
+  EXPECT_EQ(c["pairs_used"].get<int>(), 10);
   const auto& d = summary["disparity"];
-  EXPECT_LT(d["bad2_pct"].get<double>(), 15.0);
+  // OpenCV's SGBM on the textured synthetic stage, scored on pixels both
+  // cameras see.
+  EXPECT_LT(d["bad2_pct"].get<double>(), 5.0);
   EXPECT_GT(d["coverage_pct"].get<double>(), 80.0);
   EXPECT_LT(summary["depth"]["median_abs_error_mm"].get<double>(), 5.0);
   for (const auto& [name, path] : summary["artifacts"].items()) {

@@ -54,10 +54,16 @@ TEST(WritePly, HeaderCountAndRecordsReadBack) {
   EXPECT_NE(bytes.find("element vertex 2\n"), std::string::npos);
   const std::string body = bytes.substr(end + 11);
   ASSERT_EQ(body.size(), 2u * 15);
-  float xyz[3];
-  std::memcpy(xyz, body.data() + 15, 12);
-  EXPECT_EQ(xyz[2], 700.0f);
-  EXPECT_EQ(static_cast<unsigned char>(body[12]), 30);  // red first
+  // Records in row-major order of the finite points: x y z r g b.
+  const float expected[2][3] = {{1.5f, -2.0f, 650.25f}, {-3.0f, 4.0f, 700.0f}};
+  for (int k = 0; k < 2; ++k) {
+    float xyz[3];
+    std::memcpy(xyz, body.data() + 15 * k, 12);
+    for (int i = 0; i < 3; ++i) EXPECT_EQ(xyz[i], expected[k][i]) << k;
+    EXPECT_EQ(static_cast<unsigned char>(body[15 * k + 12]), 30);  // red
+    EXPECT_EQ(static_cast<unsigned char>(body[15 * k + 13]), 20);  // green
+    EXPECT_EQ(static_cast<unsigned char>(body[15 * k + 14]), 10);  // blue
+  }
 }
 
 }  // namespace

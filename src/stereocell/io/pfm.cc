@@ -48,7 +48,8 @@ cv::Mat ReadPfm(const std::string& path) {
   if (width <= 0 || height <= 0 || scale == 0) {
     throw InvalidInput::InFile(path, "malformed PFM header (size or scale)");
   }
-  if (width * height > kMaxPfmPixels) {
+  if (width > kMaxPfmPixels || height > kMaxPfmPixels ||
+      width * height > kMaxPfmPixels) {
     throw InvalidInput::InFile(path,
                                "PFM of " + std::to_string(width) + "x" +
                                    std::to_string(height) +

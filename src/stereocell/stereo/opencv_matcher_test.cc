@@ -65,6 +65,32 @@ TEST(OpenCvSgbm, ShiftedRandomImageGivesTheShift) {
   EXPECT_GT(good, 0.98 * valid);
 }
 
+TEST(OpenCvSgbm, NegativeMinimumDisparityKeepsTheSign) {
+  cv::Mat right(101, 203, CV_8U);
+  cv::RNG rng(5);
+  rng.fill(right, cv::RNG::UNIFORM, 0, 255);
+  // left(x) = right(x + 5): disparity -5.
+  cv::Mat left(right.size(), CV_8U, cv::Scalar(0));
+  right(cv::Rect(5, 0, right.cols - 5, right.rows))
+      .copyTo(left(cv::Rect(0, 0, right.cols - 5, right.rows)));
+  for (const bool pad : {false, true}) {
+    OpenCvSgbmOptions options;
+    options.range = {-16, 32};
+    options.pad_left = pad;
+    const cv::Mat d = ComputeOpenCvSgbm(options, left, right);
+    int good = 0, valid = 0;
+    for (int y = 5; y < d.rows - 5; ++y)
+      for (int x = 5; x < d.cols - 25; ++x) {
+        const float v = d.at<float>(y, x);
+        if (!std::isfinite(v)) continue;
+        ++valid;
+        good += std::abs(v + 5.0f) < 0.25f;
+      }
+    EXPECT_GT(valid, 0.8 * (d.rows - 10) * (d.cols - 30)) << pad;
+    EXPECT_GT(good, 0.98 * valid) << pad;
+  }
+}
+
 TEST(OpenCvSgbm, GuardsWhatOpenCvWouldCrashOn) {
   OpenCvSgbmOptions options;
   options.range.num_disparities = 64;

@@ -176,7 +176,11 @@ RectifiedTruth RenderRectifiedTruth(const Scene& scene,
       const double length = cv::norm(to_point);
       to_point /= length;
       const auto blocker = tracer.Intersect(true_right_centre_mm, to_point);
-      const bool visible = !blocker || blocker->distance > length - 0.05;
+      // ... and when its match lies inside the right image (Middlebury's
+      // nonocc masks exclude the left band whose match is off-image too).
+      const double x_right = right[0] / right[2];
+      const bool visible = (!blocker || blocker->distance > length - 0.05) &&
+                           x_right >= 0 && x_right <= size.width - 1;
       out.visibility.at<uchar>(row, x) = visible ? 255 : 128;
     }
   });

@@ -48,8 +48,9 @@ struct RectifiedTruth {
   // CV_32FC1 disparity x_left - x_right in the left rectified image of
   // `rig` (its rectification), NaN where the ray hits nothing.
   cv::Mat disparity;
-  // CV_8UC1: 255 seen by both cameras, 128 hidden from the right camera,
-  // 0 no surface (Middlebury's mask0nocc encoding).
+  // CV_8UC1: 255 seen by both cameras (and matched inside the right
+  // image), 128 hidden from the right camera or matched outside it, 0 no
+  // surface (Middlebury's mask0nocc encoding).
   cv::Mat visibility;
   // CV_32FC1: depth Z in the left rectified frame, mm.
   cv::Mat depth;

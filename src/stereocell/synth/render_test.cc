@@ -117,6 +117,17 @@ TEST(Render, EveryPixelRayHitsTheObjectTheTruthSays) {
           rig.table_from_left_translation_mm;
       if (id == Hit::kTable) {
         ASSERT_NEAR(p[2], 0.0, 1e-3);  // depth is stored as float
+        // No object stands on a table point the camera sees.
+        for (const auto& o : stage.scene.objects) {
+          const auto f = o.Footprint();
+          ASSERT_LT(
+              cv::pointPolygonTest(std::vector<cv::Point2f>(f.begin(), f.end()),
+                                   cv::Point2f(static_cast<float>(p[0]),
+                                               static_cast<float>(p[1])),
+                                   /*measureDist=*/true),
+              0.01)
+              << x << "," << y;
+        }
         ++table;
       } else {
         ASSERT_GE(id, 0) << x << "," << y;
@@ -193,6 +204,11 @@ TEST(Render, GroundTruthDisparityWarpsTheRightImageOntoTheLeft) {
         if (truth.visibility.at<uchar>(y, x) != 255) continue;
         if (std::hypot(gx.at<float>(y, x), gy.at<float>(y, x)) < 40) continue;
         const float w = warped.at<float>(y, x);
+        // A visible pixel's match lies inside the right image.
+        if (shift == 0.0) {
+          const float xr = x - truth.disparity.at<float>(y, x);
+          EXPECT_TRUE(xr >= 0 && xr <= left.cols - 1) << x << "," << y;
+        }
         if (w < 0) continue;
         sum += std::abs(w - left.at<float>(y, x));
         ++n;
@@ -205,7 +221,9 @@ TEST(Render, GroundTruthDisparityWarpsTheRightImageOntoTheLeft) {
   RecordProperty("mean_abs_error_shifted", std::to_string(wrong_answer));
   EXPECT_LT(right_answer, 6.0);
   EXPECT_LT(right_answer, 0.5 * wrong_answer);
-  // Occlusion exists beside raised objects and is marked.
+  // Occlusion exists beside raised objects and is marked; an occluded
+  // pixel's surface point is hidden from the right camera, so warping the
+  // right image there shows something else: a larger photometric error.
   EXPECT_GT(cv::countNonZero(truth.visibility == 128), 100);
 }
 

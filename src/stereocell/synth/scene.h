@@ -39,8 +39,9 @@ struct StageObject {
 };
 
 struct Wall {
-  // The wall is the vertical plane n . (x, y) = offset_mm, facing the
-  // origin, from z = 0 to height_mm.
+  // The wall is the vertical plane n . (x, y) + offset_mm = 0, from z = 0
+  // to height_mm; the stage is on the side where n . (x, y) + offset_mm > 0
+  // (n points towards the stage).
   cv::Point2d normal;  // unit, pointing towards the stage centre
   double offset_mm = 0;
   double height_mm = 300;

@@ -118,8 +118,16 @@ Scene RandomStage(const StageOptions& options,
     placed.push_back({object.centre_mm, radius});
     scene.objects.push_back(object);
   }
+  if (static_cast<int>(scene.objects.size()) < options.objects) {
+    throw NotConverged("could place only " +
+                       std::to_string(scene.objects.size()) + " of " +
+                       std::to_string(options.objects) +
+                       " objects without overlap where both cameras see the "
+                       "table; ask for fewer or raise the rig");
+  }
   if (options.walls) {
-    const cv::Rect2d view = SharedTableArea(rig, 1.15);
+    // Inside the shared view, just beyond the objects' area (0.8).
+    const cv::Rect2d view = SharedTableArea(rig, 0.95);
     scene.walls = {{{1, 0}, -view.x, 250},
                    {{-1, 0}, view.x + view.width, 250},
                    {{0, 1}, -view.y, 250},
@@ -164,7 +172,15 @@ std::vector<Scene> RandomBoardScenes(const BoardViewOptions& options,
     const int cell = static_cast<int>(scenes.size() + attempt / 300) % 9;
     const double u = w * (0.2 + 0.3 * (cell % 3)) + 0.08 * w * uni(rng);
     const double v = h * (0.2 + 0.3 * (cell / 3)) + 0.08 * h * uni(rng);
-    const double z = 450 + 150 * uni(rng);
+    // 300-600 mm from the cameras, and never near the table.
+    const double far =
+        std::min(600.0, synth_rig.table_from_left_translation_mm[2] - 80);
+    if (far < 250) {
+      throw InvalidConfiguration(
+          "the rig is too close to the table for chessboard views (needs "
+          "at least 330 mm)");
+    }
+    const double z = 0.5 * (300 + far) + 0.5 * (far - 300) * uni(rng);
     const cv::Vec3d centre((u - rig.left.cx()) * z / rig.left.fx(),
                            (v - rig.left.cy()) * z / rig.left.fy(),
                            z);
@@ -204,6 +220,16 @@ std::vector<Scene> RandomBoardScenes(const BoardViewOptions& options,
       }
     }
     if (!inside) continue;
+    // Every outline corner stays above the table.
+    bool above = true;
+    for (const auto& corner : outline) {
+      const cv::Vec3d in_table =
+          synth_rig.table_from_left_rotation *
+              (rotation * cv::Vec3d(corner) + translation) +
+          synth_rig.table_from_left_translation_mm;
+      above &= in_table[2] > 5;
+    }
+    if (!above) continue;
     Scene scene = base;
     board.table_from_board_rotation =
         synth_rig.table_from_left_rotation * rotation;
