@@ -5,6 +5,7 @@
 #include "stereocell/eval/disparity_metrics.h"
 #include "stereocell/eval/middlebury_dataset.h"
 #include "stereocell/stereo/opencv_matcher.h"
+#include "stereocell/stereo/sgm.h"
 
 #include <opencv2/core.hpp>
 
@@ -40,7 +41,9 @@ void RunBench(const BenchArgs& args) {
   ApplyCommonFlags(args.common);
   const std::vector<std::string> matchers = Split(args.matchers);
   if (matchers.empty()) throw InvalidConfiguration("--matchers is empty");
-  for (const auto& m : matchers) stereo::OpenCvPreset(m, {});  // validates
+  for (const auto& m : matchers) {
+    if (m != "sgm") stereo::OpenCvPreset(m, {});  // validates the name
+  }
   io::OutputSet outputs({});
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
   const std::vector<std::string> dirs = eval::FindScenes(args.data);
@@ -64,13 +67,21 @@ void RunBench(const BenchArgs& args) {
     double bad2_sum = 0;
     std::vector<double> times;
     for (const auto& scene : scenes) {
-      const auto options =
-          stereo::OpenCvPreset(name, {0, scene.num_disparities});
-      cv::Mat d = stereo::ComputeOpenCvSgbm(options, scene.left, scene.right);
+      const stereo::DisparityRange range{0, scene.num_disparities};
+      auto match = [&]() {
+        if (name == "sgm") {
+          stereo::SgmOptions sgm;
+          sgm.range = range;
+          return stereo::ComputeSgm(sgm, scene.left, scene.right);
+        }
+        return stereo::ComputeOpenCvSgbm(
+            stereo::OpenCvPreset(name, range), scene.left, scene.right);
+      };
+      cv::Mat d = match();  // warm-up
       std::vector<double> ms;
       for (int r = 0; r < args.repeat; ++r) {
         const auto t0 = std::chrono::steady_clock::now();
-        d = stereo::ComputeOpenCvSgbm(options, scene.left, scene.right);
+        d = match();
         ms.push_back(std::chrono::duration<double, std::milli>(
                          std::chrono::steady_clock::now() - t0)
                          .count());

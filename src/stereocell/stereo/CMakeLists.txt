@@ -1,8 +1,13 @@
 stereocell_add_library(
   NAME stereocell_stereo
-  SRCS disparity.cc opencv_matcher.cc
+  SRCS disparity.cc opencv_matcher.cc sgm.cc
   PUBLIC_LINK_LIBS stereocell_core opencv_calib3d opencv_imgproc)
 
 stereocell_add_test(NAME stereo/opencv_matcher_test
                     SRCS opencv_matcher_test.cc
                     LINK_LIBS stereocell_stereo stereocell_eval stereocell_io)
+stereocell_add_test(NAME stereo/sgm_test SRCS sgm_test.cc
+                    LINK_LIBS stereocell_stereo)
+stereocell_add_test(NAME stereo/sgm_stage_test SRCS sgm_stage_test.cc
+                    LINK_LIBS stereocell_stereo stereocell_eval
+                              stereocell_synth stereocell_rectify)

@@ -1,0 +1,189 @@
+#include "stereocell/stereo/sgm.h"
+
+#include "stereocell/core/error.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <bit>
+#include <cmath>
+#include <vector>
+
+namespace stereocell::stereo {
+namespace {
+
+cv::Mat RandomGray(int w, int h, uint64_t seed) {
+  cv::Mat m(h, w, CV_8U);
+  cv::RNG rng(seed);
+  rng.fill(m, cv::RNG::UNIFORM, 0, 256);
+  return m;
+}
+
+// Census written directly from its definition, with a different loop
+// structure: collect the window, then compare.
+uint64_t NaiveCensus(const cv::Mat& g, int x, int y, int w, int h) {
+  std::vector<int> window;
+  for (int dy = -h / 2; dy <= h / 2; ++dy)
+    for (int dx = -w / 2; dx <= w / 2; ++dx) {
+      if (dx == 0 && dy == 0) continue;
+      const int yy = std::min(std::max(y + dy, 0), g.rows - 1);
+      const int xx = std::min(std::max(x + dx, 0), g.cols - 1);
+      window.push_back(g.at<uchar>(yy, xx));
+    }
+  uint64_t bits = 0;
+  for (int v : window) bits = bits * 2 + (v < g.at<uchar>(y, x) ? 1 : 0);
+  return bits;
+}
+
+TEST(Sgm, CensusEqualsItsDefinitionOnOddSizes) {
+  const cv::Mat g = RandomGray(37, 23, 1);
+  const cv::Mat c = CensusTransform(g, 9, 7);
+  for (int y = 0; y < g.rows; ++y)
+    for (int x = 0; x < g.cols; ++x)
+      ASSERT_EQ(c.at<uint64_t>(y, x), NaiveCensus(g, x, y, 9, 7))
+          << x << "," << y;
+}
+
+// The SGM recursion over one whole path direction, from its definition:
+// L(p, d) = C(p, d) + min(L(q, d), L(q, d +- 1) + P1, min_k L(q, k) + P2')
+//           - min_k L(q, k), with q = p - r, and L = C where q is outside.
+std::vector<int> NaiveAggregate(const std::vector<int>& cost,
+                                const cv::Mat& g,
+                                int n,
+                                const SgmOptions& o) {
+  const int w = g.cols, h = g.rows;
+  auto at = [&](int x, int y, int d) {
+    return (static_cast<std::size_t>(y) * w + x) * n + d;
+  };
+  std::vector<int> sum(cost.size(), 0);
+  const int dirs[8][2] = {
+      {1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
+  for (int p = 0; p < o.paths; ++p) {
+    const int dx = dirs[p][0], dy = dirs[p][1];
+    std::vector<int> l(cost.size(), -1);
+    // Visit in an order where q is always done before p: repeat sweeps
+    // until every value is set (simple, order-independent).
+    bool changed = true;
+    while (changed) {
+      changed = false;
+      for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+          if (l[at(x, y, 0)] >= 0) continue;
+          const int qx = x - dx, qy = y - dy;
+          const bool inside = qx >= 0 && qx < w && qy >= 0 && qy < h;
+          if (inside && l[at(qx, qy, 0)] < 0) continue;  // not ready
+          for (int d = 0; d < n; ++d) {
+            if (!inside) {
+              l[at(x, y, d)] = cost[at(x, y, d)];
+              continue;
+            }
+            int m = 1 << 30;
+            for (int k = 0; k < n; ++k) m = std::min(m, l[at(qx, qy, k)]);
+            int p2 = o.p2;
+            if (o.p2_intensity_scale > 0) {
+              const int di = std::abs(g.at<uchar>(y, x) - g.at<uchar>(qy, qx));
+              p2 = std::max(
+                  o.p1 + 1,
+                  o.p2 * o.p2_intensity_scale / (o.p2_intensity_scale + di));
+            }
+            int best = l[at(qx, qy, d)];
+            if (d > 0) best = std::min(best, l[at(qx, qy, d - 1)] + o.p1);
+            if (d + 1 < n) best = std::min(best, l[at(qx, qy, d + 1)] + o.p1);
+            best = std::min(best, m + p2);
+            l[at(x, y, d)] = cost[at(x, y, d)] + best - m;
+          }
+          changed = true;
+        }
+    }
+    for (std::size_t i = 0; i < sum.size(); ++i) sum[i] += l[i];
+  }
+  return sum;
+}
+
+TEST(Sgm, AggregationEqualsTheRecursionOnOddSizes) {
+  for (int paths : {4, 8}) {
+    const cv::Mat left = RandomGray(31, 17, 2), right = RandomGray(31, 17, 3);
+    SgmOptions o;
+    o.paths = paths;
+    o.range = {0, 12};
+    const cv::Mat cost = CostVolume(
+        CensusTransform(left, 9, 7), CensusTransform(right, 9, 7), o.range);
+    std::vector<int> cost_int(cost.total());
+    for (int i = 0; i < cost.rows; ++i)
+      for (int k = 0; k < cost.cols; ++k)
+        cost_int[static_cast<std::size_t>(i) * cost.cols + k] =
+            cost.at<uchar>(i, k);
+    const std::vector<int> naive = NaiveAggregate(cost_int, left, 12, o);
+    const cv::Mat sum = AggregateCosts(cost, left, o);
+    for (int i = 0; i < sum.rows; ++i)
+      for (int k = 0; k < sum.cols; ++k)
+        ASSERT_EQ(sum.at<uint16_t>(i, k),
+                  naive[static_cast<std::size_t>(i) * sum.cols + k])
+            << "paths " << paths << " pixel " << i << " d " << k;
+  }
+}
+
+TEST(Sgm, CostOutsideTheRightImageIsMarked) {
+  const cv::Mat g = RandomGray(20, 5, 4);
+  const cv::Mat census = CensusTransform(g, 3, 3);
+  const cv::Mat cost = CostVolume(census, census, {0, 8});
+  // Pixel x = 3 has no right pixel for d >= 4.
+  for (int d = 0; d < 8; ++d) {
+    const uchar c = cost.at<uchar>(2 * 20 + 3, d);
+    if (d <= 3) {
+      EXPECT_LT(c, kOutsideCost);
+    } else {
+      EXPECT_EQ(c, kOutsideCost);
+    }
+  }
+  EXPECT_EQ(cost.at<uchar>(2 * 20 + 7, 0), 0);  // same image: zero at d = 0
+}
+
+// A textured background at disparity 3 with a square at disparity 11: the
+// background just left of the square is hidden from the right camera, and
+// the left-right check must invalidate most of it while keeping the rest.
+TEST(Sgm, LeftRightCheckInvalidatesASyntheticOcclusion) {
+  const int w = 161, h = 97;
+  const cv::Mat background = RandomGray(w + 32, h, 5);
+  const cv::Mat square = RandomGray(40, 40, 6);
+  cv::Mat left(h, w, CV_8U), right(h, w, CV_8U);
+  auto compose = [&](cv::Mat& img, int shift_bg, int shift_sq) {
+    background(cv::Rect(16 + shift_bg, 0, w, h)).copyTo(img);
+    square.copyTo(img(cv::Rect(70 - shift_sq, 30, 40, 40)));
+  };
+  compose(left, 0, 0);
+  compose(right, 3, 11);  // right(x) = left(x + d)
+  SgmOptions o;
+  o.range = {0, 16};
+  const cv::Mat d = ComputeSgm(o, left, right);
+  int occluded = 0, occluded_invalid = 0, good = 0, visible = 0;
+  for (int y = 34; y < 66; ++y) {
+    for (int x = 30; x < 150; ++x) {
+      const bool in_square = x >= 70 && x < 110;
+      const bool hidden = x >= 62 && x < 70;  // 11 - 3 = 8 px band
+      const float v = d.at<float>(y, x);
+      if (hidden) {
+        ++occluded;
+        occluded_invalid += std::isnan(v);
+      } else {
+        ++visible;
+        good += std::abs(v - (in_square ? 11.0f : 3.0f)) <= 1.0f;
+      }
+    }
+  }
+  EXPECT_GT(occluded_invalid, 0.7 * occluded);
+  EXPECT_GT(good, 0.95 * visible);
+}
+
+TEST(Sgm, RejectsBadOptionsAndInput) {
+  SgmOptions o;
+  o.paths = 6;
+  const cv::Mat a = RandomGray(100, 50, 7);
+  EXPECT_THROW(ComputeSgm(o, a, a), InvalidConfiguration);
+  o = SgmOptions();
+  o.range = {0, 128};
+  EXPECT_THROW(ComputeSgm(o, a, a), InvalidConfiguration);  // wider than image
+}
+
+}  // namespace
+}  // namespace stereocell::stereo
