@@ -92,24 +92,16 @@ void RunDemo(const DemoArgs& args) {
   const auto boards = synth::RandomBoardScenes(board_options, truth, args.seed);
   synth::RenderOptions render;
   render.samples_per_axis = 2;
-  auto render_view = [&](const synth::Scene& scene, bool left, uint32_t noise) {
-    render.noise_seed = noise;
-    return synth::RenderView(scene,
-                             left ? truth.rig.left : truth.rig.right,
-                             truth.rig.image_size,
-                             left ? truth.table_from_left_rotation
-                                  : truth.table_from_right_rotation(),
-                             left ? truth.table_from_left_translation_mm
-                                  : truth.table_from_right_translation_mm(),
-                             render);
-  };
+
   std::vector<calib::StereoImagePair> pairs;
   {
     Progress progress(
         "rendering chessboard views", boards.size(), args.common.quiet);
     for (int i = 0; i < args.views; ++i) {
-      const cv::Mat l = render_view(boards[i], true, 2 * i).image;
-      const cv::Mat r = render_view(boards[i], false, 2 * i + 1).image;
+      const synth::StereoViews views =
+          synth::RenderStereo(boards[i], truth, render, 2 * i);
+      const cv::Mat& l = views.left.image;
+      const cv::Mat& r = views.right.image;
       image(board_name("left", i), l);
       image(board_name("right", i), r);
       calib::StereoImagePair pair;
@@ -150,10 +142,12 @@ void RunDemo(const DemoArgs& args) {
   stage_options.objects = args.objects;
   const synth::Scene stage =
       synth::RandomStage(stage_options, truth, args.seed);
-  Progress stage_progress("rendering the stage", 2, args.common.quiet);
-  const cv::Mat stage_left = render_view(stage, true, 7001).image;
+  Progress stage_progress("rendering the stage", 1, args.common.quiet);
+  const synth::StereoViews stage_views =
+      synth::RenderStereo(stage, truth, render, 7001);
+  const cv::Mat& stage_left = stage_views.left.image;
+  const cv::Mat& stage_right = stage_views.right.image;
   stage_progress.Step();
-  const cv::Mat stage_right = render_view(stage, false, 7002).image;
   stage_progress.Done();
   image("stage/left.png", stage_left);
   image("stage/right.png", stage_right);

@@ -76,22 +76,11 @@ void RunStage(const SynthArgs& args) {
   const synth::Scene scene = synth::RandomStage(stage_options, rig, args.seed);
   synth::RenderOptions render;
   render.samples_per_axis = args.samples;
-  render.noise_seed = args.seed;
-  Progress progress("rendering stage", 3, args.common.quiet);
-  const auto left = synth::RenderView(scene,
-                                      rig.rig.left,
-                                      rig.rig.image_size,
-                                      rig.table_from_left_rotation,
-                                      rig.table_from_left_translation_mm,
-                                      render);
-  progress.Step();
-  render.noise_seed = args.seed + 1000u;
-  const auto right = synth::RenderView(scene,
-                                       rig.rig.right,
-                                       rig.rig.image_size,
-                                       rig.table_from_right_rotation(),
-                                       rig.table_from_right_translation_mm(),
-                                       render);
+  Progress progress("rendering stage", 2, args.common.quiet);
+  const synth::StereoViews views =
+      synth::RenderStereo(scene, rig, render, args.seed);
+  const auto& left = views.left;
+  const auto& right = views.right;
   progress.Step();
   const StereoRig rectified = rectify::WithRectification({}, rig.rig);
   const auto truth =
@@ -169,21 +158,17 @@ void RunBoards(const SynthArgs& args) {
   Progress progress(
       "rendering chessboard views", scenes.size(), args.common.quiet);
   for (std::size_t i = 0; i < scenes.size(); ++i) {
-    for (const bool left : {true, false}) {
-      render.noise_seed =
-          args.seed * 100u + static_cast<unsigned>(i) + (left ? 0u : 50000u);
-      const auto view = synth::RenderView(
-          scenes[i],
-          left ? rig.rig.left : rig.rig.right,
-          rig.rig.image_size,
-          left ? rig.table_from_left_rotation : rig.table_from_right_rotation(),
-          left ? rig.table_from_left_translation_mm
-               : rig.table_from_right_translation_mm(),
-          render);
-      outputs.Write(
-          name(left ? "left" : "right", i),
-          [&](const std::string& temp) { io::WriteImage(temp, view.image); });
-    }
+    const synth::StereoViews views =
+        synth::RenderStereo(scenes[i],
+                            rig,
+                            render,
+                            args.seed * 100u + 2u * static_cast<unsigned>(i));
+    outputs.Write(name("left", i), [&](const std::string& temp) {
+      io::WriteImage(temp, views.left.image);
+    });
+    outputs.Write(name("right", i), [&](const std::string& temp) {
+      io::WriteImage(temp, views.right.image);
+    });
     progress.Step();
   }
   progress.Done();

@@ -18,19 +18,10 @@ TEST(SgmStage, RenderedStageBad2AtMostTwoPercent) {
   synth::StageOptions stage_options;
   const synth::Scene scene = synth::RandomStage(stage_options, rig, 5);
   synth::RenderOptions render;
-  const auto left = synth::RenderView(scene,
-                                      rig.rig.left,
-                                      rig.rig.image_size,
-                                      rig.table_from_left_rotation,
-                                      rig.table_from_left_translation_mm,
-                                      render);
-  render.noise_seed = 2;
-  const auto right = synth::RenderView(scene,
-                                       rig.rig.right,
-                                       rig.rig.image_size,
-                                       rig.table_from_right_rotation(),
-                                       rig.table_from_right_translation_mm(),
-                                       render);
+  const synth::StereoViews views =
+      synth::RenderStereo(scene, rig, render, /*noise_seed=*/1);
+  const auto& left = views.left;
+  const auto& right = views.right;
   const StereoRig rectified = rectify::WithRectification({}, rig.rig);
   const auto rect = rectify::RectifyPair(
       rectify::BuildRectifyMaps(rectified), left.image, right.image);

@@ -125,6 +125,28 @@ RenderedView RenderView(const Scene& scene,
   return out;
 }
 
+StereoViews RenderStereo(const Scene& scene,
+                         const SynthRig& rig,
+                         RenderOptions options,
+                         uint32_t noise_seed) {
+  StereoViews views;
+  options.noise_seed = noise_seed;
+  views.left = RenderView(scene,
+                          rig.rig.left,
+                          rig.rig.image_size,
+                          rig.table_from_left_rotation,
+                          rig.table_from_left_translation_mm,
+                          options);
+  options.noise_seed = noise_seed + 1;
+  views.right = RenderView(scene,
+                           rig.rig.right,
+                           rig.rig.image_size,
+                           rig.table_from_right_rotation(),
+                           rig.table_from_right_translation_mm(),
+                           options);
+  return views;
+}
+
 RectifiedTruth RenderRectifiedTruth(const Scene& scene,
                                     const StereoRig& rig,
                                     const cv::Matx33d& table_from_left_rotation,

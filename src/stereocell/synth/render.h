@@ -4,6 +4,7 @@
 
 #include "stereocell/core/stereo_rig.h"
 #include "stereocell/synth/scene.h"
+#include "stereocell/synth/synthetic_rig.h"
 
 #include <opencv2/core.hpp>
 
@@ -43,6 +44,17 @@ RenderedView RenderView(const Scene& scene,
                         const cv::Matx33d& table_from_camera_rotation,
                         const cv::Vec3d& table_from_camera_translation_mm,
                         const RenderOptions& options);
+
+struct StereoViews {
+  RenderedView left, right;
+};
+
+// Both cameras of `rig` at their poses over the table; the left image gets
+// sensor noise from `noise_seed`, the right from noise_seed + 1.
+StereoViews RenderStereo(const Scene& scene,
+                         const SynthRig& rig,
+                         RenderOptions options,
+                         uint32_t noise_seed);
 
 struct RectifiedTruth {
   // CV_32FC1 disparity x_left - x_right in the left rectified image of

@@ -67,20 +67,9 @@ RenderedStage RenderSmallStage(uint32_t seed, int samples) {
   out.scene = RandomStage(options, out.rig, seed);
   RenderOptions render;
   render.samples_per_axis = samples;
-  render.noise_seed = seed;
-  out.left = RenderView(out.scene,
-                        out.rig.rig.left,
-                        out.rig.rig.image_size,
-                        out.rig.table_from_left_rotation,
-                        out.rig.table_from_left_translation_mm,
-                        render);
-  render.noise_seed = seed + 1;
-  out.right = RenderView(out.scene,
-                         out.rig.rig.right,
-                         out.rig.rig.image_size,
-                         out.rig.table_from_right_rotation(),
-                         out.rig.table_from_right_translation_mm(),
-                         render);
+  StereoViews views = RenderStereo(out.scene, out.rig, render, seed);
+  out.left = std::move(views.left);
+  out.right = std::move(views.right);
   return out;
 }
 
