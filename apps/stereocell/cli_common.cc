@@ -1,11 +1,9 @@
 #include "apps/stereocell/cli_common.h"
 
 #include "stereocell/core/log.h"
-#include "stereocell/core/progress.h"
 #include "stereocell/io/file_util.h"
 
 #include <cstdio>
-#include <filesystem>
 
 namespace stereocell::cli {
 
@@ -24,18 +22,11 @@ void ApplyCommonFlags(const CommonFlags& flags) {
   SetLogLevel(flags.quiet     ? LogLevel::kQuiet
               : flags.verbose ? LogLevel::kVerbose
                               : LogLevel::kNormal);
-  Progress::SetQuietByDefault(flags.quiet);
 }
 
 void ReportWritten(const std::string& path) {
   std::printf("wrote '%s'\n", path.c_str());
   std::fflush(stdout);
-}
-
-void WriteJson(const std::string& path, const nlohmann::json& json) {
-  MakeParentDirectories(path);
-  io::WriteFileAtomically(path, json.dump(2) + "\n");
-  ReportWritten(path);
 }
 
 void WriteJson(io::OutputSet* outputs,
@@ -48,10 +39,6 @@ void WriteJson(io::OutputSet* outputs,
 
 void CommitAndReport(io::OutputSet* outputs) {
   for (const auto& path : outputs->Commit()) ReportWritten(path);
-}
-
-void MakeParentDirectories(const std::string& path) {
-  io::MakeDirectories(std::filesystem::path(path).parent_path().string());
 }
 
 void Say(const CommonFlags& flags, const std::string& text) {

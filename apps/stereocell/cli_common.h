@@ -26,9 +26,6 @@ void ApplyCommonFlags(const CommonFlags& flags);
 // Prints "wrote '<path>'" on stdout: one line per artifact.
 void ReportWritten(const std::string& path);
 
-// Writes `json` (indented) atomically and reports it.
-void WriteJson(const std::string& path, const nlohmann::json& json);
-
 // Writes `json` into a registered file of `outputs`.
 void WriteJson(io::OutputSet* outputs,
                const std::string& path,
@@ -36,9 +33,6 @@ void WriteJson(io::OutputSet* outputs,
 
 // Commits `outputs` and reports each written file.
 void CommitAndReport(io::OutputSet* outputs);
-
-// Creates the folder that will hold `path`, if it has one.
-void MakeParentDirectories(const std::string& path);
 
 // Human-readable text on stderr unless quiet.
 void Say(const CommonFlags& flags, const std::string& text);

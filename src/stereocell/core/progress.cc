@@ -5,10 +5,6 @@
 #include <unistd.h>
 
 namespace stereocell {
-namespace {
-std::atomic<bool> g_quiet_by_default{false};
-}  // namespace
-
 Progress::Progress(std::string label, std::size_t total, bool quiet)
     : label_(std::move(label)),
       total_(total),
@@ -58,8 +54,5 @@ void Progress::Draw(std::size_t done) {
       stderr, "\r%s [%s] %zu/%zu", label_.c_str(), bar.c_str(), done, total_);
   std::fflush(stderr);
 }
-
-void Progress::SetQuietByDefault(bool quiet) { g_quiet_by_default = quiet; }
-bool Progress::QuietByDefault() { return g_quiet_by_default; }
 
 }  // namespace stereocell

@@ -27,10 +27,6 @@ class Progress {
   // Completes the bar and ends its line.
   void Done();
 
-  // Global default for quiet mode, set once by the CLI's --quiet.
-  static void SetQuietByDefault(bool quiet);
-  static bool QuietByDefault();
-
  private:
   void Draw(std::size_t done);
 

@@ -1,7 +1,5 @@
 #include "stereocell/io/ros_camera_info.h"
 
-#include "stereocell/io/file_util.h"
-
 #include <iomanip>
 #include <sstream>
 
@@ -55,14 +53,6 @@ std::string RosCameraInfoYaml(const StereoRig& rig, RigSide side) {
   WriteMatrix(s, "rectification_matrix", 3, 3, rect.val);
   WriteMatrix(s, "projection_matrix", 3, 4, projection.val);
   return s.str();
-}
-
-void WriteRosCameraInfo(const std::string& dir, const StereoRig& rig) {
-  MakeDirectories(dir);
-  WriteFileAtomically(dir + "/left.yaml",
-                      RosCameraInfoYaml(rig, RigSide::kLeft));
-  WriteFileAtomically(dir + "/right.yaml",
-                      RosCameraInfoYaml(rig, RigSide::kRight));
 }
 
 }  // namespace stereocell::io

@@ -14,7 +14,4 @@ enum class RigSide { kLeft, kRight };
 // (R1/P1 or R2/P2) when the rig has one, identity and [K|0] otherwise.
 std::string RosCameraInfoYaml(const StereoRig& rig, RigSide side);
 
-// Writes `dir`/left.yaml and `dir`/right.yaml atomically.
-void WriteRosCameraInfo(const std::string& dir, const StereoRig& rig);
-
 }  // namespace stereocell::io
