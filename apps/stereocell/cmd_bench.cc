@@ -68,12 +68,15 @@ void RunBench(const BenchArgs& args) {
     std::vector<double> times;
     for (const auto& scene : scenes) {
       const stereo::DisparityRange range{0, scene.num_disparities};
+      std::unique_ptr<stereo::SgmMatcher> sgm;
+      if (name == "sgm") {
+        stereo::SgmOptions options;
+        options.range = range;
+        options.threads = args.threads;
+        sgm = std::make_unique<stereo::SgmMatcher>(options);
+      }
       auto match = [&]() {
-        if (name == "sgm") {
-          stereo::SgmOptions sgm;
-          sgm.range = range;
-          return stereo::ComputeSgm(sgm, scene.left, scene.right);
-        }
+        if (sgm) return sgm->Compute(scene.left, scene.right);
         return stereo::ComputeOpenCvSgbm(
             stereo::OpenCvPreset(name, range), scene.left, scene.right);
       };

@@ -1,6 +1,6 @@
 stereocell_add_library(
   NAME stereocell_stereo
-  SRCS disparity.cc opencv_matcher.cc sgm.cc
+  SRCS disparity.cc opencv_matcher.cc sgm.cc sgm_kernels.cc
   PUBLIC_LINK_LIBS stereocell_core opencv_calib3d opencv_imgproc)
 
 stereocell_add_test(NAME stereo/opencv_matcher_test

@@ -1,26 +1,35 @@
 #include "stereocell/stereo/sgm.h"
 
 #include "stereocell/core/options.h"
+#include "stereocell/core/parallel.h"
+#include "stereocell/stereo/sgm_kernels.h"
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
+#include <condition_variable>
+#include <cstdlib>
+#include <functional>
 #include <limits>
+#include <memory>
+#include <mutex>
+#include <sys/mman.h>
 #include <vector>
 
 namespace stereocell::stereo {
 
 bool SgmOptions::Check(std::string* error) const {
   if (census_width < 3 || census_width % 2 == 0 || census_height < 3 ||
-      census_height % 2 == 0 || census_width * census_height - 1 > 64) {
+      census_height % 2 == 0 || census_width * census_height - 1 > 63) {
     return ViolatedConstraint(error,
                               "SgmOptions",
                               "census_width",
                               census_width,
-                              "odd census window of at most 64 bits");
+                              "odd census window of at most 63 bits");
   }
   if (p1 < 0 || p2 <= p1) {
     return ViolatedConstraint(error, "SgmOptions", "p2", p2, "0 <= p1 < p2");
@@ -32,6 +41,10 @@ bool SgmOptions::Check(std::string* error) const {
   if (!(uniqueness > 0 && uniqueness <= 1)) {
     return ViolatedConstraint(
         error, "SgmOptions", "uniqueness", uniqueness, "0 < uniqueness <= 1");
+  }
+  if (threads < 0) {
+    return ViolatedConstraint(
+        error, "SgmOptions", "threads", threads, "threads >= 0 (0 = all)");
   }
   if (range.num_disparities < 1 || range.num_disparities > 1024) {
     return ViolatedConstraint(error,
@@ -142,99 +155,283 @@ cv::Mat AggregateCosts(const cv::Mat& cost,
   return sum;
 }
 
-cv::Mat ComputeSgm(const SgmOptions& options,
-                   const cv::Mat& left,
-                   const cv::Mat& right) {
-  CheckOptionsOrThrow(options);
-  CheckStereoInput(left, right, options.range);
-  cv::Mat gl = left, gr = right;
-  if (left.channels() == 3) {
-    cv::cvtColor(left, gl, cv::COLOR_BGR2GRAY);
-    cv::cvtColor(right, gr, cv::COLOR_BGR2GRAY);
-  }
-  const int w = gl.cols, h = gl.rows, n = options.range.num_disparities;
-  const cv::Mat cost = CostVolume(
-      CensusTransform(gl, options.census_width, options.census_height),
-      CensusTransform(gr, options.census_width, options.census_height),
-      options.range);
-  const cv::Mat sum = AggregateCosts(cost, gl, options);
-  // Winner-takes-all on the left, and on the right from the same volume:
-  // right pixel xr at disparity k is left pixel xr + d.
-  cv::Mat best(h, w, CV_32S), right_best(h, w, CV_32S, cv::Scalar(-1));
-  cv::Mat out(h, w, CV_32F, cv::Scalar(NAN));
-  for (int y = 0; y < h; ++y) {
-    std::vector<int> right_cost(static_cast<std::size_t>(w),
-                                std::numeric_limits<int>::max());
-    for (int x = 0; x < w; ++x) {
-      const uint16_t* s = sum.ptr<uint16_t>(y * w + x);
-      const uchar* c = cost.ptr<uchar>(y * w + x);
-      int k_best = -1, v_best = std::numeric_limits<int>::max();
-      for (int k = 0; k < n; ++k) {
-        if (c[k] == kOutsideCost) continue;  // only the range that exists
-        if (s[k] < v_best) {
-          v_best = s[k];
-          k_best = k;
-        }
-        const int xr = x - (options.range.min_disparity + k);
-        if (xr >= 0 && xr < w &&
-            s[k] < right_cost[static_cast<std::size_t>(xr)]) {
-          right_cost[static_cast<std::size_t>(xr)] = s[k];
-          right_best.at<int>(y, xr) = k;
-        }
-      }
-      best.at<int>(y, x) = k_best;
-      if (k_best < 0) continue;
-      // Uniqueness against the best non-adjacent disparity.
-      int second = std::numeric_limits<int>::max();
-      for (int k = 0; k < n; ++k) {
-        if (std::abs(k - k_best) > 1 && c[k] != kOutsideCost) {
-          second = std::min<int>(second, s[k]);
-        }
-      }
-      if (second != std::numeric_limits<int>::max() &&
-          v_best > options.uniqueness * second) {
-        continue;
-      }
-      double d = options.range.min_disparity + k_best;
-      if (options.subpixel && k_best > 0 && k_best + 1 < n &&
-          c[k_best - 1] != kOutsideCost && c[k_best + 1] != kOutsideCost) {
-        const double a = s[k_best - 1], b = s[k_best], e = s[k_best + 1];
-        const double den = a - 2 * b + e;
-        if (den > 0) d += 0.5 * (a - e) / den;
-      }
-      out.at<float>(y, x) = static_cast<float>(d);
-    }
-  }
-  if (options.lr_max_diff >= 0) {
-    for (int y = 0; y < h; ++y) {
-      for (int x = 0; x < w; ++x) {
-        const int k = best.at<int>(y, x);
-        if (k < 0 || std::isnan(out.at<float>(y, x))) continue;
-        const int xr = x - (options.range.min_disparity + k);
-        const int kr = xr >= 0 && xr < w ? right_best.at<int>(y, xr) : -1;
-        if (kr < 0 || std::abs(kr - k) > options.lr_max_diff) {
-          out.at<float>(y, x) = NAN;
-        }
-      }
-    }
-  }
+namespace {
+
+cv::Mat ToGray(const cv::Mat& image) {
+  if (image.channels() == 1) return image;
+  cv::Mat gray;
+  cv::cvtColor(image, gray, cv::COLOR_BGR2GRAY);
+  return gray;
+}
+
+sgm_internal::WtaInput WtaFor(const SgmOptions& o, int width, int stride) {
+  sgm_internal::WtaInput in;
+  in.width = width;
+  in.min_disparity = o.range.min_disparity;
+  in.num_disparities = o.range.num_disparities;
+  in.stride = stride;
+  in.uniqueness = o.uniqueness;
+  in.subpixel = o.subpixel;
+  in.lr_max_diff = o.lr_max_diff;
+  return in;
+}
+
+// Speckle removal on the whole map.
+void PostProcess(const SgmOptions& options, cv::Mat* disparity) {
+  cv::Mat& out = *disparity;
   if (options.speckle_window > 0) {
-    cv::Mat fixed(h, w, CV_16S);
+    cv::Mat fixed(out.size(), CV_16S);
     const short invalid = std::numeric_limits<short>::min();
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
+    for (int y = 0; y < out.rows; ++y)
+      for (int x = 0; x < out.cols; ++x) {
         const float v = out.at<float>(y, x);
         fixed.at<short>(y, x) =
             std::isnan(v) ? invalid : static_cast<short>(std::lround(v * 16));
       }
     cv::filterSpeckles(
         fixed, invalid, options.speckle_window, options.speckle_range * 16);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x) {
+    for (int y = 0; y < out.rows; ++y)
+      for (int x = 0; x < out.cols; ++x) {
         if (fixed.at<short>(y, x) == invalid) out.at<float>(y, x) = NAN;
       }
   }
+}
+
+// P2' for every intensity step |I(p) - I(p - r)|.
+std::vector<uint16_t> P2Table(const SgmOptions& o) {
+  std::vector<uint16_t> table(256);
+  for (int di = 0; di < 256; ++di) {
+    int p2 = o.p2;
+    if (o.p2_intensity_scale > 0) {
+      p2 = std::max(o.p1 + 1,
+                    o.p2 * o.p2_intensity_scale / (o.p2_intensity_scale + di));
+    }
+    table[static_cast<std::size_t>(di)] = static_cast<uint16_t>(p2);
+  }
+  return table;
+}
+
+// A block of 16-bit lanes that grows on demand and is kept between calls;
+// large blocks are 2 MB aligned and advised as huge pages, which makes
+// their first touch several times cheaper.
+class LaneBuffer {
+ public:
+  uint16_t* Reserve(std::size_t lanes) {
+    if (lanes > capacity_) {
+      constexpr std::size_t kHuge = std::size_t{2} << 20;
+      const std::size_t bytes =
+          (lanes * sizeof(uint16_t) + kHuge - 1) / kHuge * kHuge;
+      void* p = std::aligned_alloc(kHuge, bytes);
+      if (p == nullptr) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+      madvise(p, bytes, MADV_HUGEPAGE);
+#endif
+      data_.reset(static_cast<uint16_t*>(p));
+      capacity_ = bytes / sizeof(uint16_t);
+    }
+    return data_.get();
+  }
+
+ private:
+  struct Free {
+    void operator()(uint16_t* p) const { std::free(p); }
+  };
+  std::unique_ptr<uint16_t, Free> data_;
+  std::size_t capacity_ = 0;
+};
+
+// Where the two sweeps meet: the first sweep to reach a row writes its
+// sums straight into the volume; the second fills its own row buffer,
+// waits until the first has finished that row (only where they cross),
+// adds it, and hands the complete row on.
+class SweepMerger {
+ public:
+  using Complete = std::function<void(int y, const uint16_t* row)>;
+  SweepMerger(int w, int h, int stride, LaneBuffer* volume, Complete complete)
+      : lanes_(static_cast<std::size_t>(w) * stride),
+        // Not zeroed: every row is written before it is read.
+        volume_(volume->Reserve(static_cast<std::size_t>(h) * lanes_)),
+        state_(static_cast<std::size_t>(h), kFree),
+        complete_(std::move(complete)) {}
+
+  sgm_internal::RowSink Sink() {
+    sgm_internal::RowSink sink;
+    sink.begin = [](void* self, int y, uint16_t* own) {
+      return static_cast<SweepMerger*>(self)->Begin(y, own);
+    };
+    sink.end = [](void* self, int y, uint16_t* row) {
+      static_cast<SweepMerger*>(self)->End(y, row);
+    };
+    sink.context = this;
+    return sink;
+  }
+
+ private:
+  enum State : uint8_t { kFree, kClaimed, kParked };
+
+  uint16_t* Row(int y) {
+    return volume_ + static_cast<std::size_t>(y) * lanes_;
+  }
+
+  uint16_t* Begin(int y, uint16_t* own) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (state_[static_cast<std::size_t>(y)] != kFree) return own;
+    state_[static_cast<std::size_t>(y)] = kClaimed;
+    return Row(y);
+  }
+
+  void End(int y, uint16_t* row) {
+    const uint16_t* parked = Row(y);
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      if (row == parked) {
+        state_[static_cast<std::size_t>(y)] = kParked;
+        parked_.notify_all();
+        return;
+      }
+      parked_.wait(
+          lock, [&] { return state_[static_cast<std::size_t>(y)] == kParked; });
+    }
+    for (std::size_t i = 0; i < lanes_; ++i) {
+      row[i] = static_cast<uint16_t>(row[i] + parked[i]);
+    }
+    complete_(y, row);
+  }
+
+  std::size_t lanes_;
+  uint16_t* volume_;
+  std::vector<State> state_;
+  std::mutex mutex_;
+  std::condition_variable parked_;
+  Complete complete_;
+};
+
+// Runs both sweeps (concurrently when allowed) and calls `complete` with
+// every row's total sums.
+void AggregateFast(const cv::Mat& census_left,
+                   const cv::Mat& census_right,
+                   const cv::Mat& gray,
+                   const SgmOptions& o,
+                   LaneBuffer* volume,
+                   const SweepMerger::Complete& complete) {
+  const int stride = sgm_internal::PaddedStride(o.range.num_disparities);
+  const std::vector<uint16_t> p2 = P2Table(o);
+  sgm_internal::SweepInput in;
+  in.width = gray.cols;
+  in.height = gray.rows;
+  in.min_disparity = o.range.min_disparity;
+  in.num_disparities = o.range.num_disparities;
+  in.stride = stride;
+  in.p1 = o.p1;
+  in.p2_by_intensity_step = p2.data();
+  in.diagonals = o.paths == 8;
+  in.gray = &gray;
+  in.census_left = &census_left;
+  in.census_right = &census_right;
+  SweepMerger merger(gray.cols, gray.rows, stride, volume, complete);
+  const sgm_internal::RowSink sink = merger.Sink();
+  const int threads = o.threads > 0 ? o.threads : DefaultThreadCount();
+  ParallelFor(
+      2,
+      [&](std::size_t i) { sgm_internal::Sweep(in, i == 0, o.use_simd, sink); },
+      std::min(threads, 2));
+}
+
+}  // namespace
+
+cv::Mat ComputeSgmReference(const SgmOptions& options,
+                            const cv::Mat& left,
+                            const cv::Mat& right) {
+  CheckOptionsOrThrow(options);
+  CheckStereoInput(left, right, options.range);
+  const cv::Mat gl = ToGray(left), gr = ToGray(right);
+  const int w = gl.cols, h = gl.rows, n = options.range.num_disparities;
+  const cv::Mat sum = AggregateCosts(
+      CostVolume(
+          CensusTransform(gl, options.census_width, options.census_height),
+          CensusTransform(gr, options.census_width, options.census_height),
+          options.range),
+      gl,
+      options);
+  cv::Mat out(h, w, CV_32F);
+  const sgm_internal::WtaInput wta = WtaFor(options, w, n);
+  for (int y = 0; y < h; ++y) {
+    sgm_internal::WinnerTakesAllRow(
+        sum.ptr<uint16_t>(y * w), wta, /*simd=*/false, out.ptr<float>(y));
+  }
+  PostProcess(options, &out);
   return out;
+}
+
+struct SgmMatcher::Workspace {
+  LaneBuffer volume;
+};
+
+SgmMatcher::SgmMatcher(const SgmOptions& options)
+    : options_(options), workspace_(std::make_unique<Workspace>()) {
+  CheckOptionsOrThrow(options_);
+}
+
+SgmMatcher::~SgmMatcher() = default;
+
+cv::Mat SgmMatcher::Compute(const cv::Mat& left, const cv::Mat& right) {
+  const SgmOptions& options = options_;
+  CheckStereoInput(left, right, options.range);
+  const cv::Mat gl = ToGray(left), gr = ToGray(right);
+  const int stride = sgm_internal::PaddedStride(options.range.num_disparities);
+  const cv::Mat census_left = sgm_internal::FastCensus(gl,
+                                                       options.census_width,
+                                                       options.census_height,
+                                                       options.use_simd,
+                                                       options.threads);
+  const cv::Mat census_right = sgm_internal::FastCensus(gr,
+                                                        options.census_width,
+                                                        options.census_height,
+                                                        options.use_simd,
+                                                        options.threads);
+  cv::Mat out(gl.size(), CV_32F);
+  const sgm_internal::WtaInput wta = WtaFor(options, gl.cols, stride);
+  AggregateFast(census_left,
+                census_right,
+                gl,
+                options,
+                &workspace_->volume,
+                [&](int y, const uint16_t* row) {
+                  sgm_internal::WinnerTakesAllRow(
+                      row, wta, options.use_simd, out.ptr<float>(y));
+                });
+  PostProcess(options, &out);
+  return out;
+}
+
+cv::Mat ComputeSgm(const SgmOptions& options,
+                   const cv::Mat& left,
+                   const cv::Mat& right) {
+  return SgmMatcher(options).Compute(left, right);
+}
+
+cv::Mat AggregateCensusFast(const cv::Mat& census_left,
+                            const cv::Mat& census_right,
+                            const cv::Mat& gray_left,
+                            const SgmOptions& options) {
+  CheckOptionsOrThrow(options);
+  const int w = gray_left.cols, n = options.range.num_disparities;
+  const int stride = sgm_internal::PaddedStride(n);
+  cv::Mat sum(w * gray_left.rows, n, CV_16U);
+  LaneBuffer volume;
+  AggregateFast(census_left,
+                census_right,
+                gray_left,
+                options,
+                &volume,
+                [&](int y, const uint16_t* row) {
+                  for (int x = 0; x < w; ++x) {
+                    std::copy(row + static_cast<std::size_t>(x) * stride,
+                              row + static_cast<std::size_t>(x) * stride + n,
+                              sum.ptr<uint16_t>(y * w + x));
+                  }
+                });
+  return sum;
 }
 
 }  // namespace stereocell::stereo

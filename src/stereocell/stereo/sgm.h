@@ -4,10 +4,14 @@
 // refinement, a uniqueness test, a left-right check from the same cost
 // volume, and speckle removal.
 //
-// This first version is the plain scalar implementation: the reference that
-// faster kernels must reproduce exactly. Memory: the cost volume (W*H*D
-// bytes) and the aggregated sum (W*H*D * 2 bytes); each path keeps only two
-// rows of its own costs.
+// ComputeSgm runs the fast kernels of sgm_kernels.h: AVX2 where the CPU has
+// it, two aggregation sweeps (top-down and bottom-up) on two threads whose
+// rows meet in one W*H*D volume of 16-bit sums; the winner is taken per row
+// as soon as both sweeps have passed it. Costs are computed per row and
+// never stored, so peak memory is W*H*D * 2 bytes plus a few rows (1280 x
+// 960 x 256 disparities: 630 MB). ComputeSgmReference is the plain scalar
+// implementation (cost volume W*H*D bytes plus sum volume W*H*D * 2 bytes)
+// that the fast path must reproduce exactly.
 #pragma once
 
 #include "stereocell/stereo/disparity.h"
@@ -15,13 +19,14 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 
 namespace stereocell::stereo {
 
 struct SgmOptions {
   DisparityRange range{0, 64};
-  int census_width = 9;   // odd, census window (at most 9 x 7 = 63 bits)
+  int census_width = 9;   // odd, census window of at most 63 bits
   int census_height = 7;  // odd
   int p1 = 10;            // penalty for a 1 px disparity change
   int p2 = 120;           // penalty for larger jumps, before adaptation
@@ -34,6 +39,8 @@ struct SgmOptions {
   int speckle_window = 100;  // px; 0 disables speckle removal
   double speckle_range = 2.0;  // px
   bool subpixel = true;
+  bool use_simd = true;  // false: portable kernels (same result, slower)
+  int threads = 0;       // 0 = all cores; the aggregation uses at most 2
 
   bool Check(std::string* error) const;
 };
@@ -57,9 +64,42 @@ cv::Mat CostVolume(const cv::Mat& census_left,
                    const DisparityRange& range);
 inline constexpr uint8_t kOutsideCost = 64;
 
-// The left disparity map (CV_32F, NaN invalid).
+// A matcher that keeps its sum volume between calls (as cv::StereoSGBM
+// keeps its buffers), so that repeated calls on one image size touch no
+// fresh memory. Not for concurrent calls on one object.
+class SgmMatcher {
+ public:
+  explicit SgmMatcher(const SgmOptions& options);  // throws on bad options
+  ~SgmMatcher();
+  SgmMatcher(const SgmMatcher&) = delete;
+  SgmMatcher& operator=(const SgmMatcher&) = delete;
+
+  // The left disparity map (CV_32F, NaN invalid).
+  cv::Mat Compute(const cv::Mat& left, const cv::Mat& right);
+  const SgmOptions& options() const { return options_; }
+
+ private:
+  struct Workspace;
+  SgmOptions options_;
+  std::unique_ptr<Workspace> workspace_;
+};
+
+// The left disparity map (CV_32F, NaN invalid), from a temporary matcher.
 cv::Mat ComputeSgm(const SgmOptions& options,
                    const cv::Mat& left,
                    const cv::Mat& right);
+
+// The same map from the scalar reference implementation: for tests and
+// benchmarks of the fast kernels.
+cv::Mat ComputeSgmReference(const SgmOptions& options,
+                            const cv::Mat& left,
+                            const cv::Mat& right);
+
+// Aggregated sums S as AggregateCosts(CostVolume(...)) returns them, but
+// from the fast sweeps (census from CensusTransform): for tests.
+cv::Mat AggregateCensusFast(const cv::Mat& census_left,
+                            const cv::Mat& census_right,
+                            const cv::Mat& gray_left,
+                            const SgmOptions& options);
 
 }  // namespace stereocell::stereo

@@ -1,12 +1,14 @@
 #include "stereocell/stereo/sgm.h"
 
 #include "stereocell/core/error.h"
+#include "stereocell/stereo/sgm_kernels.h"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
 #include <bit>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 namespace stereocell::stereo {
@@ -121,6 +123,103 @@ TEST(Sgm, AggregationEqualsTheRecursionOnOddSizes) {
                   naive[static_cast<std::size_t>(i) * sum.cols + k])
             << "paths " << paths << " pixel " << i << " d " << k;
   }
+}
+
+// A right image that is the left shifted by a smooth, varying disparity,
+// with noise: a pair that gives the matcher real structure to find.
+std::pair<cv::Mat, cv::Mat> ShiftedPair(int w, int h, uint64_t seed) {
+  cv::Mat base = RandomGray(w + 40, h, seed);
+  cv::GaussianBlur(base, base, cv::Size(3, 3), 0.8);
+  cv::Mat left = base(cv::Rect(20, 0, w, h)).clone(), right(h, w, CV_8U);
+  cv::RNG rng(seed + 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      const int d = 4 + (x * 7 / w) + (y * 5 / h);
+      const int v = base.at<uchar>(y, 20 + x + d) + rng.uniform(-3, 4);
+      right.at<uchar>(y, x) = cv::saturate_cast<uchar>(v);
+    }
+  return {left, right};
+}
+
+TEST(SgmFast, CensusEqualsTheReferenceOnOddSizes) {
+  const cv::Mat g = RandomGray(631, 479, 11);
+  for (bool simd : {false, true}) {
+    for (auto [cw, ch] : {std::pair{9, 7}, std::pair{5, 5}, std::pair{7, 9}}) {
+      const cv::Mat fast = sgm_internal::FastCensus(g, cw, ch, simd, 2);
+      const cv::Mat reference = CensusTransform(g, cw, ch);
+      ASSERT_EQ(cv::norm(fast != reference, cv::NORM_L1), 0)
+          << "simd " << simd << " window " << cw << "x" << ch;
+    }
+  }
+}
+
+TEST(SgmFast, AggregationEqualsTheReferenceOnOddSizes) {
+  const auto [left, right] = ShiftedPair(131, 67, 12);
+  for (int paths : {4, 8})
+    for (int n : {13, 32, 37})
+      for (int min_d : {0, 3})
+        for (bool simd : {false, true})
+          for (int threads : {1, 2}) {
+            SgmOptions o;
+            o.paths = paths;
+            o.range = {min_d, n};
+            o.use_simd = simd;
+            o.threads = threads;
+            const cv::Mat cl = CensusTransform(left, 9, 7);
+            const cv::Mat cr = CensusTransform(right, 9, 7);
+            const cv::Mat reference =
+                AggregateCosts(CostVolume(cl, cr, o.range), left, o);
+            const cv::Mat fast = AggregateCensusFast(cl, cr, left, o);
+            ASSERT_EQ(cv::norm(fast != reference, cv::NORM_L1), 0)
+                << "paths " << paths << " n " << n << " min " << min_d
+                << " simd " << simd << " threads " << threads;
+          }
+}
+
+// Bitwise equal maps, NaN in the same places.
+void ExpectSameDisparity(const cv::Mat& a, const cv::Mat& b) {
+  ASSERT_EQ(a.size(), b.size());
+  int differ = 0;
+  for (int y = 0; y < a.rows; ++y)
+    for (int x = 0; x < a.cols; ++x) {
+      const float u = a.at<float>(y, x), v = b.at<float>(y, x);
+      if (!(std::isnan(u) && std::isnan(v)) && u != v) ++differ;
+    }
+  EXPECT_EQ(differ, 0);
+}
+
+TEST(SgmFast, DisparityEqualsTheReferenceOn631x479) {
+  const auto [left, right] = ShiftedPair(631, 479, 13);
+  for (const DisparityRange range : {DisparityRange{0, 48}, {3, 45}}) {
+    SgmOptions o;
+    o.range = range;
+    const cv::Mat reference = ComputeSgmReference(o, left, right);
+    for (bool simd : {false, true})
+      for (int threads : {1, 2}) {
+        o.use_simd = simd;
+        o.threads = threads;
+        SCOPED_TRACE(testing::Message()
+                     << "range " << range.min_disparity << "+"
+                     << range.num_disparities << " simd " << simd << " threads "
+                     << threads);
+        ExpectSameDisparity(ComputeSgm(o, left, right), reference);
+      }
+  }
+}
+
+TEST(SgmFast, RecoversTheShiftOfASyntheticPair) {
+  const auto [left, right] = ShiftedPair(631, 479, 14);
+  SgmOptions o;
+  o.range = {0, 32};
+  const cv::Mat d = ComputeSgm(o, left, right);
+  int good = 0, total = 0;
+  for (int y = 10; y < left.rows - 10; ++y)
+    for (int x = 40; x < left.cols - 10; ++x) {
+      const int truth = 4 + (x * 7 / left.cols) + (y * 5 / left.rows);
+      ++total;
+      good += std::abs(d.at<float>(y, x) - truth) <= 1.0f;
+    }
+  EXPECT_GT(good, 0.95 * total);
 }
 
 TEST(Sgm, CostOutsideTheRightImageIsMarked) {
