@@ -218,9 +218,22 @@ float NaiveMedian(const cv::Mat& d, int x, int y, int size) {
   return 0.5f * (b[k / 2 - 1] + upper);
 }
 
+// Mostly valid: most windows are whole (the fast path), a few hold NaN.
+cv::Mat SparseHoles(int w, int h, uint64_t seed) {
+  cv::RNG rng(seed);
+  cv::Mat d(h, w, CV_32F);
+  rng.fill(d, cv::RNG::UNIFORM, 0.0, 60.0);
+  for (int i = 0; i < w * h / 200; ++i) {
+    d.at<float>(rng.uniform(0, h), rng.uniform(0, w)) = NAN;
+  }
+  return d;
+}
+
 TEST(DisparityRefine, MedianEqualsNaiveNthElementOnRandomMaps) {
-  for (int size : {3, 5}) {
-    const cv::Mat d = RandomHoles(131, 97, 10 + size, 4, {30});
+  for (int size : {3, 5, -3, -5}) {
+    const cv::Mat d = size > 0 ? RandomHoles(131, 97, 10 + size, 4, {30})
+                               : SparseHoles(131, 97, 20 - size);
+    size = std::abs(size);
     const cv::Mat m = MedianFilterDisparity(d, size);
     ASSERT_EQ(m.type(), CV_32FC1);
     for (int y = 0; y < d.rows; ++y)

@@ -42,6 +42,7 @@ bool SgmOptions::Check(std::string* error) const {
     return ViolatedConstraint(
         error, "SgmOptions", "uniqueness", uniqueness, "0 < uniqueness <= 1");
   }
+  if (!refine.Check(error)) return false;
   if (threads < 0) {
     return ViolatedConstraint(
         error, "SgmOptions", "threads", threads, "threads >= 0 (0 = all)");
@@ -176,7 +177,7 @@ sgm_internal::WtaInput WtaFor(const SgmOptions& o, int width, int stride) {
   return in;
 }
 
-// Speckle removal on the whole map.
+// Speckle removal, then the refinement (fill, median) on the whole map.
 void PostProcess(const SgmOptions& options, cv::Mat* disparity) {
   cv::Mat& out = *disparity;
   if (options.speckle_window > 0) {
@@ -194,6 +195,9 @@ void PostProcess(const SgmOptions& options, cv::Mat* disparity) {
       for (int x = 0; x < out.cols; ++x) {
         if (fixed.at<short>(y, x) == invalid) out.at<float>(y, x) = NAN;
       }
+  }
+  if (options.refine.fill_holes || options.refine.median_size > 0) {
+    out = RefineDisparity(out, options.refine);
   }
 }
 

@@ -15,6 +15,7 @@
 #pragma once
 
 #include "stereocell/stereo/disparity.h"
+#include "stereocell/stereo/disparity_refine.h"
 
 #include <opencv2/core.hpp>
 
@@ -29,7 +30,7 @@ struct SgmOptions {
   int census_width = 9;   // odd, census window of at most 63 bits
   int census_height = 7;  // odd
   int p1 = 10;            // penalty for a 1 px disparity change
-  int p2 = 120;           // penalty for larger jumps, before adaptation
+  int p2 = 60;            // penalty for larger jumps, before adaptation
   // P2 is divided by (1 + |I(p) - I(p - r)| / p2_intensity_scale) but never
   // below p1 + 1; 0 disables the adaptation.
   int p2_intensity_scale = 16;
@@ -39,6 +40,10 @@ struct SgmOptions {
   int speckle_window = 100;  // px; 0 disables speckle removal
   double speckle_range = 2.0;  // px
   bool subpixel = true;
+  // After the checks: holes filled from the background side and a median
+  // (dense output); fill_holes = false and median_size = 0 keep the
+  // rejected pixels NaN.
+  DisparityRefineOptions refine;
   bool use_simd = true;  // false: portable kernels (same result, slower)
   int threads = 0;       // 0 = all cores; the aggregation uses at most 2
 
