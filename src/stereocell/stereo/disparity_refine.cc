@@ -91,67 +91,89 @@ cv::Mat FillDisparityHoles(const cv::Mat& disparity) {
   return out;
 }
 
+namespace {
+
+// The two smallest of the candidates offered so far, with multiplicity.
+struct TwoLowest {
+  float lowest = NAN, second = NAN;
+  void Offer(float v) {
+    if (std::isnan(v)) return;
+    if (std::isnan(lowest) || v < lowest) {
+      second = lowest;
+      lowest = v;
+    } else if (std::isnan(second) || v < second) {
+      second = v;
+    }
+  }
+  float SecondOrOnly() const { return std::isnan(second) ? lowest : second; }
+};
+
+// One vertical pass over the rows (down when dy = 1, up when dy = -1):
+// ray[j][x] is the first valid pixel at (x, y) - t * (dx_j, dy), t >= 0,
+// for dx_j = 0, 1, -1, kept for the previous row only; every hole offers
+// the three rays, plus the two along its row when `with_rows`.
+void OfferRays(const cv::Mat& d,
+               int dy,
+               bool with_rows,
+               std::vector<TwoLowest>* best) {
+  const int w = d.cols, h = d.rows;
+  const auto wz = static_cast<std::size_t>(w);
+  std::vector<float> prev(3 * wz, NAN), cur(3 * wz), along(2 * wz);
+  for (int i = 0; i < h; ++i) {
+    const int y = dy > 0 ? i : h - 1 - i;
+    const float* src = d.ptr<float>(y);
+    TwoLowest* row = best->data() + static_cast<std::size_t>(y) * wz;
+    for (int x = 0; x < w; ++x) {
+      const bool valid = !std::isnan(src[x]);
+      cur[x] = valid ? src[x] : prev[x];
+      cur[wz + x] = valid ? src[x] : x > 0 ? prev[wz + x - 1] : NAN;
+      cur[2 * wz + x] = valid ? src[x] : x + 1 < w ? prev[2 * wz + x + 1] : NAN;
+    }
+    if (with_rows) {
+      float last = NAN;
+      for (int x = 0; x < w; ++x)
+        along[x] = last = std::isnan(src[x]) ? last : src[x];
+      last = NAN;
+      for (int x = w - 1; x >= 0; --x) {
+        along[wz + x] = last = std::isnan(src[x]) ? last : src[x];
+      }
+    }
+    for (int x = 0; x < w; ++x) {
+      if (!std::isnan(src[x])) continue;
+      TwoLowest& t = row[x];
+      t.Offer(cur[x]);
+      t.Offer(cur[wz + x]);
+      t.Offer(cur[2 * wz + x]);
+      if (with_rows) {
+        t.Offer(along[x]);
+        t.Offer(along[wz + x]);
+      }
+    }
+    std::swap(prev, cur);
+  }
+}
+
+}  // namespace
+
 cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity) {
   STEREOCELL_CHECK(disparity.type() == CV_32FC1);
   const int w = disparity.cols, h = disparity.rows;
-  static const int kDirections[8][2] = {
-      {1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
   if (cv::checkRange(disparity)) return disparity.clone();  // no hole
-  // nearest[r](p): the first valid pixel at p - t * r, t >= 0, by a sweep
-  // in direction r; the eight sweeps and the rows of the combination run in
-  // parallel (on a 718 x 496 map with 12 % holes, 2 threads: 4x faster
-  // than one thread writing NaN-initialised maps).
-  std::vector<cv::Mat> nearest(8);
-  ParallelFor(8, [&](std::size_t r) {
-    const int dx = kDirections[r][0], dy = kDirections[r][1];
-    cv::Mat m(h, w, CV_32F);  // every pixel written below
-    const int y0 = dy >= 0 ? 0 : h - 1, y_step = dy >= 0 ? 1 : -1;
-    const int x0 = dx >= 0 ? 0 : w - 1, x_step = dx >= 0 ? 1 : -1;
-    for (int yi = 0; yi < h; ++yi) {
-      const int y = y0 + yi * y_step;
-      const float* src = disparity.ptr<float>(y);
-      float* dst = m.ptr<float>(y);
-      const int py = y - dy;
-      const float* prev = py >= 0 && py < h ? m.ptr<float>(py) : nullptr;
-      for (int xi = 0; xi < w; ++xi) {
-        const int x = x0 + xi * x_step;
-        const int px = x - dx;
-        dst[x] = !std::isnan(src[x])                    ? src[x]
-                 : prev != nullptr && px >= 0 && px < w ? prev[px]
-                                                        : NAN;
-      }
-    }
-    nearest[r] = m;
-  });
+  // Two passes with one row of rays each (down: rays from above and along
+  // the row; up: rays from below), each hole keeping the two smallest
+  // candidates. On a 718 x 496 map with 12 % holes this takes about a
+  // third of the time of eight full-image ray maps.
+  std::vector<TwoLowest> best(static_cast<std::size_t>(w) * h);
+  OfferRays(disparity, 1, true, &best);
+  OfferRays(disparity, -1, false, &best);
   cv::Mat out = disparity.clone();
-  const int blocks = std::min(h, 16);
-  ParallelFor(static_cast<std::size_t>(blocks), [&](std::size_t b) {
-    for (int y = static_cast<int>(b) * h / blocks;
-         y < static_cast<int>(b + 1) * h / blocks;
-         ++y) {
-      const float* src = disparity.ptr<float>(y);
-      float* dst = out.ptr<float>(y);
-      const float* rays[8];
-      for (int r = 0; r < 8; ++r)
-        rays[r] = nearest[static_cast<std::size_t>(r)].ptr<float>(y);
-      for (int x = 0; x < w; ++x) {
-        if (!std::isnan(src[x])) continue;
-        // The two smallest candidates, ties kept (two equal rays give it).
-        float lowest = NAN, second = NAN;
-        for (const float* ray : rays) {
-          const float v = ray[x];
-          if (std::isnan(v)) continue;
-          if (std::isnan(lowest) || v < lowest) {
-            second = lowest;
-            lowest = v;
-          } else if (std::isnan(second) || v < second) {
-            second = v;
-          }
-        }
-        dst[x] = std::isnan(second) ? lowest : second;
-      }
+  for (int y = 0; y < h; ++y) {
+    float* dst = out.ptr<float>(y);
+    const TwoLowest* row = best.data() + static_cast<std::size_t>(y) * w;
+    for (int x = 0; x < w; ++x) {
+      if (std::isnan(dst[x])) dst[x] = row[x].SecondOrOnly();
     }
-  });
+  }
   return FillDisparityHoles(out);
 }
 
@@ -163,20 +185,24 @@ cv::Mat MedianFilterDisparity(const cv::Mat& disparity, int size) {
   // all size^2 values is OpenCV's medianBlur (a vectorised sorting
   // network: on a filled 718 x 496 map about 40x faster than the per-pixel
   // selection below, which handles the rest).
-  cv::Mat full_window;
+  cv::Mat full_window;  // empty: every window is whole (no NaN)
   cv::Mat fast;
-  const cv::Mat valid = disparity == disparity;  // false at NaN
   if (w > 2 * r && h > 2 * r) {
-    cv::erode(valid,
-              full_window,
-              cv::Mat(),
-              cv::Point(-1, -1),
-              r,
-              cv::BORDER_CONSTANT,
-              cv::Scalar(0));
-    cv::Mat finite = disparity.clone();
-    finite.setTo(0, ~valid);  // medianBlur's network must not see NaN
-    cv::medianBlur(finite, fast, size);
+    if (cv::checkRange(disparity)) {
+      cv::medianBlur(disparity, fast, size);
+    } else {
+      const cv::Mat valid = disparity == disparity;  // false at NaN
+      cv::erode(valid,
+                full_window,
+                cv::Mat(),
+                cv::Point(-1, -1),
+                r,
+                cv::BORDER_CONSTANT,
+                cv::Scalar(0));
+      cv::Mat finite = disparity.clone();
+      finite.setTo(0, ~valid);  // medianBlur's network must not see NaN
+      cv::medianBlur(finite, fast, size);
+    }
   }
   cv::Mat out(disparity.size(), CV_32F, cv::Scalar(NAN));
   std::vector<float> window;
@@ -184,12 +210,14 @@ cv::Mat MedianFilterDisparity(const cv::Mat& disparity, int size) {
   for (int y = 0; y < h; ++y) {
     const float* src = disparity.ptr<float>(y);
     const uchar* whole = full_window.empty() ? nullptr : full_window.ptr(y);
+    const float* quick = fast.empty() ? nullptr : fast.ptr<float>(y);
+    const bool inner_row = y >= r && y < h - r;
     float* dst = out.ptr<float>(y);
     for (int x = 0; x < w; ++x) {
       if (std::isnan(src[x])) continue;
-      if (whole != nullptr && whole[x] != 0 && x >= r && x < w - r && y >= r &&
-          y < h - r) {
-        dst[x] = fast.at<float>(y, x);
+      if (quick != nullptr && inner_row && x >= r && x < w - r &&
+          (whole == nullptr || whole[x] != 0)) {
+        dst[x] = quick[x];
         continue;
       }
       window.clear();

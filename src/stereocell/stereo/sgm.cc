@@ -181,20 +181,26 @@ sgm_internal::WtaInput WtaFor(const SgmOptions& o, int width, int stride) {
 void PostProcess(const SgmOptions& options, cv::Mat* disparity) {
   cv::Mat& out = *disparity;
   if (options.speckle_window > 0) {
+    // cv::filterSpeckles works on 16-bit fixed point (1/16 px).
     cv::Mat fixed(out.size(), CV_16S);
     const short invalid = std::numeric_limits<short>::min();
-    for (int y = 0; y < out.rows; ++y)
+    for (int y = 0; y < out.rows; ++y) {
+      const float* d = out.ptr<float>(y);
+      short* f = fixed.ptr<short>(y);
       for (int x = 0; x < out.cols; ++x) {
-        const float v = out.at<float>(y, x);
-        fixed.at<short>(y, x) =
-            std::isnan(v) ? invalid : static_cast<short>(std::lround(v * 16));
+        f[x] = std::isnan(d[x]) ? invalid
+                                : static_cast<short>(std::lround(d[x] * 16));
       }
+    }
     cv::filterSpeckles(
         fixed, invalid, options.speckle_window, options.speckle_range * 16);
-    for (int y = 0; y < out.rows; ++y)
+    for (int y = 0; y < out.rows; ++y) {
+      float* d = out.ptr<float>(y);
+      const short* f = fixed.ptr<short>(y);
       for (int x = 0; x < out.cols; ++x) {
-        if (fixed.at<short>(y, x) == invalid) out.at<float>(y, x) = NAN;
+        if (f[x] == invalid) d[x] = NAN;
       }
+    }
   }
   if (options.refine.fill_holes || options.refine.median_size > 0) {
     out = RefineDisparity(out, options.refine);
@@ -310,13 +316,20 @@ class SweepMerger {
   Complete complete_;
 };
 
+// What a matcher keeps between calls.
+struct Workspace {
+  LaneBuffer volume;
+  sgm_internal::SweepScratch sweeps[2];
+  cv::Mat census[2];
+};
+
 // Runs both sweeps (concurrently when allowed) and calls `complete` with
 // every row's total sums.
 void AggregateFast(const cv::Mat& census_left,
                    const cv::Mat& census_right,
                    const cv::Mat& gray,
                    const SgmOptions& o,
-                   LaneBuffer* volume,
+                   Workspace* workspace,
                    const SweepMerger::Complete& complete) {
   const int stride = sgm_internal::PaddedStride(o.range.num_disparities);
   const std::vector<uint16_t> p2 = P2Table(o);
@@ -332,12 +345,16 @@ void AggregateFast(const cv::Mat& census_left,
   in.gray = &gray;
   in.census_left = &census_left;
   in.census_right = &census_right;
-  SweepMerger merger(gray.cols, gray.rows, stride, volume, complete);
+  SweepMerger merger(
+      gray.cols, gray.rows, stride, &workspace->volume, complete);
   const sgm_internal::RowSink sink = merger.Sink();
   const int threads = o.threads > 0 ? o.threads : DefaultThreadCount();
   ParallelFor(
       2,
-      [&](std::size_t i) { sgm_internal::Sweep(in, i == 0, o.use_simd, sink); },
+      [&](std::size_t i) {
+        sgm_internal::Sweep(
+            in, i == 0, o.use_simd, sink, &workspace->sweeps[i]);
+      },
       std::min(threads, 2));
 }
 
@@ -367,9 +384,7 @@ cv::Mat ComputeSgmReference(const SgmOptions& options,
   return out;
 }
 
-struct SgmMatcher::Workspace {
-  LaneBuffer volume;
-};
+struct SgmMatcher::Workspace : stereo::Workspace {};
 
 SgmMatcher::SgmMatcher(const SgmOptions& options)
     : options_(options), workspace_(std::make_unique<Workspace>()) {
@@ -383,23 +398,27 @@ cv::Mat SgmMatcher::Compute(const cv::Mat& left, const cv::Mat& right) {
   CheckStereoInput(left, right, options.range);
   const cv::Mat gl = ToGray(left), gr = ToGray(right);
   const int stride = sgm_internal::PaddedStride(options.range.num_disparities);
-  const cv::Mat census_left = sgm_internal::FastCensus(gl,
-                                                       options.census_width,
-                                                       options.census_height,
-                                                       options.use_simd,
-                                                       options.threads);
-  const cv::Mat census_right = sgm_internal::FastCensus(gr,
-                                                        options.census_width,
-                                                        options.census_height,
-                                                        options.use_simd,
-                                                        options.threads);
+  cv::Mat& census_left = workspace_->census[0];
+  cv::Mat& census_right = workspace_->census[1];
+  sgm_internal::FastCensus(gl,
+                           options.census_width,
+                           options.census_height,
+                           options.use_simd,
+                           options.threads,
+                           &census_left);
+  sgm_internal::FastCensus(gr,
+                           options.census_width,
+                           options.census_height,
+                           options.use_simd,
+                           options.threads,
+                           &census_right);
   cv::Mat out(gl.size(), CV_32F);
   const sgm_internal::WtaInput wta = WtaFor(options, gl.cols, stride);
   AggregateFast(census_left,
                 census_right,
                 gl,
                 options,
-                &workspace_->volume,
+                workspace_.get(),
                 [&](int y, const uint16_t* row) {
                   sgm_internal::WinnerTakesAllRow(
                       row, wta, options.use_simd, out.ptr<float>(y));
@@ -422,12 +441,12 @@ cv::Mat AggregateCensusFast(const cv::Mat& census_left,
   const int w = gray_left.cols, n = options.range.num_disparities;
   const int stride = sgm_internal::PaddedStride(n);
   cv::Mat sum(w * gray_left.rows, n, CV_16U);
-  LaneBuffer volume;
+  Workspace workspace;
   AggregateFast(census_left,
                 census_right,
                 gray_left,
                 options,
-                &volume,
+                &workspace,
                 [&](int y, const uint16_t* row) {
                   for (int x = 0; x < w; ++x) {
                     std::copy(row + static_cast<std::size_t>(x) * stride,

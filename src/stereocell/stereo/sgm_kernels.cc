@@ -22,28 +22,21 @@ namespace {
 constexpr uint8_t kOutside = 64;  // == kOutsideCost in sgm.h
 
 struct SweepBuffers {
-  uint8_t* cost = nullptr;       // W * stride
-  uint16_t* sum = nullptr;       // W * stride
-  uint16_t* prev[3] = {};        // per row path: W * stride
-  uint16_t* cur[3] = {};         // per row path: W * stride
-  uint16_t* min_prev[3] = {};    // per row path: W
-  uint16_t* min_cur[3] = {};     // per row path: W
-  uint16_t* horizontal[2] = {};  // stride each
+  uint8_t* cost = nullptr;         // W * stride
+  uint16_t* sum = nullptr;         // W * stride
+  uint16_t* prev[3] = {};          // per row path: W blocks (see SweepRows)
+  uint16_t* cur[3] = {};           // per row path: W blocks
+  uint16_t* min_prev[3] = {};      // per row path: W
+  uint16_t* min_cur[3] = {};       // per row path: W
+  uint16_t* horizontal[2] = {};    // one block each
+  const uint16_t* zero = nullptr;  // one block of zeros, zero guards
+  // AVX2 costs: the 8 byte planes of the right census row, reversed.
+  uint8_t* planes = nullptr;
+  std::size_t plane_size = 0;
+  int plane_offset = 0;
 };
 
 // ---- Portable path update --------------------------------------------------
-
-// L = C where the path starts; returns min_k L.
-inline uint16_t InitGeneric(
-    const uint8_t* c, uint16_t* l, uint16_t* s, int n, int /*stride*/) {
-  int m = 0xFFFF;
-  for (int k = 0; k < n; ++k) {
-    l[k] = c[k];
-    s[k] = static_cast<uint16_t>(s[k] + c[k]);
-    m = std::min<int>(m, c[k]);
-  }
-  return static_cast<uint16_t>(m);
-}
 
 // L(p, d) = C(p, d) + min(L(q, d), L(q, d +- 1) + P1, min L(q) + P2)
 //           - min L(q); returns min_k L(p, k).
@@ -140,6 +133,49 @@ void WtaRowGeneric(const uint16_t* sum,
   }
 }
 
+// Hamming costs of row y: lane k of pixel x is left x against right
+// x - min_disparity - k, or kOutside where that pixel does not exist.
+void CostRowGeneric(const SweepInput& in, int y, const SweepBuffers& b) {
+  uint8_t* out = b.cost;
+  const auto* cl = in.census_left->ptr<uint64_t>(y);
+  const auto* cr = in.census_right->ptr<uint64_t>(y);
+  const int w = in.width, n = in.num_disparities, stride = in.stride,
+            dmin = in.min_disparity;
+  for (int x = 0; x < w; ++x) {
+    uint8_t* o = out + static_cast<std::size_t>(x) * stride;
+    const uint64_t l = cl[x];
+    const int k_lo = std::clamp(x - dmin - w + 1, 0, n);
+    const int k_hi = std::clamp(x - dmin + 1, 0, n);
+    int k = 0;
+    for (; k < k_lo; ++k) o[k] = kOutside;
+    const uint64_t* r = cr + (x - dmin);  // right pixel of lane k: r[-k]
+    for (; k < k_hi; ++k) {
+      o[k] = static_cast<uint8_t>(__builtin_popcountll(l ^ r[-k]));
+    }
+    for (; k < stride; ++k) o[k] = kOutside;
+  }
+}
+
+// All paths of one pixel; lp[p] of a path without a previous pixel is the
+// zero block with min 0 (then L = C).
+template <int kPaths>
+inline void PixelGeneric(const uint16_t* const* lp,
+                         const uint16_t* min_prev,
+                         const uint16_t* p2,
+                         const uint8_t* c,
+                         uint16_t* const* l,
+                         uint16_t* min_new,
+                         uint16_t* s,
+                         int p1,
+                         int n,
+                         int stride) {
+  std::fill(s, s + n, uint16_t{0});
+  for (int p = 0; p < kPaths; ++p) {
+    min_new[p] =
+        StepGeneric(lp[p], min_prev[p], c, l[p], s, p1, p2[p], n, stride);
+  }
+}
+
 #define SGM_SUFFIX Generic
 #define SGM_TARGET
 #include "stereocell/stereo/sgm_sweep.inc"
@@ -151,18 +187,6 @@ void WtaRowGeneric(const uint16_t* sum,
 // that they never win a minimum; saturating adds keep them there.
 #ifdef STEREOCELL_SGM_X86
 #define SGM_AVX2 __attribute__((target("avx2,popcnt")))
-
-// Lanes [lower15, v0 .. v14]: L(d - 1) for each lane of v.
-SGM_AVX2 inline __m256i ShiftInLow(__m256i lower, __m256i v) {
-  const __m256i x = _mm256_permute2x128_si256(lower, v, 0x21);
-  return _mm256_alignr_epi8(v, x, 14);
-}
-
-// Lanes [v1 .. v15, upper0]: L(d + 1) for each lane of v.
-SGM_AVX2 inline __m256i ShiftInHigh(__m256i v, __m256i upper) {
-  const __m256i x = _mm256_permute2x128_si256(v, upper, 0x21);
-  return _mm256_alignr_epi8(x, v, 2);
-}
 
 SGM_AVX2 inline uint16_t HorizontalMin(__m256i v) {
   const __m128i m =
@@ -178,59 +202,144 @@ SGM_AVX2 inline __m256i PaddingMask(int n) {
   return _mm256_cmpgt_epi16(lane, _mm256_set1_epi16(real - 1));
 }
 
-SGM_AVX2 inline uint16_t InitAvx2(
-    const uint8_t* c, uint16_t* l, uint16_t* s, int n, int stride) {
-  const int vectors = stride / 16;
-  __m256i acc = _mm256_set1_epi16(-1);
-  for (int i = 0; i < vectors; ++i) {
-    __m256i t = _mm256_cvtepu8_epi16(
-        _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + 16 * i)));
-    if (i == vectors - 1) t = _mm256_or_si256(t, PaddingMask(n));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(l + 16 * i), t);
-    acc = _mm256_min_epu16(acc, t);
-    auto* sp = reinterpret_cast<__m256i*>(s + 16 * i);
-    _mm256_storeu_si256(sp, _mm256_adds_epu16(_mm256_loadu_si256(sp), t));
+// Hamming costs of row y, 32 lanes at a time: the right census row is
+// split into 8 byte planes stored in reverse (lane k of left pixel x is
+// then at plane index j0 + k), and each byte's popcount comes from a
+// nibble table. Measured on eval3 Adirondack (80 lanes): about 3x faster
+// than one scalar popcnt per lane. Lanes whose right pixel does not exist
+// are set to kOutside afterwards; padding lanes are left undefined.
+SGM_AVX2 void CostRowAvx2(const SweepInput& in, int y, const SweepBuffers& b) {
+  const auto* cl = in.census_left->ptr<uint64_t>(y);
+  const auto* cr = in.census_right->ptr<uint64_t>(y);
+  const int w = in.width, n = in.num_disparities, stride = in.stride,
+            dmin = in.min_disparity;
+  const std::size_t plane = b.plane_size;
+  for (int xr = 0; xr < w; ++xr) {
+    const std::size_t j = static_cast<std::size_t>(w - 1 - xr + b.plane_offset);
+    const uint64_t v = cr[xr];
+    for (int k = 0; k < 8; ++k) {
+      b.planes[plane * k + j] = static_cast<uint8_t>(v >> (8 * k));
+    }
   }
-  return HorizontalMin(acc);
+  const __m256i lut = _mm256_setr_epi8(0,
+                                       1,
+                                       1,
+                                       2,
+                                       1,
+                                       2,
+                                       2,
+                                       3,
+                                       1,
+                                       2,
+                                       2,
+                                       3,
+                                       2,
+                                       3,
+                                       3,
+                                       4,
+                                       0,
+                                       1,
+                                       1,
+                                       2,
+                                       1,
+                                       2,
+                                       2,
+                                       3,
+                                       1,
+                                       2,
+                                       2,
+                                       3,
+                                       2,
+                                       3,
+                                       3,
+                                       4);
+  const __m256i low = _mm256_set1_epi8(0x0F);
+  const int vectors = (stride + 31) / 32;
+  for (int x = 0; x < w; ++x) {
+    uint8_t* o = b.cost + static_cast<std::size_t>(x) * stride;
+    const uint64_t l = cl[x];
+    __m256i lb[8];
+    for (int k = 0; k < 8; ++k) {
+      lb[k] = _mm256_set1_epi8(static_cast<char>(l >> (8 * k)));
+    }
+    const std::size_t j0 =
+        static_cast<std::size_t>(w - 1 - x + dmin + b.plane_offset);
+    for (int i = 0; i < vectors; ++i) {
+      __m256i acc = _mm256_setzero_si256();
+      for (int k = 0; k < 8; ++k) {
+        const __m256i v = _mm256_xor_si256(
+            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(
+                b.planes + plane * k + j0 + 32 * i)),
+            lb[k]);
+        acc = _mm256_add_epi8(
+            acc, _mm256_shuffle_epi8(lut, _mm256_and_si256(v, low)));
+        acc = _mm256_add_epi8(
+            acc,
+            _mm256_shuffle_epi8(
+                lut, _mm256_and_si256(_mm256_srli_epi16(v, 4), low)));
+      }
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(o + 32 * i), acc);
+    }
+    const int k_lo = std::clamp(x - dmin - w + 1, 0, n);
+    const int k_hi = std::clamp(x - dmin + 1, 0, n);
+    std::fill(o, o + k_lo, kOutside);
+    std::fill(o + k_hi, o + n, kOutside);
+  }
 }
 
-SGM_AVX2 inline uint16_t StepAvx2(const uint16_t* lp,
-                                  int min_prev,
-                                  const uint8_t* c,
-                                  uint16_t* l,
-                                  uint16_t* s,
-                                  int p1,
-                                  int p2,
-                                  int n,
-                                  int stride) {
+// All paths of one pixel at once, 16 disparities per vector: each path's
+// L(d -+ 1) comes from loads one lane off (the guard lanes make the ends
+// 0xFFFF), the sum is written once. Measured on eval3 Adirondack (718 x
+// 496, 80 lanes): the fused loop takes about half the time of one path at
+// a time with in-register lane shifts.
+template <int kPaths>
+SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
+                               const uint16_t* min_prev,
+                               const uint16_t* p2,
+                               const uint8_t* c,
+                               uint16_t* const* l,
+                               uint16_t* min_new,
+                               uint16_t* s,
+                               int p1,
+                               int n,
+                               int stride) {
   const int vectors = stride / 16;
   const __m256i ones = _mm256_set1_epi16(-1);
   const __m256i vp1 = _mm256_set1_epi16(static_cast<int16_t>(p1));
-  const __m256i vmin = _mm256_set1_epi16(static_cast<int16_t>(min_prev));
-  const __m256i vjump = _mm256_set1_epi16(static_cast<int16_t>(min_prev + p2));
-  __m256i acc = ones, lower = ones;
-  __m256i v = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lp));
-  for (int i = 0; i < vectors; ++i) {
-    const __m256i upper =
-        i + 1 < vectors ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(
-                              lp + 16 * (i + 1)))
-                        : ones;
-    __m256i t = _mm256_min_epu16(v, vjump);
-    t = _mm256_min_epu16(t, _mm256_adds_epu16(ShiftInLow(lower, v), vp1));
-    t = _mm256_min_epu16(t, _mm256_adds_epu16(ShiftInHigh(v, upper), vp1));
-    t = _mm256_sub_epi16(t, vmin);
-    t = _mm256_add_epi16(t,
-                         _mm256_cvtepu8_epi16(_mm_loadu_si128(
-                             reinterpret_cast<const __m128i*>(c + 16 * i))));
-    if (i == vectors - 1) t = _mm256_or_si256(t, PaddingMask(n));
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(l + 16 * i), t);
-    acc = _mm256_min_epu16(acc, t);
-    auto* sp = reinterpret_cast<__m256i*>(s + 16 * i);
-    _mm256_storeu_si256(sp, _mm256_adds_epu16(_mm256_loadu_si256(sp), t));
-    lower = v;
-    v = upper;
+  const __m256i pad = PaddingMask(n);
+  __m256i vmin[kPaths], vjump[kPaths], acc[kPaths];
+  for (int p = 0; p < kPaths; ++p) {
+    vmin[p] = _mm256_set1_epi16(static_cast<int16_t>(min_prev[p]));
+    vjump[p] = _mm256_set1_epi16(static_cast<int16_t>(min_prev[p] + p2[p]));
+    acc[p] = ones;
   }
-  return HorizontalMin(acc);
+  for (int i = 0; i < vectors; ++i) {
+    const __m256i cost = _mm256_cvtepu8_epi16(
+        _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + 16 * i)));
+    __m256i total = _mm256_setzero_si256();
+    for (int p = 0; p < kPaths; ++p) {
+      const uint16_t* q = lp[p] + 16 * i;
+      __m256i t = _mm256_min_epu16(
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q)), vjump[p]);
+      t = _mm256_min_epu16(
+          t,
+          _mm256_adds_epu16(
+              _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q - 1)),
+              vp1));
+      t = _mm256_min_epu16(
+          t,
+          _mm256_adds_epu16(
+              _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + 1)),
+              vp1));
+      t = _mm256_add_epi16(_mm256_sub_epi16(t, vmin[p]), cost);
+      if (i == vectors - 1) t = _mm256_or_si256(t, pad);
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(l[p] + 16 * i), t);
+      acc[p] = _mm256_min_epu16(acc[p], t);
+      total = _mm256_adds_epu16(total, t);
+    }
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(s + 16 * i), total);
+  }
+  for (int p = 0; p < kPaths; ++p) min_new[p] = HorizontalMin(acc[p]);
 }
 
 // The right image's winners are kept reversed, at q = origin - xr, so that
@@ -348,8 +457,12 @@ bool CpuHasAvx2() {
 #endif
 }
 
-cv::Mat FastCensus(
-    const cv::Mat& gray, int width, int height, bool simd, int threads) {
+void FastCensus(const cv::Mat& gray,
+                int width,
+                int height,
+                bool simd,
+                int threads,
+                cv::Mat* census) {
   STEREOCELL_CHECK(gray.type() == CV_8UC1);
   cv::Mat padded;
   cv::copyMakeBorder(gray,
@@ -359,7 +472,8 @@ cv::Mat FastCensus(
                      width / 2,
                      width / 2,
                      cv::BORDER_REPLICATE);
-  cv::Mat out(gray.size(), CV_64F);
+  census->create(gray.size(), CV_64F);
+  cv::Mat& out = *census;
   const int rows = gray.rows;
   const int blocks = std::min(rows, 32);
   ParallelFor(
@@ -376,34 +490,52 @@ cv::Mat FastCensus(
         CensusRowsGeneric(padded, width, height, y0, y1, &out);
       },
       threads);
-  return out;
 }
 
 void Sweep(const SweepInput& input,
            bool forward,
            bool simd,
-           const RowSink& sink) {
+           const RowSink& sink,
+           SweepScratch* scratch) {
   STEREOCELL_CHECK(input.stride % 16 == 0 &&
                    input.stride >= input.num_disparities);
   const std::size_t lanes =
       static_cast<std::size_t>(input.width) * input.stride;
+  const std::size_t block = static_cast<std::size_t>(input.stride) + 16;
+  // A path buffer: one leading guard block, then W blocks.
+  const std::size_t path_lanes = block * (input.width + 1);
   const int row_paths = input.diagonals ? 3 : 1;
-  std::vector<uint8_t> cost(lanes);
-  std::vector<uint16_t> rows(lanes * (1 + 2 * row_paths));
-  std::vector<uint16_t> mins(static_cast<std::size_t>(input.width) * 2 *
-                             row_paths);
-  std::vector<uint16_t> horizontal(static_cast<std::size_t>(input.stride) * 2);
+  // assign() keeps the capacity of earlier calls: no fresh pages.
+  std::vector<uint8_t>& cost = scratch->cost;
+  std::vector<uint16_t>& sum = scratch->sum;
+  std::vector<uint16_t>& paths = scratch->paths;
+  std::vector<uint16_t>& zero = scratch->zero;
+  std::vector<uint16_t>& mins = scratch->mins;
+  cost.resize(lanes + 32);  // AVX2 writes 32 lanes at a time
+  sum.resize(lanes);
+  paths.assign(path_lanes * (2 * row_paths + 2), 0xFFFF);
+  zero.assign(block * 2, 0);
+  mins.resize(static_cast<std::size_t>(input.width) * 2 * row_paths);
   SweepBuffers b;
   b.cost = cost.data();
-  b.sum = rows.data();
+  b.sum = sum.data();
+  auto path_buffer = [&](int k) { return paths.data() + path_lanes * k + 16; };
   for (int j = 0; j < row_paths; ++j) {
-    b.prev[j] = rows.data() + lanes * (1 + 2 * j);
-    b.cur[j] = rows.data() + lanes * (2 + 2 * j);
+    b.prev[j] = path_buffer(2 * j);
+    b.cur[j] = path_buffer(2 * j + 1);
     b.min_prev[j] = mins.data() + static_cast<std::size_t>(input.width) * 2 * j;
     b.min_cur[j] = b.min_prev[j] + input.width;
   }
-  b.horizontal[0] = horizontal.data();
-  b.horizontal[1] = horizontal.data() + input.stride;
+  b.horizontal[0] = path_buffer(2 * row_paths);
+  b.horizontal[1] = path_buffer(2 * row_paths + 1);
+  b.zero = zero.data() + 16;
+  // Reversed right row j = w - 1 - xr + offset for every lane's xr, with
+  // zeros where xr is outside the image and room for a 32-lane overrun.
+  b.plane_offset = std::abs(input.min_disparity) + 32;
+  b.plane_size = static_cast<std::size_t>(input.width) + 2 * input.stride +
+                 2 * std::abs(input.min_disparity) + 96;
+  scratch->planes.assign(b.plane_size * 8, 0);
+  b.planes = scratch->planes.data();
 #ifdef STEREOCELL_SGM_X86
   if (simd && CpuHasAvx2()) {
     SweepRowsAvx2(input, forward, b, sink);

@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <vector>
 
 namespace stereocell::stereo::sgm_internal {
 
@@ -23,9 +24,14 @@ inline int PaddedStride(int num_disparities) {
 }
 
 // Census signatures as CensusTransform in sgm.h (CV_64F holding uint64
-// bits), with the window clamped at the borders.
-cv::Mat FastCensus(
-    const cv::Mat& gray, int width, int height, bool simd, int threads);
+// bits), with the window clamped at the borders, into *census (reused when
+// it has the right size).
+void FastCensus(const cv::Mat& gray,
+                int width,
+                int height,
+                bool simd,
+                int threads,
+                cv::Mat* census);
 
 // What a sweep needs; all pointers stay owned by the caller.
 struct SweepInput {
@@ -51,10 +57,17 @@ struct RowSink {
 // One aggregation sweep over all rows: forward = top to bottom with the
 // paths from the left, above, above-left and above-right; backward = bottom
 // to top with the other four (4 paths: horizontal and vertical only).
+// Row buffers of one sweep, kept by the caller between calls.
+struct SweepScratch {
+  std::vector<uint8_t> cost, planes;
+  std::vector<uint16_t> sum, paths, zero, mins;
+};
+
 void Sweep(const SweepInput& input,
            bool forward,
            bool simd,
-           const RowSink& sink);
+           const RowSink& sink,
+           SweepScratch* scratch);
 
 struct WtaInput {
   int width = 0, min_disparity = 0, num_disparities = 0, stride = 0;

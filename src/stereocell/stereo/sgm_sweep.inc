@@ -2,9 +2,9 @@
 // sgm_kernels.cc: once portable (SGM_SUFFIX Generic) and once compiled for
 // AVX2 (SGM_SUFFIX Avx2, SGM_TARGET the target attribute). The compiler
 // vectorises the census loops for the target; the per-pixel path update is
-// the hand-written Step/Init of each suffix.
+// the hand-written CostRow and Pixel of each suffix.
 //
-// Expects: SGM_SUFFIX, SGM_TARGET, and Step##SUFFIX / Init##SUFFIX.
+// Expects: SGM_SUFFIX, SGM_TARGET, CostRow##SUFFIX and Pixel##SUFFIX.
 
 #define SGM_CAT2(a, b) a##b
 #define SGM_CAT(a, b) SGM_CAT2(a, b)
@@ -35,30 +35,11 @@ SGM_TARGET void SGM_FN(CensusRows)(const cv::Mat& padded,
   }
 }
 
-// Hamming costs of row y: lane k of pixel x is left x against right
-// x - min_disparity - k, or kOutside where that pixel does not exist.
-SGM_TARGET void SGM_FN(CostRow)(const SweepInput& in, int y, uint8_t* out) {
-  const auto* cl = in.census_left->ptr<uint64_t>(y);
-  const auto* cr = in.census_right->ptr<uint64_t>(y);
-  const int w = in.width, n = in.num_disparities, stride = in.stride,
-            dmin = in.min_disparity;
-  for (int x = 0; x < w; ++x) {
-    uint8_t* o = out + static_cast<std::size_t>(x) * stride;
-    const uint64_t l = cl[x];
-    const int k_lo = std::clamp(x - dmin - w + 1, 0, n);
-    const int k_hi = std::clamp(x - dmin + 1, 0, n);
-    int k = 0;
-    for (; k < k_lo; ++k) o[k] = kOutside;
-    const uint64_t* r = cr + (x - dmin);  // right pixel of lane k: r[-k]
-    for (; k < k_hi; ++k) {
-      o[k] = static_cast<uint8_t>(__builtin_popcountll(l ^ r[-k]));
-    }
-    for (; k < stride; ++k) o[k] = kOutside;
-  }
-}
-
-// Path offsets of the previous pixel in the previous row for the vertical
-// path and the two diagonals.
+// One sweep over all rows. Path buffers hold a block of stride + 16 lanes
+// per pixel (the last 16 are guards at 0xFFFF, and one guard block leads
+// the buffer), so the kernels read L(d - 1) and L(d + 1) with plain
+// offset loads; a path without a previous pixel reads the zero block with
+// min 0, which gives L = C.
 SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
                                   bool forward,
                                   const SweepBuffers& b,
@@ -66,19 +47,18 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
   static constexpr int kPreviousDx[3] = {0, -1, 1};
   const int w = in.width, h = in.height, n = in.num_disparities,
             stride = in.stride, p1 = in.p1;
+  const std::size_t block = static_cast<std::size_t>(stride) + 16;
   const int dir = forward ? 1 : -1;
   const int row_paths = in.diagonals ? 3 : 1;
   const uint16_t* p2 = in.p2_by_intensity_step;
-  const std::size_t row_lanes = static_cast<std::size_t>(w) * stride;
   uint16_t* prev[3] = {b.prev[0], b.prev[1], b.prev[2]};
   uint16_t* cur[3] = {b.cur[0], b.cur[1], b.cur[2]};
   uint16_t* min_prev[3] = {b.min_prev[0], b.min_prev[1], b.min_prev[2]};
   uint16_t* min_cur[3] = {b.min_cur[0], b.min_cur[1], b.min_cur[2]};
   for (int i = 0; i < h; ++i) {
     const int y = forward ? i : h - 1 - i;
-    SGM_FN(CostRow)(in, y, b.cost);
+    SGM_FN(CostRow)(in, y, b);
     uint16_t* sum = sink.begin(sink.context, y, b.sum);
-    for (std::size_t k = 0; k < row_lanes; ++k) sum[k] = 0;
     const uint8_t* g = in.gray->ptr<uint8_t>(y);
     const uint8_t* gp = i > 0 ? in.gray->ptr<uint8_t>(y - dir) : nullptr;
     uint16_t h_min = 0;
@@ -86,41 +66,34 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
     for (int xi = 0; xi < w; ++xi) {
       const int x = forward ? xi : w - 1 - xi;
       const std::size_t at = static_cast<std::size_t>(x) * stride;
-      const uint8_t* c = b.cost + at;
-      uint16_t* s = sum + at;
-      uint16_t* h_out = b.horizontal[h_buffer];
-      if (xi == 0) {
-        h_min = SGM_FN(Init)(c, h_out, s, n, stride);
-      } else {
-        h_min = SGM_FN(Step)(b.horizontal[h_buffer ^ 1],
-                             h_min,
-                             c,
-                             h_out,
-                             s,
-                             p1,
-                             p2[std::abs(g[x] - g[x - dir])],
-                             n,
-                             stride);
-      }
-      h_buffer ^= 1;
+      const uint16_t* from[4];
+      uint16_t* to[4];
+      uint16_t mins[4], p2s[4] = {0, 0, 0, 0}, new_mins[4];
+      // Path 0: along the row.
+      from[0] = xi == 0 ? b.zero : b.horizontal[h_buffer ^ 1];
+      mins[0] = xi == 0 ? 0 : h_min;
+      if (xi > 0) p2s[0] = p2[std::abs(g[x] - g[x - dir])];
+      to[0] = b.horizontal[h_buffer];
+      // Paths 1..: from the previous row.
       for (int j = 0; j < row_paths; ++j) {
         const int xp = x + kPreviousDx[j];
-        uint16_t* out = cur[j] + at;
-        if (i == 0 || xp < 0 || xp >= w) {
-          min_cur[j][x] = SGM_FN(Init)(c, out, s, n, stride);
-        } else {
-          min_cur[j][x] =
-              SGM_FN(Step)(prev[j] + static_cast<std::size_t>(xp) * stride,
-                           min_prev[j][xp],
-                           c,
-                           out,
-                           s,
-                           p1,
-                           p2[std::abs(g[x] - gp[xp])],
-                           n,
-                           stride);
-        }
+        const bool start = i == 0 || xp < 0 || xp >= w;
+        from[j + 1] =
+            start ? b.zero : prev[j] + static_cast<std::size_t>(xp) * block;
+        mins[j + 1] = start ? 0 : min_prev[j][xp];
+        if (!start) p2s[j + 1] = p2[std::abs(g[x] - gp[xp])];
+        to[j + 1] = cur[j] + static_cast<std::size_t>(x) * block;
       }
+      if (row_paths == 3) {
+        SGM_FN(Pixel)<4>(from, mins, p2s, b.cost + at, to, new_mins,
+                         sum + at, p1, n, stride);
+      } else {
+        SGM_FN(Pixel)<2>(from, mins, p2s, b.cost + at, to, new_mins,
+                         sum + at, p1, n, stride);
+      }
+      h_min = new_mins[0];
+      for (int j = 0; j < row_paths; ++j) min_cur[j][x] = new_mins[j + 1];
+      h_buffer ^= 1;
     }
     sink.end(sink.context, y, sum);
     for (int j = 0; j < row_paths; ++j) {

@@ -145,7 +145,8 @@ TEST(SgmFast, CensusEqualsTheReferenceOnOddSizes) {
   const cv::Mat g = RandomGray(631, 479, 11);
   for (bool simd : {false, true}) {
     for (auto [cw, ch] : {std::pair{9, 7}, std::pair{5, 5}, std::pair{7, 9}}) {
-      const cv::Mat fast = sgm_internal::FastCensus(g, cw, ch, simd, 2);
+      cv::Mat fast;
+      sgm_internal::FastCensus(g, cw, ch, simd, 2, &fast);
       const cv::Mat reference = CensusTransform(g, cw, ch);
       ASSERT_EQ(cv::norm(fast != reference, cv::NORM_L1), 0)
           << "simd " << simd << " window " << cw << "x" << ch;
@@ -254,6 +255,8 @@ TEST(Sgm, LeftRightCheckInvalidatesASyntheticOcclusion) {
   compose(right, 3, 11);  // right(x) = left(x + d)
   SgmOptions o;
   o.range = {0, 16};
+  o.refine.fill_holes = false;  // keep what the check rejects NaN
+  o.refine.median_size = 0;
   const cv::Mat d = ComputeSgm(o, left, right);
   int occluded = 0, occluded_invalid = 0, good = 0, visible = 0;
   for (int y = 34; y < 66; ++y) {
