@@ -21,7 +21,7 @@ if(STEREOCELL_ENABLE_ASAN)
 endif()
 
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d
-             features2d)
+             features2d ximgproc)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)

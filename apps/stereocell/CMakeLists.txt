@@ -4,6 +4,7 @@ add_executable(stereocell
   cmd_bench.cc
   cmd_calibrate.cc
   cmd_demo.cc
+  cmd_disparity.cc
   cmd_rectify.cc
   cmd_synth.cc)
 target_include_directories(stereocell PRIVATE ${PROJECT_SOURCE_DIR})

@@ -4,8 +4,7 @@
 #include "stereocell/core/progress.h"
 #include "stereocell/eval/disparity_metrics.h"
 #include "stereocell/eval/middlebury_dataset.h"
-#include "stereocell/stereo/opencv_matcher.h"
-#include "stereocell/stereo/sgm.h"
+#include "stereocell/stereo/matcher.h"
 
 #include <opencv2/core.hpp>
 
@@ -21,7 +20,8 @@ namespace {
 
 struct BenchArgs {
   std::string data = "../shared/data/middlebury/eval3-trainingQ";
-  std::string matchers = "opencv-sgbm3way,opencv-sgbm3way-tuned";
+  std::string matchers = "sgm,opencv-sgbm3way,opencv-sgbm3way-tuned";
+  std::vector<std::string> matcher_configs;
   int threads = 2;
   int repeat = 3;
   CommonFlags common;
@@ -37,58 +37,110 @@ std::vector<std::string> Split(const std::string& list) {
   return out;
 }
 
+// Peak resident memory since the last ResetPeakMemory(), in MB (Linux:
+// VmHWM of /proc/self/status, reset through /proc/self/clear_refs); 0
+// where the system does not tell.
+void ResetPeakMemory() {
+  if (std::FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
+    std::fputs("5", f);
+    std::fclose(f);
+  }
+}
+
+double PeakMemoryMb() {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (f == nullptr) return 0;
+  char line[256];
+  double kb = 0;
+  while (std::fgets(line, sizeof(line), f) != nullptr) {
+    if (std::sscanf(line, "VmHWM: %lf kB", &kb) == 1) break;
+  }
+  std::fclose(f);
+  return kb / 1024.0;
+}
+
+struct BenchMatcher {
+  std::string label;
+  stereo::MatcherSpec spec;
+};
+
+// "name" or "name+wls" from --matchers; files from --matcher-config,
+// labelled by their file name without the extension.
+std::vector<BenchMatcher> ParseMatchers(const BenchArgs& args) {
+  std::vector<BenchMatcher> out;
+  for (const std::string& item : Split(args.matchers)) {
+    BenchMatcher m;
+    m.label = item;
+    m.spec.name = item;
+    const std::string suffix = "+wls";
+    if (item.size() > suffix.size() &&
+        item.compare(item.size() - suffix.size(), suffix.size(), suffix) == 0) {
+      m.spec.name = item.substr(0, item.size() - suffix.size());
+      m.spec.wls = true;
+    }
+    out.push_back(m);
+  }
+  for (const std::string& path : args.matcher_configs) {
+    BenchMatcher m;
+    m.spec = stereo::ReadMatcherConfig(path);
+    std::string stem = path.substr(path.find_last_of('/') + 1);
+    m.label = stem.substr(0, stem.find_last_of('.'));
+    out.push_back(m);
+  }
+  if (out.empty()) {
+    throw InvalidConfiguration(
+        "no matcher: give --matchers or "
+        "--matcher-config");
+  }
+  for (auto& m : out) {
+    // The same range and threads for all; validates names and settings.
+    if (m.spec.name == "sgm" && !m.spec.settings.contains("threads")) {
+      m.spec.settings["threads"] = args.threads;
+    }
+    stereo::MakeMatcher(m.spec);
+  }
+  return out;
+}
+
 void RunBench(const BenchArgs& args) {
   ApplyCommonFlags(args.common);
-  const std::vector<std::string> matchers = Split(args.matchers);
-  if (matchers.empty()) throw InvalidConfiguration("--matchers is empty");
-  for (const auto& m : matchers) {
-    if (m != "sgm") stereo::OpenCvPreset(m, {});  // validates the name
-  }
-  io::OutputSet outputs({});
+  std::vector<BenchMatcher> matchers = ParseMatchers(args);
+  std::vector<std::string> inputs = args.matcher_configs;
+  io::OutputSet outputs(inputs);
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
   const std::vector<std::string> dirs = eval::FindScenes(args.data);
   if (dirs.empty()) {
     throw InvalidInput::InFile(args.data, "holds no Middlebury scene");
   }
   cv::setNumThreads(args.threads);
-  nlohmann::json json = {{"matchers", nlohmann::json::object()},
-                         {"threads", args.threads},
-                         {"repeat", args.repeat},
-                         {"data", args.data}};
+  nlohmann::json json = {{"matchers", nlohmann::json::object()}};
   std::string table =
-      "matcher                  scene          bad2%   bad1%  valid-bad2% "
-      "cover%  avgerr   ms\n";
+      "matcher                  scene         bad0.5%  bad1%   bad2%   bad4%  "
+      "valid-bad2% cover%  avgerr     ms  peakMB\n";
   Progress progress(
       "benchmarking", dirs.size() * matchers.size(), args.common.quiet);
   std::vector<eval::StereoScene> scenes;
   for (const auto& dir : dirs) scenes.push_back(eval::LoadScene(dir));
-  for (const auto& name : matchers) {
+  for (auto& bm : matchers) {
     nlohmann::json m = {{"scenes", nlohmann::json::object()}};
-    double bad2_sum = 0;
+    double bad2_sum = 0, peak_max = 0;
     std::vector<double> times;
     for (const auto& scene : scenes) {
-      const stereo::DisparityRange range{0, scene.num_disparities};
-      std::unique_ptr<stereo::SgmMatcher> sgm;
-      if (name == "sgm") {
-        stereo::SgmOptions options;
-        options.range = range;
-        options.threads = args.threads;
-        sgm = std::make_unique<stereo::SgmMatcher>(options);
-      }
-      auto match = [&]() {
-        if (sgm) return sgm->Compute(scene.left, scene.right);
-        return stereo::ComputeOpenCvSgbm(
-            stereo::OpenCvPreset(name, range), scene.left, scene.right);
-      };
-      cv::Mat d = match();  // warm-up
+      bm.spec.range = {0, scene.num_disparities};
+      ResetPeakMemory();
+      const std::unique_ptr<stereo::Matcher> matcher =
+          stereo::MakeMatcher(bm.spec);
+      cv::Mat d = matcher->Compute(scene.left, scene.right);  // warm-up
       std::vector<double> ms;
       for (int r = 0; r < args.repeat; ++r) {
         const auto t0 = std::chrono::steady_clock::now();
-        d = match();
+        d = matcher->Compute(scene.left, scene.right);
         ms.push_back(std::chrono::duration<double, std::milli>(
                          std::chrono::steady_clock::now() - t0)
                          .count());
       }
+      const double peak_mb = PeakMemoryMb();
+      peak_max = std::max(peak_max, peak_mb);
       std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
       const double median_ms = ms[ms.size() / 2];
       times.push_back(median_ms);
@@ -99,24 +151,25 @@ void RunBench(const BenchArgs& args) {
       bad2_sum += s2.bad_pct;
       m["scenes"][scene.name] = {{"bad2_pct", s2.bad_pct},
                                  {"bad1_pct", s1.bad_pct},
-                                 {"bad05_pct", s05.bad_pct},
-                                 {"bad4_pct", s4.bad_pct},
-                                 {"bad2_valid_pct", s2.bad_valid_pct},
                                  {"avgerr_px", s2.mean_abs_error_px},
                                  {"coverage_pct", s2.coverage_pct},
                                  {"ms", median_ms}};
       char line[256];
       std::snprintf(line,
                     sizeof(line),
-                    "%-24s %-12s %7.2f %7.2f %8.2f %8.1f %7.2f %6.1f\n",
-                    name.c_str(),
+                    "%-24s %-12s %7.2f %7.2f %7.2f %7.2f %8.2f %8.1f %7.2f "
+                    "%6.1f %7.0f\n",
+                    bm.label.c_str(),
                     scene.name.c_str(),
-                    s2.bad_pct,
+                    s05.bad_pct,
                     s1.bad_pct,
+                    s2.bad_pct,
+                    s4.bad_pct,
                     s2.bad_valid_pct,
                     s2.coverage_pct,
                     s2.mean_abs_error_px,
-                    median_ms);
+                    median_ms,
+                    peak_mb);
       table += line;
       progress.Step();
     }
@@ -124,19 +177,24 @@ void RunBench(const BenchArgs& args) {
         times.begin(), times.begin() + times.size() / 2, times.end());
     m["mean_bad2_pct"] = bad2_sum / static_cast<double>(scenes.size());
     m["median_ms"] = times[times.size() / 2];
-    char line[160];
+    char line[200];
     std::snprintf(line,
                   sizeof(line),
-                  "%-24s %-12s %7.2f %42.1f\n",
-                  name.c_str(),
+                  "%-24s %-12s %23.2f %50.1f %7.0f\n",
+                  bm.label.c_str(),
                   "MEAN",
                   m["mean_bad2_pct"].get<double>(),
-                  m["median_ms"].get<double>());
+                  m["median_ms"].get<double>(),
+                  peak_max);
     table += line;
-    json["matchers"][name] = m;
+    json["matchers"][bm.label] = m;
   }
   progress.Done();
   std::fputs(table.c_str(), stdout);
+  std::printf(
+      "(bad-N: %% of non-occluded pixels off by more than N px, no estimate "
+      "counted as bad; MEAN: mean bad2 and median ms over the scenes; "
+      "peakMB: the process's peak resident memory while the matcher ran)\n");
   if (!args.common.json_path.empty()) {
     WriteJson(&outputs, args.common.json_path, json);
     CommitAndReport(&outputs);
@@ -156,8 +214,20 @@ void SetupBench(CLI::App* app) {
                   "A scene folder or a tree of them (eval3, 2006, 2003, 2001 "
                   "layouts)")
       ->capture_default_str();
-  cmd->add_option("--matchers", args->matchers, "Comma-separated matchers")
+  std::string names;
+  for (const auto& n : stereo::MatcherNames()) {
+    names += (names.empty() ? "" : ", ") + n;
+  }
+  cmd->add_option("--matchers",
+                  args->matchers,
+                  "Comma-separated matchers (" + names +
+                      "); NAME+wls adds OpenCV's WLS filter")
       ->capture_default_str();
+  cmd->add_option("--matcher-config",
+                  args->matcher_configs,
+                  "More matchers from saved settings (JSON, see 'stereocell "
+                  "disparity'), labelled by file name; their disparity "
+                  "range is the scene's");
   cmd->add_option("--threads", args->threads, "Threads for every matcher")
       ->capture_default_str()
       ->check(CLI::Range(1, 64));

@@ -10,6 +10,7 @@
 #include "apps/stereocell/cmd_bench.h"
 #include "apps/stereocell/cmd_calibrate.h"
 #include "apps/stereocell/cmd_demo.h"
+#include "apps/stereocell/cmd_disparity.h"
 #include "apps/stereocell/cmd_rectify.h"
 #include "apps/stereocell/cmd_synth.h"
 #include <cstdio>
@@ -62,6 +63,7 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupSynth(&app);
   stereocell::cli::SetupDemo(&app);
   stereocell::cli::SetupBench(&app);
+  stereocell::cli::SetupDisparity(&app);
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

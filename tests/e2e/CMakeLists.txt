@@ -5,3 +5,5 @@ stereocell_add_test(NAME e2e/cli_demo_test SRCS cli_demo_test.cc
                     LINK_LIBS stereocell_io)
 stereocell_add_test(NAME e2e/cli_bench_test SRCS cli_bench_test.cc
                     LINK_LIBS stereocell_io)
+stereocell_add_test(NAME e2e/cli_disparity_test SRCS cli_disparity_test.cc
+                    LINK_LIBS stereocell_io opencv_imgproc)

@@ -18,7 +18,7 @@ TEST(CliBench, ReproducesTheReferenceFigureForOpenCvDefault) {
                                   "--data",
                                   data,
                                   "--matchers",
-                                  "opencv-sgbm3way,opencv-sgbm3way-tuned",
+                                  "sgm,opencv-sgbm3way,opencv-sgbm3way-tuned",
                                   "--repeat",
                                   "1",
                                   "--json",
@@ -30,12 +30,23 @@ TEST(CliBench, ReproducesTheReferenceFigureForOpenCvDefault) {
   const auto& def = json["matchers"]["opencv-sgbm3way"];
   EXPECT_NEAR(def["mean_bad2_pct"].get<double>(), 21.80, 0.3);
   EXPECT_EQ(def["scenes"].size(), 9u);
-  for (const auto& [scene, s] : def["scenes"].items()) {
-    for (const char* key :
-         {"bad2_pct", "bad1_pct", "avgerr_px", "coverage_pct", "ms"}) {
-      EXPECT_TRUE(s.contains(key)) << scene << " " << key;
+  // Exactly the documented keys.
+  EXPECT_EQ(json.size(), 1u);
+  for (const auto& [name, m] : json["matchers"].items()) {
+    EXPECT_EQ(m.size(), 3u) << name;
+    EXPECT_TRUE(m.contains("mean_bad2_pct") && m.contains("median_ms"));
+    for (const auto& [scene, s] : m["scenes"].items()) {
+      EXPECT_EQ(s.size(), 5u) << name << " " << scene;
+      for (const char* key :
+           {"bad2_pct", "bad1_pct", "avgerr_px", "coverage_pct", "ms"}) {
+        EXPECT_TRUE(s.contains(key)) << scene << " " << key;
+      }
     }
   }
+  // Our matcher: at most 0.55 x the default's dense bad-2 (its time is a
+  // benchmark figure, see docs/BENCHMARKS.md).
+  EXPECT_LE(json["matchers"]["sgm"]["mean_bad2_pct"].get<double>(),
+            0.55 * def["mean_bad2_pct"].get<double>());
   // The tuned preset is clearly better (stated: 11.37 %).
   EXPECT_LT(
       json["matchers"]["opencv-sgbm3way-tuned"]["mean_bad2_pct"].get<double>(),

@@ -1,8 +1,9 @@
 stereocell_add_library(
   NAME stereocell_stereo
-  SRCS disparity.cc disparity_refine.cc opencv_matcher.cc sgm.cc
+  SRCS disparity.cc disparity_refine.cc matcher.cc opencv_matcher.cc sgm.cc
        sgm_kernels.cc
-  PUBLIC_LINK_LIBS stereocell_core opencv_calib3d opencv_imgproc)
+  PUBLIC_LINK_LIBS stereocell_core stereocell_io opencv_calib3d opencv_imgproc
+                   opencv_ximgproc)
 
 stereocell_add_test(NAME stereo/opencv_matcher_test
                     SRCS opencv_matcher_test.cc
@@ -15,3 +16,5 @@ stereocell_add_test(NAME stereo/sgm_stage_test SRCS sgm_stage_test.cc
 stereocell_add_test(NAME stereo/disparity_refine_test
                     SRCS disparity_refine_test.cc
                     LINK_LIBS stereocell_stereo)
+stereocell_add_test(NAME stereo/matcher_test SRCS matcher_test.cc
+                    LINK_LIBS stereocell_stereo stereocell_eval stereocell_io)

@@ -163,15 +163,26 @@ cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity) {
   // the row; up: rays from below), each hole keeping the two smallest
   // candidates. On a 718 x 496 map with 12 % holes this takes about a
   // third of the time of eight full-image ray maps.
-  std::vector<TwoLowest> best(static_cast<std::size_t>(w) * h);
-  OfferRays(disparity, 1, true, &best);
-  OfferRays(disparity, -1, false, &best);
+  // The two passes run in parallel, each keeping its own two smallest.
+  std::vector<TwoLowest> down(static_cast<std::size_t>(w) * h),
+      up(static_cast<std::size_t>(w) * h);
+  ParallelFor(2, [&](std::size_t i) {
+    if (i == 0) {
+      OfferRays(disparity, 1, true, &down);
+    } else {
+      OfferRays(disparity, -1, false, &up);
+    }
+  });
   cv::Mat out = disparity.clone();
   for (int y = 0; y < h; ++y) {
     float* dst = out.ptr<float>(y);
-    const TwoLowest* row = best.data() + static_cast<std::size_t>(y) * w;
+    const std::size_t row = static_cast<std::size_t>(y) * w;
     for (int x = 0; x < w; ++x) {
-      if (std::isnan(dst[x])) dst[x] = row[x].SecondOrOnly();
+      if (!std::isnan(dst[x])) continue;
+      TwoLowest t = down[row + x];
+      t.Offer(up[row + x].lowest);
+      t.Offer(up[row + x].second);
+      dst[x] = t.SecondOrOnly();
     }
   }
   return FillDisparityHoles(out);
