@@ -2,7 +2,8 @@
 function(stereocell_add_bench name)
   add_executable(${name} ${ARGN})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${name} PRIVATE stereocell_rectify benchmark::benchmark)
+  target_link_libraries(${name} PRIVATE stereocell_rectify stereocell_stereo
+                        benchmark::benchmark)
   target_compile_definitions(${name} PRIVATE
     STEREOCELL_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   stereocell_set_warnings(${name})
@@ -12,3 +13,4 @@ endfunction()
 
 stereocell_add_bench(calib_bench calib/calib_bench.cc bench_data.cc)
 stereocell_add_bench(rectify_bench rectify/rectify_bench.cc bench_data.cc)
+stereocell_add_bench(sgm_bench stereo/sgm_bench.cc)

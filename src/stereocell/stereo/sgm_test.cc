@@ -8,6 +8,7 @@
 
 #include <bit>
 #include <cmath>
+#include <cstdio>
 #include <utility>
 #include <vector>
 
@@ -221,6 +222,42 @@ TEST(SgmFast, RecoversTheShiftOfASyntheticPair) {
       good += std::abs(d.at<float>(y, x) - truth) <= 1.0f;
     }
   EXPECT_GT(good, 0.95 * total);
+}
+
+// Peak resident memory of this process since the reset, in MB (Linux).
+void ResetPeakMemory() {
+  if (std::FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
+    std::fputs("5", f);
+    std::fclose(f);
+  }
+}
+double PeakMemoryMb() {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (f == nullptr) return -1;
+  char line[256];
+  double kb = -1;
+  while (std::fgets(line, sizeof(line), f) != nullptr) {
+    if (std::sscanf(line, "VmHWM: %lf kB", &kb) == 1) break;
+  }
+  std::fclose(f);
+  return kb / 1024;
+}
+
+// 1280 x 960 with 256 disparities: one 16-bit sum volume (630 MB) and row
+// buffers, not a volume per path.
+TEST(SgmFast, PeakMemoryAt1280x960x256StaysUnder1500Mb) {
+  const auto [left, right] = ShiftedPair(1280, 960, 15);
+  SgmOptions o;
+  o.range = {0, 256};
+  ResetPeakMemory();
+  const double before = PeakMemoryMb();
+  if (before < 0) GTEST_SKIP() << "no /proc/self/status here";
+  const cv::Mat d = ComputeSgm(o, left, right);
+  const double peak = PeakMemoryMb();
+  RecordProperty("peak_mb", std::to_string(peak));
+  EXPECT_LT(peak, 1500.0);
+  EXPECT_GT(peak - before, 600.0) << "the volume should have been touched";
+  EXPECT_EQ(d.size(), left.size());
 }
 
 TEST(Sgm, CostOutsideTheRightImageIsMarked) {
