@@ -37,9 +37,9 @@ std::vector<std::string> Split(const std::string& list) {
   return out;
 }
 
-// Peak resident memory since the last ResetPeakMemory(), in MB (Linux:
-// VmHWM of /proc/self/status, reset through /proc/self/clear_refs); 0
-// where the system does not tell.
+// Resident memory now (VmRSS) and at its peak since the last
+// ResetPeakMemory() (VmHWM, reset through /proc/self/clear_refs), in MB
+// (Linux); 0 where the system does not tell.
 void ResetPeakMemory() {
   if (std::FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
     std::fputs("5", f);
@@ -47,13 +47,14 @@ void ResetPeakMemory() {
   }
 }
 
-double PeakMemoryMb() {
+double StatusMb(const char* key) {
   std::FILE* f = std::fopen("/proc/self/status", "r");
   if (f == nullptr) return 0;
   char line[256];
   double kb = 0;
+  const std::string format = std::string(key) + ": %lf kB";
   while (std::fgets(line, sizeof(line), f) != nullptr) {
-    if (std::sscanf(line, "VmHWM: %lf kB", &kb) == 1) break;
+    if (std::sscanf(line, format.c_str(), &kb) == 1) break;
   }
   std::fclose(f);
   return kb / 1024.0;
@@ -121,45 +122,64 @@ void RunBench(const BenchArgs& args) {
       "benchmarking", dirs.size() * matchers.size(), args.common.quiet);
   std::vector<eval::StereoScene> scenes;
   for (const auto& dir : dirs) scenes.push_back(eval::LoadScene(dir));
-  for (auto& bm : matchers) {
-    nlohmann::json m = {{"scenes", nlohmann::json::object()}};
+  struct Tally {
+    nlohmann::json json = {{"scenes", nlohmann::json::object()}};
     double bad2_sum = 0, peak_max = 0;
     std::vector<double> times;
-    for (const auto& scene : scenes) {
+    std::string rows;
+  };
+  std::vector<Tally> tallies(matchers.size());
+  for (const auto& scene : scenes) {
+    // Every matcher of the run on this scene: a warm-up each (which also
+    // gives its map and its peak memory), then the timed runs interleaved
+    // matcher by matcher, so that load from elsewhere on the machine
+    // falls on all of them alike.
+    std::vector<std::unique_ptr<stereo::Matcher>> instances;
+    std::vector<cv::Mat> maps;
+    std::vector<double> peaks;
+    for (auto& bm : matchers) {
       bm.spec.range = {0, scene.num_disparities};
       ResetPeakMemory();
-      const std::unique_ptr<stereo::Matcher> matcher =
-          stereo::MakeMatcher(bm.spec);
-      cv::Mat d = matcher->Compute(scene.left, scene.right);  // warm-up
-      std::vector<double> ms;
-      for (int r = 0; r < args.repeat; ++r) {
+      const double before = StatusMb("VmRSS");
+      instances.push_back(stereo::MakeMatcher(bm.spec));
+      maps.push_back(instances.back()->Compute(scene.left, scene.right));
+      peaks.push_back(std::max(0.0, StatusMb("VmHWM") - before));
+    }
+    std::vector<std::vector<double>> ms(matchers.size());
+    for (int r = 0; r < args.repeat; ++r) {
+      for (std::size_t i = 0; i < matchers.size(); ++i) {
         const auto t0 = std::chrono::steady_clock::now();
-        d = matcher->Compute(scene.left, scene.right);
-        ms.push_back(std::chrono::duration<double, std::milli>(
-                         std::chrono::steady_clock::now() - t0)
-                         .count());
+        maps[i] = instances[i]->Compute(scene.left, scene.right);
+        ms[i].push_back(std::chrono::duration<double, std::milli>(
+                            std::chrono::steady_clock::now() - t0)
+                            .count());
       }
-      const double peak_mb = PeakMemoryMb();
-      peak_max = std::max(peak_max, peak_mb);
-      std::nth_element(ms.begin(), ms.begin() + ms.size() / 2, ms.end());
-      const double median_ms = ms[ms.size() / 2];
-      times.push_back(median_ms);
+    }
+    for (std::size_t i = 0; i < matchers.size(); ++i) {
+      Tally& t = tallies[i];
+      const cv::Mat& d = maps[i];
+      std::vector<double>& times = ms[i];
+      std::nth_element(
+          times.begin(), times.begin() + times.size() / 2, times.end());
+      const double median_ms = times[times.size() / 2];
+      t.times.push_back(median_ms);
+      t.peak_max = std::max(t.peak_max, peaks[i]);
       const auto s2 = eval::ScoreDisparity(d, scene.truth, scene.mask, 2.0);
       const auto s1 = eval::ScoreDisparity(d, scene.truth, scene.mask, 1.0);
       const auto s05 = eval::ScoreDisparity(d, scene.truth, scene.mask, 0.5);
       const auto s4 = eval::ScoreDisparity(d, scene.truth, scene.mask, 4.0);
-      bad2_sum += s2.bad_pct;
-      m["scenes"][scene.name] = {{"bad2_pct", s2.bad_pct},
-                                 {"bad1_pct", s1.bad_pct},
-                                 {"avgerr_px", s2.mean_abs_error_px},
-                                 {"coverage_pct", s2.coverage_pct},
-                                 {"ms", median_ms}};
+      t.bad2_sum += s2.bad_pct;
+      t.json["scenes"][scene.name] = {{"bad2_pct", s2.bad_pct},
+                                      {"bad1_pct", s1.bad_pct},
+                                      {"avgerr_px", s2.mean_abs_error_px},
+                                      {"coverage_pct", s2.coverage_pct},
+                                      {"ms", median_ms}};
       char line[256];
       std::snprintf(line,
                     sizeof(line),
                     "%-24s %-12s %7.2f %7.2f %7.2f %7.2f %8.2f %8.1f %7.2f "
                     "%6.1f %7.0f\n",
-                    bm.label.c_str(),
+                    matchers[i].label.c_str(),
                     scene.name.c_str(),
                     s05.bad_pct,
                     s1.bad_pct,
@@ -169,32 +189,36 @@ void RunBench(const BenchArgs& args) {
                     s2.coverage_pct,
                     s2.mean_abs_error_px,
                     median_ms,
-                    peak_mb);
-      table += line;
+                    peaks[i]);
+      t.rows += line;
       progress.Step();
     }
+  }
+  for (std::size_t i = 0; i < matchers.size(); ++i) {
+    Tally& t = tallies[i];
     std::nth_element(
-        times.begin(), times.begin() + times.size() / 2, times.end());
-    m["mean_bad2_pct"] = bad2_sum / static_cast<double>(scenes.size());
-    m["median_ms"] = times[times.size() / 2];
+        t.times.begin(), t.times.begin() + t.times.size() / 2, t.times.end());
+    t.json["mean_bad2_pct"] = t.bad2_sum / static_cast<double>(scenes.size());
+    t.json["median_ms"] = t.times[t.times.size() / 2];
     char line[200];
     std::snprintf(line,
                   sizeof(line),
                   "%-24s %-12s %23.2f %50.1f %7.0f\n",
-                  bm.label.c_str(),
+                  matchers[i].label.c_str(),
                   "MEAN",
-                  m["mean_bad2_pct"].get<double>(),
-                  m["median_ms"].get<double>(),
-                  peak_max);
-    table += line;
-    json["matchers"][bm.label] = m;
+                  t.json["mean_bad2_pct"].get<double>(),
+                  t.json["median_ms"].get<double>(),
+                  t.peak_max);
+    table += t.rows + line;
+    json["matchers"][matchers[i].label] = t.json;
   }
   progress.Done();
   std::fputs(table.c_str(), stdout);
   std::printf(
       "(bad-N: %% of non-occluded pixels off by more than N px, no estimate "
       "counted as bad; MEAN: mean bad2 and median ms over the scenes; "
-      "peakMB: the process's peak resident memory while the matcher ran)\n");
+      "peakMB: the most resident memory the matcher's first call on a "
+      "scene added to the process)\n");
   if (!args.common.json_path.empty()) {
     WriteJson(&outputs, args.common.json_path, json);
     CommitAndReport(&outputs);

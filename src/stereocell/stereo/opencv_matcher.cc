@@ -224,8 +224,7 @@ cv::Mat ComputeOpenCvSgbm(const OpenCvSgbmOptions& options,
                              options.speckle_window,
                              options.speckle_range,
                              mode);
-  return RunOpenCvMatcher(
-      sgbm, options.wls, options.range, pad, l, r, left);
+  return RunOpenCvMatcher(sgbm, options.wls, options.range, pad, l, r, left);
 }
 
 cv::Mat ComputeOpenCvBm(const OpenCvBmOptions& options,

@@ -250,17 +250,27 @@ class LaneBuffer {
   std::size_t capacity_ = 0;
 };
 
-// Where the two sweeps meet: the first sweep to reach a row writes its
-// sums straight into the volume; the second fills its own row buffer,
-// waits until the first has finished that row (only where they cross),
-// adds it, and hands the complete row on.
+// Where the two sweeps meet. The first sweep to reach a row computes its
+// costs into the cost volume and writes its sums straight into the sum
+// volume; the second waits for those costs (only where the sweeps cross:
+// elsewhere they are long done), fills its own row buffer, waits for the
+// first's sums, adds them, and hands the complete row on. Sharing the costs
+// saves the second sweep a quarter of its work.
 class SweepMerger {
  public:
   using Complete = std::function<void(int y, const uint16_t* row)>;
-  SweepMerger(int w, int h, int stride, LaneBuffer* volume, Complete complete)
+  SweepMerger(int w,
+              int h,
+              int stride,
+              LaneBuffer* sums,
+              LaneBuffer* costs,
+              Complete complete)
       : lanes_(static_cast<std::size_t>(w) * stride),
+        cost_pitch_(lanes_ + 32),  // the AVX2 cost kernel overruns by 16
         // Not zeroed: every row is written before it is read.
-        volume_(volume->Reserve(static_cast<std::size_t>(h) * lanes_)),
+        sums_(sums->Reserve(static_cast<std::size_t>(h) * lanes_)),
+        costs_(reinterpret_cast<uint8_t*>(costs->Reserve(
+            (static_cast<std::size_t>(h) * cost_pitch_ + 1) / 2))),
         state_(static_cast<std::size_t>(h), kFree),
         complete_(std::move(complete)) {}
 
@@ -268,6 +278,9 @@ class SweepMerger {
     sgm_internal::RowSink sink;
     sink.begin = [](void* self, int y, uint16_t* own) {
       return static_cast<SweepMerger*>(self)->Begin(y, own);
+    };
+    sink.cost_ready = [](void* self, int y) {
+      static_cast<SweepMerger*>(self)->Advance(y, kCostReady);
     };
     sink.end = [](void* self, int y, uint16_t* row) {
       static_cast<SweepMerger*>(self)->End(y, row);
@@ -277,30 +290,43 @@ class SweepMerger {
   }
 
  private:
-  enum State : uint8_t { kFree, kClaimed, kParked };
+  enum State : uint8_t { kFree, kClaimed, kCostReady, kParked };
 
-  uint16_t* Row(int y) {
-    return volume_ + static_cast<std::size_t>(y) * lanes_;
+  uint16_t* SumRow(int y) const {
+    return sums_ + static_cast<std::size_t>(y) * lanes_;
+  }
+  uint8_t* CostRow(int y) const {
+    return costs_ + static_cast<std::size_t>(y) * cost_pitch_;
+  }
+  State& StateOf(int y) { return state_[static_cast<std::size_t>(y)]; }
+
+  sgm_internal::RowBuffers Begin(int y, uint16_t* own) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    if (StateOf(y) == kFree) {
+      StateOf(y) = kClaimed;
+      return {SumRow(y), CostRow(y), true};
+    }
+    changed_.wait(lock, [&] { return StateOf(y) >= kCostReady; });
+    return {own, CostRow(y), false};
   }
 
-  uint16_t* Begin(int y, uint16_t* own) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (state_[static_cast<std::size_t>(y)] != kFree) return own;
-    state_[static_cast<std::size_t>(y)] = kClaimed;
-    return Row(y);
+  void Advance(int y, State state) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      StateOf(y) = state;
+    }
+    changed_.notify_all();
   }
 
   void End(int y, uint16_t* row) {
-    const uint16_t* parked = Row(y);
+    const uint16_t* parked = SumRow(y);
+    if (row == parked) {
+      Advance(y, kParked);
+      return;
+    }
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      if (row == parked) {
-        state_[static_cast<std::size_t>(y)] = kParked;
-        parked_.notify_all();
-        return;
-      }
-      parked_.wait(
-          lock, [&] { return state_[static_cast<std::size_t>(y)] == kParked; });
+      changed_.wait(lock, [&] { return StateOf(y) == kParked; });
     }
     for (std::size_t i = 0; i < lanes_; ++i) {
       row[i] = static_cast<uint16_t>(row[i] + parked[i]);
@@ -308,17 +334,18 @@ class SweepMerger {
     complete_(y, row);
   }
 
-  std::size_t lanes_;
-  uint16_t* volume_;
+  std::size_t lanes_, cost_pitch_;
+  uint16_t* sums_;
+  uint8_t* costs_;
   std::vector<State> state_;
   std::mutex mutex_;
-  std::condition_variable parked_;
+  std::condition_variable changed_;
   Complete complete_;
 };
 
 // What a matcher keeps between calls.
 struct Workspace {
-  LaneBuffer volume;
+  LaneBuffer sums, costs;
   sgm_internal::SweepScratch sweeps[2];
   cv::Mat census[2];
 };
@@ -345,8 +372,12 @@ void AggregateFast(const cv::Mat& census_left,
   in.gray = &gray;
   in.census_left = &census_left;
   in.census_right = &census_right;
-  SweepMerger merger(
-      gray.cols, gray.rows, stride, &workspace->volume, complete);
+  SweepMerger merger(gray.cols,
+                     gray.rows,
+                     stride,
+                     &workspace->sums,
+                     &workspace->costs,
+                     complete);
   const sgm_internal::RowSink sink = merger.Sink();
   const int threads = o.threads > 0 ? o.threads : DefaultThreadCount();
   ParallelFor(

@@ -22,7 +22,6 @@ namespace {
 constexpr uint8_t kOutside = 64;  // == kOutsideCost in sgm.h
 
 struct SweepBuffers {
-  uint8_t* cost = nullptr;         // W * stride
   uint16_t* sum = nullptr;         // W * stride
   uint16_t* prev[3] = {};          // per row path: W blocks (see SweepRows)
   uint16_t* cur[3] = {};           // per row path: W blocks
@@ -135,8 +134,10 @@ void WtaRowGeneric(const uint16_t* sum,
 
 // Hamming costs of row y: lane k of pixel x is left x against right
 // x - min_disparity - k, or kOutside where that pixel does not exist.
-void CostRowGeneric(const SweepInput& in, int y, const SweepBuffers& b) {
-  uint8_t* out = b.cost;
+void CostRowGeneric(const SweepInput& in,
+                    int y,
+                    uint8_t* out,
+                    const SweepBuffers& /*b*/) {
   const auto* cl = in.census_left->ptr<uint64_t>(y);
   const auto* cr = in.census_right->ptr<uint64_t>(y);
   const int w = in.width, n = in.num_disparities, stride = in.stride,
@@ -208,7 +209,10 @@ SGM_AVX2 inline __m256i PaddingMask(int n) {
 // nibble table. Measured on eval3 Adirondack (80 lanes): about 3x faster
 // than one scalar popcnt per lane. Lanes whose right pixel does not exist
 // are set to kOutside afterwards; padding lanes are left undefined.
-SGM_AVX2 void CostRowAvx2(const SweepInput& in, int y, const SweepBuffers& b) {
+SGM_AVX2 void CostRowAvx2(const SweepInput& in,
+                          int y,
+                          uint8_t* out,
+                          const SweepBuffers& b) {
   const auto* cl = in.census_left->ptr<uint64_t>(y);
   const auto* cr = in.census_right->ptr<uint64_t>(y);
   const int w = in.width, n = in.num_disparities, stride = in.stride,
@@ -256,7 +260,7 @@ SGM_AVX2 void CostRowAvx2(const SweepInput& in, int y, const SweepBuffers& b) {
   const __m256i low = _mm256_set1_epi8(0x0F);
   const int vectors = (stride + 31) / 32;
   for (int x = 0; x < w; ++x) {
-    uint8_t* o = b.cost + static_cast<std::size_t>(x) * stride;
+    uint8_t* o = out + static_cast<std::size_t>(x) * stride;
     const uint64_t l = cl[x];
     __m256i lb[8];
     for (int k = 0; k < 8; ++k) {
@@ -506,18 +510,15 @@ void Sweep(const SweepInput& input,
   const std::size_t path_lanes = block * (input.width + 1);
   const int row_paths = input.diagonals ? 3 : 1;
   // assign() keeps the capacity of earlier calls: no fresh pages.
-  std::vector<uint8_t>& cost = scratch->cost;
   std::vector<uint16_t>& sum = scratch->sum;
   std::vector<uint16_t>& paths = scratch->paths;
   std::vector<uint16_t>& zero = scratch->zero;
   std::vector<uint16_t>& mins = scratch->mins;
-  cost.resize(lanes + 32);  // AVX2 writes 32 lanes at a time
   sum.resize(lanes);
   paths.assign(path_lanes * (2 * row_paths + 2), 0xFFFF);
   zero.assign(block * 2, 0);
   mins.resize(static_cast<std::size_t>(input.width) * 2 * row_paths);
   SweepBuffers b;
-  b.cost = cost.data();
   b.sum = sum.data();
   auto path_buffer = [&](int k) { return paths.data() + path_lanes * k + 16; };
   for (int j = 0; j < row_paths; ++j) {

@@ -45,11 +45,19 @@ struct SweepInput {
   const cv::Mat* census_right = nullptr;
 };
 
-// Where a sweep puts the sums of its paths for row y (W * stride lanes):
-// begin(y, own) returns the buffer to fill (`own` or one of its own); end
-// receives it filled and may modify it.
+// Where a sweep finds the costs of row y and puts the sums of its paths:
+// begin(y, own) returns the sum buffer to fill (`own` or one of the sink's)
+// and the cost row (W * stride lanes, plus 32 bytes of slack) with
+// compute_cost telling the sweep to compute it and then call
+// cost_ready(y); end receives the filled sums and may modify them.
+struct RowBuffers {
+  uint16_t* sum = nullptr;
+  uint8_t* cost = nullptr;
+  bool compute_cost = false;
+};
 struct RowSink {
-  uint16_t* (*begin)(void* context, int y, uint16_t* own) = nullptr;
+  RowBuffers (*begin)(void* context, int y, uint16_t* own) = nullptr;
+  void (*cost_ready)(void* context, int y) = nullptr;
   void (*end)(void* context, int y, uint16_t* row) = nullptr;
   void* context = nullptr;
 };
@@ -59,7 +67,7 @@ struct RowSink {
 // to top with the other four (4 paths: horizontal and vertical only).
 // Row buffers of one sweep, kept by the caller between calls.
 struct SweepScratch {
-  std::vector<uint8_t> cost, planes;
+  std::vector<uint8_t> planes;
   std::vector<uint16_t> sum, paths, zero, mins;
 };
 

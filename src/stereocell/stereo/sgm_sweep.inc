@@ -57,8 +57,13 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
   uint16_t* min_cur[3] = {b.min_cur[0], b.min_cur[1], b.min_cur[2]};
   for (int i = 0; i < h; ++i) {
     const int y = forward ? i : h - 1 - i;
-    SGM_FN(CostRow)(in, y, b);
-    uint16_t* sum = sink.begin(sink.context, y, b.sum);
+    const RowBuffers row = sink.begin(sink.context, y, b.sum);
+    if (row.compute_cost) {
+      SGM_FN(CostRow)(in, y, row.cost, b);
+      sink.cost_ready(sink.context, y);
+    }
+    uint16_t* sum = row.sum;
+    const uint8_t* cost = row.cost;
     const uint8_t* g = in.gray->ptr<uint8_t>(y);
     const uint8_t* gp = i > 0 ? in.gray->ptr<uint8_t>(y - dir) : nullptr;
     uint16_t h_min = 0;
@@ -85,10 +90,10 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
         to[j + 1] = cur[j] + static_cast<std::size_t>(x) * block;
       }
       if (row_paths == 3) {
-        SGM_FN(Pixel)<4>(from, mins, p2s, b.cost + at, to, new_mins,
+        SGM_FN(Pixel)<4>(from, mins, p2s, cost + at, to, new_mins,
                          sum + at, p1, n, stride);
       } else {
-        SGM_FN(Pixel)<2>(from, mins, p2s, b.cost + at, to, new_mins,
+        SGM_FN(Pixel)<2>(from, mins, p2s, cost + at, to, new_mins,
                          sum + at, p1, n, stride);
       }
       h_min = new_mins[0];
