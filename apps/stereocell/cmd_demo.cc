@@ -11,7 +11,7 @@
 #include "stereocell/io/ply.h"
 #include "stereocell/io/rig_yaml.h"
 #include "stereocell/rectify/rectification.h"
-#include "stereocell/stereo/opencv_matcher.h"
+#include "stereocell/stereo/matcher.h"
 #include "stereocell/synth/render.h"
 #include "stereocell/synth/stage.h"
 
@@ -163,11 +163,11 @@ void RunDemo(const DemoArgs& args) {
   const double f = estimated.rectification.f_px();
   const double b = estimated.rectification.baseline_mm();
   const double nearest_mm = truth.table_from_left_translation_mm[2] - 200.0;
-  stereo::OpenCvSgbmOptions sgbm;
-  sgbm.range.num_disparities =
+  stereo::MatcherSpec matcher;  // our SGM with its defaults
+  matcher.range.num_disparities =
       16 * static_cast<int>(std::ceil(f * b / nearest_mm / 16.0));
   const cv::Mat disparity =
-      stereo::ComputeOpenCvSgbm(sgbm, rect.left, rect.right);
+      stereo::MakeMatcher(matcher)->Compute(rect.left, rect.right);
   const double t_disparity = Seconds(start);
 
   // 5. Against the truth, in the estimated rectified frame.
@@ -206,7 +206,7 @@ void RunDemo(const DemoArgs& args) {
     std::nth_element(depth_errors.begin(), mid, depth_errors.end());
     depth_median = *mid;
   }
-  const double max_d = sgbm.range.num_disparities;
+  const double max_d = matcher.range.num_disparities;
   pfm("disparity.pfm", disparity);
   image("disparity.png", stereo::ColourizeDisparity(disparity, max_d));
   pfm("disparity_truth.pfm", gt.disparity);
@@ -232,8 +232,8 @@ void RunDemo(const DemoArgs& args) {
         {"true_baseline_mm", truth.rig.baseline_mm()},
         {"baseline_mm", estimated.baseline_mm()}}},
       {"disparity",
-       {{"matcher", "opencv-sgbm3way (padded)"},
-        {"num_disparities", sgbm.range.num_disparities},
+       {{"matcher", matcher.name},
+        {"num_disparities", matcher.range.num_disparities},
         {"bad2_pct", score.bad_pct},
         {"bad2_valid_pct", score.bad_valid_pct},
         {"coverage_pct", score.coverage_pct},
@@ -274,7 +274,7 @@ void RunDemo(const DemoArgs& args) {
       "  focal length         %.2f px (%+.3f %%)       %.2f px\n"
       "  baseline             %.3f mm (%+.3f %%)       %.3f mm\n"
       "  principal point      off by %.2f px              -\n"
-      "  disparity (SGBM)     bad-2 %.2f %% dense        (%.2f %% of valid, "
+      "  disparity (SGM)      bad-2 %.2f %% dense        (%.2f %% of valid, "
       "%.1f %% coverage)\n"
       "  depth (cloud)        median |error| %.2f mm      at ~%.0f mm\n"
       "  cloud                %d points (rect_left, mm)\n"

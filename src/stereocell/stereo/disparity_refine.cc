@@ -20,6 +20,14 @@ bool DisparityRefineOptions::Check(std::string* error) const {
                               median_size,
                               "median_size == 0, 3 or 5");
   }
+  if (fill_max_ray_px < -1) {
+    return ViolatedConstraint(error,
+                              "DisparityRefineOptions",
+                              "fill_max_ray_px",
+                              fill_max_ray_px,
+                              "fill_max_ray_px >= -1 (0 = no limit, -1 = the "
+                              "number of disparities searched)");
+  }
   if (fill_method != FillMethod::kScanline &&
       fill_method != FillMethod::kEightDirections) {
     return ViolatedConstraint(error,
@@ -110,52 +118,90 @@ struct TwoLowest {
 
 // One vertical pass over the rows (down when dy = 1, up when dy = -1):
 // ray[j][x] is the first valid pixel at (x, y) - t * (dx_j, dy), t >= 0,
-// for dx_j = 0, 1, -1, kept for the previous row only; every hole offers
-// the three rays, plus the two along its row when `with_rows`.
+// for dx_j = 0, 1, -1, kept for the previous row only, with t in age[j][x];
+// every hole offers the three rays, plus the two along its row when
+// `with_rows`, that end within max_ray steps (0: any).
 void OfferRays(const cv::Mat& d,
                int dy,
                bool with_rows,
+               int max_ray,
                std::vector<TwoLowest>* best) {
   const int w = d.cols, h = d.rows;
   const auto wz = static_cast<std::size_t>(w);
+  const int limit = max_ray > 0 ? max_ray : std::numeric_limits<int>::max();
   std::vector<float> prev(3 * wz, NAN), cur(3 * wz), along(2 * wz);
+  std::vector<int> prev_age(3 * wz, 0), cur_age(3 * wz), along_age(2 * wz);
   for (int i = 0; i < h; ++i) {
     const int y = dy > 0 ? i : h - 1 - i;
     const float* src = d.ptr<float>(y);
     TwoLowest* row = best->data() + static_cast<std::size_t>(y) * wz;
-    for (int x = 0; x < w; ++x) {
-      const bool valid = !std::isnan(src[x]);
-      cur[x] = valid ? src[x] : prev[x];
-      cur[wz + x] = valid ? src[x] : x > 0 ? prev[wz + x - 1] : NAN;
-      cur[2 * wz + x] = valid ? src[x] : x + 1 < w ? prev[2 * wz + x + 1] : NAN;
+    for (int j = 0; j < 3; ++j) {
+      const int dx = j == 0 ? 0 : j == 1 ? -1 : 1;  // previous-row offset
+      float* c = cur.data() + j * wz;
+      int* ca = cur_age.data() + j * wz;
+      const float* p = prev.data() + j * wz;
+      const int* pa = prev_age.data() + j * wz;
+      for (int x = 0; x < w; ++x) {
+        const int xp = x + dx;
+        if (!std::isnan(src[x])) {
+          c[x] = src[x];
+          ca[x] = 0;
+        } else if (xp >= 0 && xp < w) {
+          c[x] = p[xp];
+          ca[x] = std::min(pa[xp], limit) + 1;
+        } else {
+          c[x] = NAN;
+          ca[x] = 0;
+        }
+      }
     }
     if (with_rows) {
       float last = NAN;
-      for (int x = 0; x < w; ++x)
-        along[x] = last = std::isnan(src[x]) ? last : src[x];
+      int age = 0;
+      for (int x = 0; x < w; ++x) {
+        if (!std::isnan(src[x])) {
+          last = src[x];
+          age = 0;
+        } else {
+          age = std::min(age, limit) + 1;
+        }
+        along[x] = last;
+        along_age[x] = age;
+      }
       last = NAN;
+      age = 0;
       for (int x = w - 1; x >= 0; --x) {
-        along[wz + x] = last = std::isnan(src[x]) ? last : src[x];
+        if (!std::isnan(src[x])) {
+          last = src[x];
+          age = 0;
+        } else {
+          age = std::min(age, limit) + 1;
+        }
+        along[wz + x] = last;
+        along_age[wz + x] = age;
       }
     }
     for (int x = 0; x < w; ++x) {
       if (!std::isnan(src[x])) continue;
       TwoLowest& t = row[x];
-      t.Offer(cur[x]);
-      t.Offer(cur[wz + x]);
-      t.Offer(cur[2 * wz + x]);
+      for (int j = 0; j < 3; ++j) {
+        if (cur_age[j * wz + x] <= limit) t.Offer(cur[j * wz + x]);
+      }
       if (with_rows) {
-        t.Offer(along[x]);
-        t.Offer(along[wz + x]);
+        if (along_age[x] <= limit) t.Offer(along[x]);
+        if (along_age[wz + x] <= limit) t.Offer(along[wz + x]);
       }
     }
     std::swap(prev, cur);
+    std::swap(prev_age, cur_age);
   }
 }
 
 }  // namespace
 
-cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity) {
+cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity,
+                                          int max_ray_px) {
+  STEREOCELL_CHECK(max_ray_px >= 0);
   STEREOCELL_CHECK(disparity.type() == CV_32FC1);
   const int w = disparity.cols, h = disparity.rows;
   if (cv::checkRange(disparity)) return disparity.clone();  // no hole
@@ -168,9 +214,9 @@ cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity) {
       up(static_cast<std::size_t>(w) * h);
   ParallelFor(2, [&](std::size_t i) {
     if (i == 0) {
-      OfferRays(disparity, 1, true, &down);
+      OfferRays(disparity, 1, true, max_ray_px, &down);
     } else {
-      OfferRays(disparity, -1, false, &up);
+      OfferRays(disparity, -1, false, max_ray_px, &up);
     }
   });
   cv::Mat out = disparity.clone();
@@ -185,7 +231,7 @@ cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity) {
       dst[x] = t.SecondOrOnly();
     }
   }
-  return FillDisparityHoles(out);
+  return max_ray_px > 0 ? out : FillDisparityHoles(out);
 }
 
 cv::Mat MedianFilterDisparity(const cv::Mat& disparity, int size) {
@@ -260,7 +306,8 @@ cv::Mat RefineDisparity(const cv::Mat& disparity,
   if (options.fill_holes) {
     out = options.fill_method == FillMethod::kScanline
               ? FillDisparityHoles(out)
-              : FillDisparityHolesEightDirections(out);
+              : FillDisparityHolesEightDirections(
+                    out, std::max(0, options.fill_max_ray_px));
   }
   if (options.median_size > 0) {
     out = MedianFilterDisparity(out, options.median_size);

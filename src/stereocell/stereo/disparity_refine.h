@@ -17,6 +17,13 @@ enum class FillMethod {
 struct DisparityRefineOptions {
   bool fill_holes = true;
   FillMethod fill_method = FillMethod::kEightDirections;
+  // Eight-direction fill only: a ray that runs longer than this without a
+  // valid pixel offers nothing, so a hole wider than twice this (a
+  // textureless floor, a blank wall) stays NaN instead of being guessed;
+  // 0 = no limit; -1 = the number of disparities searched (a matcher
+  // resolves it; here it means no limit): occlusion holes are at most that
+  // wide.
+  int fill_max_ray_px = -1;
   int median_size = 5;  // 0 = off, else 3 or 5 (MedianFilterDisparity)
 
   bool Check(std::string* error) const;
@@ -37,9 +44,12 @@ cv::Mat FillDisparityHoles(const cv::Mat& disparity);
 // diagonals (up to 8 candidates, a ray leaving the image gives none); it
 // takes the second smallest candidate (the only one, if just one ray hits),
 // which stays on the background side but ignores a single stray low value.
-// Pixels that no ray reaches are then filled by FillDisparityHoles. Valid
-// pixels are returned unchanged; a map without any valid pixel stays NaN.
-cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity);
+// Pixels that no ray reaches are then filled by FillDisparityHoles. With
+// max_ray_px > 0 a ray offers its pixel only within max_ray_px steps, and
+// pixels no ray offers anything stay NaN. Valid pixels are returned
+// unchanged; a map without any valid pixel stays NaN.
+cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity,
+                                          int max_ray_px = 0);
 
 // Median over the valid pixels of the size x size window (size 3 or 5; the
 // window is clipped at the image border): a valid pixel takes the median of

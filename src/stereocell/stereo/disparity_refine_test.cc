@@ -144,12 +144,12 @@ TEST(DisparityRefine, FillsOneValidPixelEverywhere) {
 
 // The eight-direction fill from its definition: walk each ray to its first
 // valid pixel, sort, take the second smallest (or the only one).
-float NaiveEightDirections(const cv::Mat& d, int x, int y) {
+float NaiveEightDirections(const cv::Mat& d, int x, int y, int max_ray = 0) {
   const int dirs[8][2] = {
       {1, 0}, {-1, 0}, {0, 1}, {0, -1}, {1, 1}, {-1, 1}, {1, -1}, {-1, -1}};
   std::vector<float> c;
   for (const auto& r : dirs) {
-    for (int t = 1;; ++t) {
+    for (int t = 1; max_ray == 0 || t <= max_ray; ++t) {
       const int xx = x + t * r[0], yy = y + t * r[1];
       if (xx < 0 || xx >= d.cols || yy < 0 || yy >= d.rows) break;
       if (!std::isnan(d.at<float>(yy, xx))) {
@@ -179,6 +179,26 @@ TEST(DisparityRefine, EightDirectionFillEqualsItsDefinitionOnRandomMaps) {
         ASSERT_FALSE(std::isnan(f.at<float>(y, x))) << x << "," << y;
         ASSERT_EQ(f.at<float>(y, x), expected.at<float>(y, x)) << x << "," << y;
       }
+  }
+}
+
+TEST(DisparityRefine, LimitedRaysEqualTheDefinitionAndLeaveWideHoles) {
+  for (int max_ray : {1, 3, 7}) {
+    const cv::Mat d = RandomHoles(131, 97, 30 + max_ray, 20, {10, 11, 50});
+    const cv::Mat f = FillDisparityHolesEightDirections(d, max_ray);
+    int left_nan = 0;
+    for (int y = 0; y < d.rows; ++y)
+      for (int x = 0; x < d.cols; ++x) {
+        const float expected = std::isnan(d.at<float>(y, x))
+                                   ? NaiveEightDirections(d, x, y, max_ray)
+                                   : d.at<float>(y, x);
+        ASSERT_TRUE(SameOrBothNan(f.at<float>(y, x), expected))
+            << max_ray << ": " << x << "," << y;
+        left_nan += std::isnan(f.at<float>(y, x));
+      }
+    if (max_ray == 1) {
+      EXPECT_GT(left_nan, 0);  // runs up to 20 px wide
+    }
   }
 }
 

@@ -121,6 +121,7 @@ void Visit(SettingsVisitor& v, SgmOptions* o) {
                      &o->refine.fill_method,
                      {{"scanline", FillMethod::kScanline},
                       {"eight-directions", FillMethod::kEightDirections}});
+  v("fill_max_ray_px", &o->refine.fill_max_ray_px);
   v("median_size", &o->refine.median_size);
   v("use_simd", &o->use_simd);
   v("threads", &o->threads);

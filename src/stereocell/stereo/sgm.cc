@@ -203,7 +203,11 @@ void PostProcess(const SgmOptions& options, cv::Mat* disparity) {
     }
   }
   if (options.refine.fill_holes || options.refine.median_size > 0) {
-    out = RefineDisparity(out, options.refine);
+    DisparityRefineOptions refine = options.refine;
+    if (refine.fill_max_ray_px < 0) {
+      refine.fill_max_ray_px = options.range.num_disparities;
+    }
+    out = RefineDisparity(out, refine);
   }
 }
 
