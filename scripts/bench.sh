@@ -9,4 +9,15 @@ for b in "$build"/bench/*_bench; do
   echo "== $name"
   "$b" --benchmark_out="$out/$name.json" --benchmark_out_format=json
 done
+# The matchers on MiddEval3 (the acceptance figure), when the data is here.
+here=$(cd "$(dirname "$0")/.." && pwd)
+data=${STEREOCELL_DATA:-$here/../shared/data}
+if [ -d "$data/middlebury/eval3-trainingQ" ]; then
+  echo "== stereocell bench (MiddEval3 training, quarter size)"
+  "$build/stereocell" bench --data "$data/middlebury/eval3-trainingQ" \
+    --matchers sgm,opencv-sgbm3way,opencv-sgbm3way-tuned --threads 2 \
+    --json "$out/middlebury_eval3.json" --quiet
+else
+  echo "== stereocell bench skipped: no $data/middlebury/eval3-trainingQ"
+fi
 echo "results in $out"

@@ -1,6 +1,7 @@
 #include "apps/stereocell/cmd_bench.h"
 
 #include "stereocell/core/error.h"
+#include "stereocell/core/process_memory.h"
 #include "stereocell/core/progress.h"
 #include "stereocell/eval/disparity_metrics.h"
 #include "stereocell/eval/middlebury_dataset.h"
@@ -35,29 +36,6 @@ std::vector<std::string> Split(const std::string& list) {
     if (!item.empty()) out.push_back(item);
   }
   return out;
-}
-
-// Resident memory now (VmRSS) and at its peak since the last
-// ResetPeakMemory() (VmHWM, reset through /proc/self/clear_refs), in MB
-// (Linux); 0 where the system does not tell.
-void ResetPeakMemory() {
-  if (std::FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
-    std::fputs("5", f);
-    std::fclose(f);
-  }
-}
-
-double StatusMb(const char* key) {
-  std::FILE* f = std::fopen("/proc/self/status", "r");
-  if (f == nullptr) return 0;
-  char line[256];
-  double kb = 0;
-  const std::string format = std::string(key) + ": %lf kB";
-  while (std::fgets(line, sizeof(line), f) != nullptr) {
-    if (std::sscanf(line, format.c_str(), &kb) == 1) break;
-  }
-  std::fclose(f);
-  return kb / 1024.0;
 }
 
 struct BenchMatcher {
@@ -121,6 +99,7 @@ void RunBench(const BenchArgs& args) {
   Progress progress(
       "benchmarking", dirs.size() * matchers.size(), args.common.quiet);
   std::vector<eval::StereoScene> scenes;
+  scenes.reserve(dirs.size());
   for (const auto& dir : dirs) scenes.push_back(eval::LoadScene(dir));
   struct Tally {
     nlohmann::json json = {{"scenes", nlohmann::json::object()}};
@@ -139,11 +118,11 @@ void RunBench(const BenchArgs& args) {
     std::vector<double> peaks;
     for (auto& bm : matchers) {
       bm.spec.range = {0, scene.num_disparities};
-      ResetPeakMemory();
-      const double before = StatusMb("VmRSS");
+      ResetPeakResident();
+      const double before = ResidentMb();
       instances.push_back(stereo::MakeMatcher(bm.spec));
       maps.push_back(instances.back()->Compute(scene.left, scene.right));
-      peaks.push_back(std::max(0.0, StatusMb("VmHWM") - before));
+      peaks.push_back(std::max(0.0, PeakResidentMb() - before));
     }
     std::vector<std::vector<double>> ms(matchers.size());
     for (int r = 0; r < args.repeat; ++r) {

@@ -49,7 +49,8 @@ class SettingsVisitor {
             const std::vector<std::pair<std::string, E>>& names) {
     std::string known;
     for (const auto& [name, e] : names) {
-      known += (known.empty() ? "" : ", ") + name;
+      if (!known.empty()) known += ", ";
+      known += name;
     }
     if (const nlohmann::json* j = Find(key)) {
       bool found = false;
@@ -75,10 +76,18 @@ class SettingsVisitor {
     for (const auto& [key, value] : in_->items()) {
       if (used_.count(key) == 0) {
         std::string known;
-        for (const auto& k : visited_) known += (known.empty() ? "" : ", ") + k;
-        throw InvalidConfiguration("matcher '" + matcher_ +
-                                   "' has no setting '" + key +
-                                   "' (settings: " + known + ")");
+        for (const auto& k : visited_) {
+          if (!known.empty()) known += ", ";
+          known += k;
+        }
+        std::string message = "matcher '";
+        message += matcher_;
+        message += "' has no setting '";
+        message += key;
+        message += "' (settings: ";
+        message += known;
+        message += ")";
+        throw InvalidConfiguration(message);
       }
     }
   }
@@ -233,7 +242,10 @@ auto WithOptions(const MatcherSpec& spec, nlohmann::json* out, Use use) {
     return use(std::unique_ptr<Matcher>(new OpenCvSgbmAdapter(o)));
   }
   std::string known;
-  for (const auto& n : MatcherNames()) known += (known.empty() ? "" : ", ") + n;
+  for (const auto& n : MatcherNames()) {
+    if (!known.empty()) known += ", ";
+    known += n;
+  }
   throw InvalidConfiguration("unknown matcher '" + spec.name +
                              "' (known: " + known + ")");
 }
@@ -268,7 +280,9 @@ MatcherSpec MatcherSpecFromJson(const nlohmann::json& json,
     throw InvalidInput::InFile(source, "is not a JSON object");
   }
   MatcherSpec spec;
-  for (const auto& [key, value] : json.items()) {
+  for (const auto& item : json.items()) {
+    const std::string& key = item.key();
+    const nlohmann::json& value = item.value();
     auto need = [&](bool ok, const char* what) {
       if (!ok) {
         throw InvalidInput::InFile(

@@ -73,7 +73,7 @@ cv::Mat CensusTransform(const cv::Mat& gray, int width, int height) {
           bits = (bits << 1) | (gray.at<uchar>(yy, xx) < centre ? 1u : 0u);
         }
       }
-      out.at<uint64_t>(y, x) = bits;
+      out.ptr<uint64_t>(y)[x] = bits;
     }
   }
   return out;

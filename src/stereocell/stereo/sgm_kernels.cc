@@ -32,7 +32,7 @@ struct SweepBuffers {
   // AVX2 costs: the 8 byte planes of the right census row, reversed.
   uint8_t* planes = nullptr;
   std::size_t plane_size = 0;
-  int plane_offset = 0;
+  std::size_t plane_offset = 0;
 };
 
 // ---- Portable path update --------------------------------------------------
@@ -219,7 +219,7 @@ SGM_AVX2 void CostRowAvx2(const SweepInput& in,
             dmin = in.min_disparity;
   const std::size_t plane = b.plane_size;
   for (int xr = 0; xr < w; ++xr) {
-    const std::size_t j = static_cast<std::size_t>(w - 1 - xr + b.plane_offset);
+    const auto j = static_cast<std::size_t>(w - 1 - xr) + b.plane_offset;
     const uint64_t v = cr[xr];
     for (int k = 0; k < 8; ++k) {
       b.planes[plane * k + j] = static_cast<uint8_t>(v >> (8 * k));
@@ -267,8 +267,8 @@ SGM_AVX2 void CostRowAvx2(const SweepInput& in,
       lb[k] = _mm256_set1_epi8(static_cast<char>(l >> (8 * k)));
     }
     const std::size_t j0 =
-        static_cast<std::size_t>(w - 1 - x + dmin + b.plane_offset);
-    for (int i = 0; i < vectors; ++i) {
+        static_cast<std::size_t>(w - 1 - x + dmin) + b.plane_offset;
+    for (std::ptrdiff_t i = 0; i < vectors; ++i) {
       __m256i acc = _mm256_setzero_si256();
       for (int k = 0; k < 8; ++k) {
         const __m256i v = _mm256_xor_si256(
@@ -317,7 +317,7 @@ SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
     vjump[p] = _mm256_set1_epi16(static_cast<int16_t>(min_prev[p] + p2[p]));
     acc[p] = ones;
   }
-  for (int i = 0; i < vectors; ++i) {
+  for (std::ptrdiff_t i = 0; i < vectors; ++i) {
     const __m256i cost = _mm256_cvtepu8_epi16(
         _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + 16 * i)));
     __m256i total = _mm256_setzero_si256();
@@ -355,8 +355,9 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
                          WtaScratch* scratch) {
   const int w = o.width, vectors = o.stride / 16;
   const int origin = w - 1 + std::max(0, -o.min_disparity);
-  const std::size_t reversed = static_cast<std::size_t>(
-      origin + std::abs(o.min_disparity) + o.stride + 16);
+  const std::size_t reversed =
+      static_cast<std::size_t>(origin) +
+      static_cast<std::size_t>(std::abs(o.min_disparity) + o.stride) + 16;
   scratch->best.assign(static_cast<std::size_t>(w), -1);
   scratch->right_cost.assign(reversed, 0xFFFF);
   scratch->right_lane.assign(reversed, -1);
@@ -375,7 +376,7 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
     uint16_t* rc = scratch->right_cost.data() + q0;
     int16_t* rl = scratch->right_lane.data() + q0;
     __m256i vmin = ones;
-    for (int i = 0; i < vectors; ++i) {
+    for (std::ptrdiff_t i = 0; i < vectors; ++i) {
       const __m256i k = _mm256_add_epi16(lane, _mm256_set1_epi16(16 * i));
       const __m256i invalid = _mm256_or_si256(
           _mm256_cmpgt_epi16(lo, k),
@@ -398,7 +399,7 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
     const uint16_t best_value = HorizontalMin(vmin);
     const __m256i vbest = _mm256_set1_epi16(static_cast<int16_t>(best_value));
     int k_best = -1;
-    for (int i = 0; i < vectors && k_best < 0; ++i) {
+    for (std::ptrdiff_t i = 0; i < vectors && k_best < 0; ++i) {
       const __m256i k = _mm256_add_epi16(lane, _mm256_set1_epi16(16 * i));
       const __m256i valid = _mm256_andnot_si256(
           _mm256_or_si256(_mm256_cmpgt_epi16(lo, k),
@@ -415,7 +416,7 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
     const __m256i vk = _mm256_set1_epi16(static_cast<int16_t>(k_best));
     const __m256i two = _mm256_set1_epi16(2);
     __m256i vsecond = ones;
-    for (int i = 0; i < vectors; ++i) {
+    for (std::ptrdiff_t i = 0; i < vectors; ++i) {
       const __m256i k = _mm256_add_epi16(lane, _mm256_set1_epi16(16 * i));
       const __m256i excluded = _mm256_or_si256(
           _mm256_or_si256(_mm256_cmpgt_epi16(lo, k),
@@ -532,9 +533,11 @@ void Sweep(const SweepInput& input,
   b.zero = zero.data() + 16;
   // Reversed right row j = w - 1 - xr + offset for every lane's xr, with
   // zeros where xr is outside the image and room for a 32-lane overrun.
-  b.plane_offset = std::abs(input.min_disparity) + 32;
-  b.plane_size = static_cast<std::size_t>(input.width) + 2 * input.stride +
-                 2 * std::abs(input.min_disparity) + 96;
+  b.plane_offset = static_cast<std::size_t>(std::abs(input.min_disparity)) + 32;
+  b.plane_size = static_cast<std::size_t>(input.width) +
+                 2 * static_cast<std::size_t>(input.stride) +
+                 2 * static_cast<std::size_t>(std::abs(input.min_disparity)) +
+                 96;
   scratch->planes.assign(b.plane_size * 8, 0);
   b.planes = scratch->planes.data();
 #ifdef STEREOCELL_SGM_X86

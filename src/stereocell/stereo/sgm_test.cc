@@ -1,6 +1,7 @@
 #include "stereocell/stereo/sgm.h"
 
 #include "stereocell/core/error.h"
+#include "stereocell/core/process_memory.h"
 #include "stereocell/stereo/sgm_kernels.h"
 
 #include <gtest/gtest.h>
@@ -43,7 +44,7 @@ TEST(Sgm, CensusEqualsItsDefinitionOnOddSizes) {
   const cv::Mat c = CensusTransform(g, 9, 7);
   for (int y = 0; y < g.rows; ++y)
     for (int x = 0; x < g.cols; ++x)
-      ASSERT_EQ(c.at<uint64_t>(y, x), NaiveCensus(g, x, y, 9, 7))
+      ASSERT_EQ(c.ptr<uint64_t>(y)[x], NaiveCensus(g, x, y, 9, 7))
           << x << "," << y;
 }
 
@@ -224,39 +225,20 @@ TEST(SgmFast, RecoversTheShiftOfASyntheticPair) {
   EXPECT_GT(good, 0.95 * total);
 }
 
-// Peak resident memory of this process since the reset, in MB (Linux).
-void ResetPeakMemory() {
-  if (std::FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
-    std::fputs("5", f);
-    std::fclose(f);
-  }
-}
-double PeakMemoryMb() {
-  std::FILE* f = std::fopen("/proc/self/status", "r");
-  if (f == nullptr) return -1;
-  char line[256];
-  double kb = -1;
-  while (std::fgets(line, sizeof(line), f) != nullptr) {
-    if (std::sscanf(line, "VmHWM: %lf kB", &kb) == 1) break;
-  }
-  std::fclose(f);
-  return kb / 1024;
-}
-
 // 1280 x 960 with 256 disparities: one 16-bit sum volume (630 MB) and row
 // buffers, not a volume per path.
 TEST(SgmFast, PeakMemoryAt1280x960x256StaysUnder1500Mb) {
   const auto [left, right] = ShiftedPair(1280, 960, 15);
   SgmOptions o;
   o.range = {0, 256};
-  ResetPeakMemory();
-  const double before = PeakMemoryMb();
+  ResetPeakResident();
+  const double before = ResidentMb();
   if (before < 0) GTEST_SKIP() << "no /proc/self/status here";
   const cv::Mat d = ComputeSgm(o, left, right);
-  const double peak = PeakMemoryMb();
+  const double peak = PeakResidentMb();
   RecordProperty("peak_mb", std::to_string(peak));
   EXPECT_LT(peak, 1500.0);
-  EXPECT_GT(peak - before, 600.0) << "the volume should have been touched";
+  EXPECT_GT(peak - before, 900.0) << "the volumes should have been touched";
   EXPECT_EQ(d.size(), left.size());
 }
 

@@ -1,0 +1,35 @@
+#include "stereocell/core/process_memory.h"
+
+#include <cstdio>
+#include <string>
+
+namespace stereocell {
+namespace {
+
+double StatusMb(const char* key) {
+  std::FILE* f = std::fopen("/proc/self/status", "r");
+  if (f == nullptr) return -1;
+  char line[256];
+  double kb = -1;
+  const std::string format = std::string(key) + ": %lf kB";
+  while (std::fgets(line, sizeof(line), f) != nullptr) {
+    if (std::sscanf(line, format.c_str(), &kb) == 1) break;
+  }
+  std::fclose(f);
+  return kb < 0 ? -1 : kb / 1024.0;
+}
+
+}  // namespace
+
+void ResetPeakResident() {
+  if (std::FILE* f = std::fopen("/proc/self/clear_refs", "w")) {
+    std::fputs("5", f);
+    std::fclose(f);
+  }
+}
+
+double ResidentMb() { return StatusMb("VmRSS"); }
+
+double PeakResidentMb() { return StatusMb("VmHWM"); }
+
+}  // namespace stereocell
