@@ -30,7 +30,8 @@ struct DisparityArgs {
   int min_disparity = 0;
   bool wls = false;
   std::string out = "disp.pfm";
-  std::string png;  // default: out with .png
+  std::string png;         // default: out with .png
+  std::string confidence;  // optional 8-bit PNG
   CommonFlags common;
 };
 
@@ -72,6 +73,7 @@ void RunDisparity(const DisparityArgs& args,
   io::OutputSet outputs(inputs);
   outputs.Add(args.out);
   outputs.Add(png);
+  if (!args.confidence.empty()) outputs.Add(args.confidence);
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
 
   cv::Mat left = io::ReadImage(args.left, io::ImageMode::kUnchanged);
@@ -108,7 +110,9 @@ void RunDisparity(const DisparityArgs& args,
   }
   Progress progress("matching (" + spec.name + ")", 1, args.common.quiet);
   const auto t0 = std::chrono::steady_clock::now();
-  const cv::Mat disparity = matcher->Compute(left, right);
+  cv::Mat confidence;
+  const cv::Mat disparity = matcher->Compute(
+      left, right, args.confidence.empty() ? nullptr : &confidence);
   const double ms = std::chrono::duration<double, std::milli>(
                         std::chrono::steady_clock::now() - t0)
                         .count();
@@ -124,6 +128,11 @@ void RunDisparity(const DisparityArgs& args,
       disparity, spec.range.min_disparity + spec.range.num_disparities);
   outputs.Write(
       png, [&](const std::string& temp) { io::WriteImage(temp, picture); });
+  if (!args.confidence.empty()) {
+    outputs.Write(args.confidence, [&](const std::string& temp) {
+      io::WriteImage(temp, confidence);
+    });
+  }
   char line[256];
   std::snprintf(line,
                 sizeof(line),
@@ -203,6 +212,11 @@ void SetupDisparity(CLI::App* app) {
   cmd->add_option("-o,--out", args->out, "Disparity map (PFM)")
       ->capture_default_str();
   cmd->add_option("--png", args->png, "Picture (default: --out with .png)");
+  cmd->add_option("--confidence",
+                  args->confidence,
+                  "Confidence picture (8-bit PNG: 0 = not measured, e.g. "
+                  "filled; sgm: 255 (S2 - S1) / S2 from its costs; OpenCV: "
+                  "255 where valid, the WLS filter's map with --wls)");
   AddCommonFlags(cmd, &args->common);
   cmd->callback([args, matcher, range, min, wls] {
     RunDisparity(*args,

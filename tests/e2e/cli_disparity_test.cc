@@ -52,9 +52,15 @@ TEST(CliDisparity, WritesTheShiftAsPfmAndPicture) {
                                     dir / "d.pfm",
                                     "--json",
                                     dir / "s.json",
+                                    "--confidence",
+                                    dir / "c.png",
                                     "-q"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const cv::Mat d = io::ReadPfm(dir / "d.pfm");
+    const cv::Mat c = cv::imread(dir / "c.png", cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(c.type(), CV_8UC1) << matcher;
+    // Where it is sure (confidence above a quarter), it is right.
+    EXPECT_GT(ShareAtNine(d.clone().setTo(NAN, c < 64)), 0.5) << matcher;
     ASSERT_EQ(d.size(), cv::Size(241, 121));
     EXPECT_GT(ShareAtNine(d), std::string(matcher) == "opencv-bm" ? 0.6 : 0.95)
         << matcher;

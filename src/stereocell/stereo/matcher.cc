@@ -173,8 +173,10 @@ void Visit(SettingsVisitor& v, OpenCvBmOptions* o) {
 class SgmAdapter : public Matcher {
  public:
   explicit SgmAdapter(const SgmOptions& o) : matcher_(o) {}
-  cv::Mat Compute(const cv::Mat& left, const cv::Mat& right) override {
-    return matcher_.Compute(left, right);
+  cv::Mat Compute(const cv::Mat& left,
+                  const cv::Mat& right,
+                  cv::Mat* confidence) override {
+    return matcher_.Compute(left, right, confidence);
   }
 
  private:
@@ -184,8 +186,10 @@ class SgmAdapter : public Matcher {
 class OpenCvSgbmAdapter : public Matcher {
  public:
   explicit OpenCvSgbmAdapter(const OpenCvSgbmOptions& o) : options_(o) {}
-  cv::Mat Compute(const cv::Mat& left, const cv::Mat& right) override {
-    return ComputeOpenCvSgbm(options_, left, right);
+  cv::Mat Compute(const cv::Mat& left,
+                  const cv::Mat& right,
+                  cv::Mat* confidence) override {
+    return ComputeOpenCvSgbm(options_, left, right, confidence);
   }
 
  private:
@@ -195,8 +199,10 @@ class OpenCvSgbmAdapter : public Matcher {
 class OpenCvBmAdapter : public Matcher {
  public:
   explicit OpenCvBmAdapter(const OpenCvBmOptions& o) : options_(o) {}
-  cv::Mat Compute(const cv::Mat& left, const cv::Mat& right) override {
-    return ComputeOpenCvBm(options_, left, right);
+  cv::Mat Compute(const cv::Mat& left,
+                  const cv::Mat& right,
+                  cv::Mat* confidence) override {
+    return ComputeOpenCvBm(options_, left, right, confidence);
   }
 
  private:

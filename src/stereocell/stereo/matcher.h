@@ -32,8 +32,13 @@ struct MatcherSpec {
 class Matcher {
  public:
   virtual ~Matcher() = default;
-  // The left disparity map (CV_32F, NaN invalid) of a rectified 8-bit pair.
-  virtual cv::Mat Compute(const cv::Mat& left, const cv::Mat& right) = 0;
+  // The left disparity map (CV_32F, NaN invalid) of a rectified 8-bit
+  // pair. `confidence` (may be null) receives CV_8U, 0 = not measured and
+  // higher = surer: sgm its uniqueness margin (0 where it filled), OpenCV
+  // matchers 255 where valid, with WLS the filter's confidence map.
+  virtual cv::Mat Compute(const cv::Mat& left,
+                          const cv::Mat& right,
+                          cv::Mat* confidence = nullptr) = 0;
 };
 
 // The names MakeMatcher knows.

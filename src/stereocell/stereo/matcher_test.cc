@@ -100,6 +100,36 @@ TEST(Matcher, SettingsOverrideDefaultsAndRoundTrip) {
   EXPECT_EQ(MatcherSettings(explicit_spec)["fill_holes"], false);
 }
 
+// sgm's confidence is 0 exactly where it did not measure (what the fill
+// would otherwise cover) and positive where it did; OpenCV's is the valid
+// mask.
+TEST(Matcher, ConfidenceMarksWhatWasMeasured) {
+  const KnownPair p = MakePair();
+  MatcherSpec spec;
+  spec.range = {0, 32};
+  cv::Mat confidence;
+  const cv::Mat filled =
+      MakeMatcher(spec)->Compute(p.left, p.right, &confidence);
+  ASSERT_EQ(confidence.type(), CV_8UC1);
+  ASSERT_EQ(confidence.size(), filled.size());
+  spec.settings = {{"fill_holes", false}, {"median_size", 0}};
+  const cv::Mat measured = MakeMatcher(spec)->Compute(p.left, p.right);
+  // (OpenCV's `m != m` is 0 at NaN; `~(m == m)` marks NaN.)
+  EXPECT_EQ(cv::countNonZero((confidence == 0) != ~(measured == measured)), 0);
+  EXPECT_EQ(cv::countNonZero(~(filled == filled)), 0);
+  EXPECT_GT(cv::countNonZero(confidence == 0), 0);  // the occlusion band
+  spec.name = "opencv-sgbm3way";
+  spec.settings = nlohmann::json::object();
+  const cv::Mat cv_map =
+      MakeMatcher(spec)->Compute(p.left, p.right, &confidence);
+  EXPECT_EQ(cv::countNonZero(confidence != (cv_map == cv_map)), 0);
+  spec.wls = true;
+  const cv::Mat wls = MakeMatcher(spec)->Compute(p.left, p.right, &confidence);
+  EXPECT_EQ(confidence.type(), CV_8UC1);
+  EXPECT_GT(cv::countNonZero(confidence > 0), confidence.total() / 2);
+  EXPECT_EQ(cv::countNonZero((confidence > 0) & ~(wls == wls)), 0);
+}
+
 TEST(Matcher, RejectsWhatItDoesNotKnow) {
   MatcherSpec spec;
   spec.name = "opencv-magic";
@@ -182,6 +212,15 @@ TEST(Matcher, SgmBeatsOpenCvDefaultOnTeddy) {
   const auto theirs = eval::ScoreDisparity(
       MakeMatcher(spec)->Compute(left, right), truth, mask, 2.0);
   RecordProperty("sgm_bad2_pct", std::to_string(ours.bad_pct));
+  // Its confident pixels are more often right than all of them.
+  spec.name = "sgm";
+  cv::Mat confidence;
+  const cv::Mat d = MakeMatcher(spec)->Compute(left, right, &confidence);
+  const auto sure =
+      eval::ScoreDisparity(d, truth, mask & (confidence >= 64), 2.0);
+  RecordProperty("sgm_confident_bad2_pct", std::to_string(sure.bad_pct));
+  EXPECT_LT(sure.bad_pct, 0.5 * ours.bad_pct);
+  EXPECT_GT(sure.evaluated, 0.3 * cv::countNonZero(mask));
   RecordProperty("opencv_bad2_pct", std::to_string(theirs.bad_pct));
   EXPECT_LE(ours.bad_pct, 0.55 * theirs.bad_pct);
 }

@@ -117,7 +117,8 @@ cv::Mat RunOpenCvMatcher(const cv::Ptr<cv::StereoMatcher>& matcher,
                          int pad,
                          const cv::Mat& left,
                          const cv::Mat& right,
-                         const cv::Mat& guide) {
+                         const cv::Mat& guide,
+                         cv::Mat* confidence) {
   cv::Mat l = left, r = right, g = guide;
   if (pad > 0) {
     cv::copyMakeBorder(left, l, 0, 0, pad, 0, cv::BORDER_REPLICATE);
@@ -140,6 +141,10 @@ cv::Mat RunOpenCvMatcher(const cv::Ptr<cv::StereoMatcher>& matcher,
     filter->setSigmaColor(wls.sigma);
     filter->filter(fixed, g, filtered, fixed_right);
     fixed = filtered;
+    if (confidence != nullptr) {
+      filter->getConfidenceMap()(cv::Rect(pad, 0, left.cols, left.rows))
+          .convertTo(*confidence, CV_8U);
+    }
   }
   fixed = fixed(cv::Rect(pad, 0, left.cols, left.rows));
   cv::Mat out(left.size(), CV_32F);
@@ -148,6 +153,15 @@ cv::Mat RunOpenCvMatcher(const cv::Ptr<cv::StereoMatcher>& matcher,
     float* o = out.ptr<float>(y);
     for (int x = 0; x < out.cols; ++x) {
       o[x] = f[x] <= invalid ? NAN : f[x] / 16.0f;
+    }
+  }
+  if (confidence != nullptr) {
+    const cv::Mat valid = out == out;  // 255 where not NaN
+    if (wls.enabled) {
+      cv::Mat c = *confidence;
+      c.setTo(0, ~valid);
+    } else {
+      *confidence = valid;
     }
   }
   return out;
@@ -197,7 +211,8 @@ OpenCvSgbmOptions OpenCvPreset(const std::string& name, DisparityRange range) {
 
 cv::Mat ComputeOpenCvSgbm(const OpenCvSgbmOptions& options,
                           const cv::Mat& left,
-                          const cv::Mat& right) {
+                          const cv::Mat& right,
+                          cv::Mat* confidence) {
   CheckOptionsOrThrow(options);
   CheckStereoInput(left, right, options.range);
   cv::Mat l = left, r = right;
@@ -224,12 +239,14 @@ cv::Mat ComputeOpenCvSgbm(const OpenCvSgbmOptions& options,
                              options.speckle_window,
                              options.speckle_range,
                              mode);
-  return RunOpenCvMatcher(sgbm, options.wls, options.range, pad, l, r, left);
+  return RunOpenCvMatcher(
+      sgbm, options.wls, options.range, pad, l, r, left, confidence);
 }
 
 cv::Mat ComputeOpenCvBm(const OpenCvBmOptions& options,
                         const cv::Mat& left,
-                        const cv::Mat& right) {
+                        const cv::Mat& right,
+                        cv::Mat* confidence) {
   CheckOptionsOrThrow(options);
   CheckStereoInput(left, right, options.range);
   cv::Mat l = left, r = right;
@@ -247,7 +264,8 @@ cv::Mat ComputeOpenCvBm(const OpenCvBmOptions& options,
   bm->setSpeckleRange(options.speckle_range);
   bm->setDisp12MaxDiff(options.disp12_max_diff);
   const int pad = options.pad_left ? options.range.num_disparities : 0;
-  return RunOpenCvMatcher(bm, options.wls, options.range, pad, l, r, left);
+  return RunOpenCvMatcher(
+      bm, options.wls, options.range, pad, l, r, left, confidence);
 }
 
 }  // namespace stereocell::stereo

@@ -79,14 +79,15 @@ OpenCvSgbmOptions OpenCvPreset(const std::string& name, DisparityRange range);
 // True for the names OpenCvPreset knows.
 bool IsOpenCvSgbmPreset(const std::string& name);
 
-// Computes the left disparity map.
+// Compute the left disparity map; `confidence` (may be null): CV_8U, 255
+// where valid and 0 elsewhere, or with WLS the filter's confidence map.
 cv::Mat ComputeOpenCvBm(const OpenCvBmOptions& options,
                         const cv::Mat& left,
-                        const cv::Mat& right);
-
-// Computes the left disparity map.
+                        const cv::Mat& right,
+                        cv::Mat* confidence = nullptr);
 cv::Mat ComputeOpenCvSgbm(const OpenCvSgbmOptions& options,
                           const cv::Mat& left,
-                          const cv::Mat& right);
+                          const cv::Mat& right,
+                          cv::Mat* confidence = nullptr);
 
 }  // namespace stereocell::stereo

@@ -177,8 +177,11 @@ sgm_internal::WtaInput WtaFor(const SgmOptions& o, int width, int stride) {
   return in;
 }
 
-// Speckle removal, then the refinement (fill, median) on the whole map.
-void PostProcess(const SgmOptions& options, cv::Mat* disparity) {
+// Speckle removal, then the refinement (fill, median) on the whole map;
+// `confidence` (may be null) drops to 0 where speckle removal rejects.
+void PostProcess(const SgmOptions& options,
+                 cv::Mat* disparity,
+                 cv::Mat* confidence = nullptr) {
   cv::Mat& out = *disparity;
   if (options.speckle_window > 0) {
     // cv::filterSpeckles works on 16-bit fixed point (1/16 px).
@@ -197,8 +200,12 @@ void PostProcess(const SgmOptions& options, cv::Mat* disparity) {
     for (int y = 0; y < out.rows; ++y) {
       float* d = out.ptr<float>(y);
       const short* f = fixed.ptr<short>(y);
+      uchar* c = confidence != nullptr ? confidence->ptr(y) : nullptr;
       for (int x = 0; x < out.cols; ++x) {
-        if (f[x] == invalid) d[x] = NAN;
+        if (f[x] == invalid) {
+          d[x] = NAN;
+          if (c != nullptr) c[x] = 0;
+        }
       }
     }
   }
@@ -428,7 +435,9 @@ SgmMatcher::SgmMatcher(const SgmOptions& options)
 
 SgmMatcher::~SgmMatcher() = default;
 
-cv::Mat SgmMatcher::Compute(const cv::Mat& left, const cv::Mat& right) {
+cv::Mat SgmMatcher::Compute(const cv::Mat& left,
+                            const cv::Mat& right,
+                            cv::Mat* confidence) {
   const SgmOptions& options = options_;
   CheckStereoInput(left, right, options.range);
   const cv::Mat gl = ToGray(left), gr = ToGray(right);
@@ -448,6 +457,7 @@ cv::Mat SgmMatcher::Compute(const cv::Mat& left, const cv::Mat& right) {
                            options.threads,
                            &census_right);
   cv::Mat out(gl.size(), CV_32F);
+  if (confidence != nullptr) confidence->create(gl.size(), CV_8U);
   const sgm_internal::WtaInput wta = WtaFor(options, gl.cols, stride);
   AggregateFast(census_left,
                 census_right,
@@ -456,9 +466,13 @@ cv::Mat SgmMatcher::Compute(const cv::Mat& left, const cv::Mat& right) {
                 workspace_.get(),
                 [&](int y, const uint16_t* row) {
                   sgm_internal::WinnerTakesAllRow(
-                      row, wta, options.use_simd, out.ptr<float>(y));
+                      row,
+                      wta,
+                      options.use_simd,
+                      out.ptr<float>(y),
+                      confidence != nullptr ? confidence->ptr(y) : nullptr);
                 });
-  PostProcess(options, &out);
+  PostProcess(options, &out, confidence);
   return out;
 }
 

@@ -80,8 +80,13 @@ class SgmMatcher {
   SgmMatcher(const SgmMatcher&) = delete;
   SgmMatcher& operator=(const SgmMatcher&) = delete;
 
-  // The left disparity map (CV_32F, NaN invalid).
-  cv::Mat Compute(const cv::Mat& left, const cv::Mat& right);
+  // The left disparity map (CV_32F, NaN invalid). `confidence` (may be
+  // null) receives CV_8U: 0 where the value was not measured (rejected by
+  // a check, then filled, or NaN), else 255 (S2 - S1) / S2 with S1 the
+  // winner's aggregated cost and S2 the best non-adjacent one's.
+  cv::Mat Compute(const cv::Mat& left,
+                  const cv::Mat& right,
+                  cv::Mat* confidence = nullptr);
   const SgmOptions& options() const { return options_; }
 
  private:

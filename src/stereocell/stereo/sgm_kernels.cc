@@ -70,14 +70,24 @@ struct WtaScratch {
   std::vector<int16_t> right_lane;   // AVX2: reversed
 };
 
-// Sub-pixel refinement, uniqueness decision and output of one pixel.
+// Sub-pixel refinement, uniqueness decision and output of one pixel; its
+// confidence (if asked) is 255 (second - best) / second, at least 1.
 inline float Decide(const uint16_t* s,
                     int k_best,
                     int second,
                     int k_lo,
                     int k_hi,
-                    const WtaInput& o) {
+                    const WtaInput& o,
+                    uint8_t* confidence) {
   if (second != 0xFFFF && s[k_best] > o.uniqueness * second) return NAN;
+  if (confidence != nullptr) {
+    const int margin =
+        second == 0xFFFF
+            ? 255
+            : static_cast<int>(std::lround(255.0 * (second - s[k_best]) /
+                                           std::max(second, 1)));
+    *confidence = static_cast<uint8_t>(std::clamp(margin, 1, 255));
+  }
   double d = o.min_disparity + k_best;
   if (o.subpixel && k_best - 1 >= k_lo && k_best + 1 < k_hi) {
     const double a = s[k_best - 1], b = s[k_best], e = s[k_best + 1];
@@ -96,6 +106,7 @@ inline std::pair<int, int> ValidLanes(int x, const WtaInput& o) {
 void WtaRowGeneric(const uint16_t* sum,
                    const WtaInput& o,
                    float* out,
+                   uint8_t* confidence,
                    WtaScratch* scratch) {
   const int w = o.width;
   scratch->best.assign(static_cast<std::size_t>(w), -1);
@@ -120,7 +131,13 @@ void WtaRowGeneric(const uint16_t* sum,
     for (int k = k_lo; k < k_hi; ++k) {
       if (std::abs(k - k_best) > 1) second = std::min<int>(second, s[k]);
     }
-    out[x] = Decide(s, k_best, second, k_lo, k_hi, o);
+    out[x] = Decide(s,
+                    k_best,
+                    second,
+                    k_lo,
+                    k_hi,
+                    o,
+                    confidence == nullptr ? nullptr : confidence + x);
   }
   if (o.lr_max_diff < 0) return;
   for (int x = 0; x < w; ++x) {
@@ -352,6 +369,7 @@ SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
 SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
                          const WtaInput& o,
                          float* out,
+                         uint8_t* confidence,
                          WtaScratch* scratch) {
   const int w = o.width, vectors = o.stride / 16;
   const int origin = w - 1 + std::max(0, -o.min_disparity);
@@ -429,7 +447,13 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
               _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * i)),
               excluded));
     }
-    out[x] = Decide(s, k_best, HorizontalMin(vsecond), k_lo, k_hi, o);
+    out[x] = Decide(s,
+                    k_best,
+                    HorizontalMin(vsecond),
+                    k_lo,
+                    k_hi,
+                    o,
+                    confidence == nullptr ? nullptr : confidence + x);
   }
   if (o.lr_max_diff < 0) return;
   for (int x = 0; x < w; ++x) {
@@ -552,15 +576,23 @@ void Sweep(const SweepInput& input,
 void WinnerTakesAllRow(const uint16_t* sum,
                        const WtaInput& input,
                        bool simd,
-                       float* out) {
+                       float* out,
+                       uint8_t* confidence) {
   thread_local WtaScratch scratch;
 #ifdef STEREOCELL_SGM_X86
   if (simd && CpuHasAvx2() && input.stride % 16 == 0) {
-    WtaRowAvx2(sum, input, out, &scratch);
-    return;
+    WtaRowAvx2(sum, input, out, confidence, &scratch);
+  } else {
+    WtaRowGeneric(sum, input, out, confidence, &scratch);
   }
+#else
+  WtaRowGeneric(sum, input, out, confidence, &scratch);
 #endif
-  WtaRowGeneric(sum, input, out, &scratch);
+  if (confidence != nullptr) {
+    for (int x = 0; x < input.width; ++x) {
+      if (std::isnan(out[x])) confidence[x] = 0;
+    }
+  }
 }
 
 }  // namespace stereocell::stereo::sgm_internal

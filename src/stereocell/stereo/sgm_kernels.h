@@ -89,9 +89,12 @@ struct WtaInput {
 // better than the best non-adjacent lane; parabola sub-pixel refinement;
 // NaN where the right image's winner (from the same sums: right pixel xr at
 // lane k is left pixel xr + d) differs by more than lr_max_diff lanes.
+// `confidence` (may be null): 0 where out is NaN, else 255 (second - best)
+// / second with the best non-adjacent lane as second, at least 1.
 void WinnerTakesAllRow(const uint16_t* sum,
                        const WtaInput& input,
                        bool simd,
-                       float* out);
+                       float* out,
+                       uint8_t* confidence = nullptr);
 
 }  // namespace stereocell::stereo::sgm_internal
