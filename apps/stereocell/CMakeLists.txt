@@ -3,10 +3,12 @@ add_executable(stereocell
   cli_common.cc
   cmd_bench.cc
   cmd_calibrate.cc
+  cmd_cloud.cc
   cmd_demo.cc
   cmd_disparity.cc
   cmd_rectify.cc
-  cmd_synth.cc)
+  cmd_synth.cc
+  stereo_input.cc)
 target_include_directories(stereocell PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(stereocell PRIVATE stereocell_rectify stereocell_synth stereocell_stereo
                       stereocell_eval stereocell_cloud CLI11::CLI11)

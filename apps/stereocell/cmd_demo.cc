@@ -8,7 +8,7 @@
 #include "stereocell/eval/disparity_metrics.h"
 #include "stereocell/io/image_io.h"
 #include "stereocell/io/pfm.h"
-#include "stereocell/io/ply.h"
+#include "stereocell/io/point_cloud_file.h"
 #include "stereocell/io/rig_yaml.h"
 #include "stereocell/rectify/rectification.h"
 #include "stereocell/stereo/matcher.h"
@@ -195,9 +195,10 @@ void RunDemo(const DemoArgs& args) {
       depth_errors.push_back(std::abs(z - z_true));
     }
   }
-  int cloud_points = 0;
+  std::size_t cloud_points = 0;
   outputs.Write(dir + "/cloud.ply", [&](const std::string& t) {
-    cloud_points = io::WritePlyPoints(t, points.points, points.colours);
+    cloud_points = io::WritePointSet(
+        t, cloud::Flatten(points), io::CloudFormat::kPlyBinary);
   });
   double depth_median = NAN;
   if (!depth_errors.empty()) {
@@ -277,7 +278,7 @@ void RunDemo(const DemoArgs& args) {
       "  disparity (SGM)      bad-2 %.2f %% dense        (%.2f %% of valid, "
       "%.1f %% coverage)\n"
       "  depth (cloud)        median |error| %.2f mm      at ~%.0f mm\n"
-      "  cloud                %d points (rect_left, mm)\n"
+      "  cloud                %zu points (rect_left, mm)\n"
       "  time                 %.1f s\n",
       args.seed,
       calib_summary.rms_px,

@@ -13,6 +13,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "apps/stereocell/cli_common.h"
+#include "apps/stereocell/stereo_input.h"
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -24,90 +25,34 @@ namespace {
 struct DisparityArgs {
   std::string left, right;
   std::string rig;  // optional: rectify the pair first
-  std::string matcher = "sgm";
-  std::string matcher_config;
-  int num_disparities = 128;
-  int min_disparity = 0;
-  bool wls = false;
+  MatcherFlags matcher;
   std::string out = "disp.pfm";
   std::string png;         // default: out with .png
   std::string confidence;  // optional 8-bit PNG
   CommonFlags common;
 };
 
-std::string WithExtension(const std::string& path, const std::string& ext) {
-  const std::size_t slash = path.find_last_of('/');
-  const std::size_t dot = path.find_last_of('.');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) {
-    return path + ext;
-  }
-  return path.substr(0, dot) + ext;
-}
-
-void RunDisparity(const DisparityArgs& args,
-                  bool matcher_given,
-                  bool range_given,
-                  bool min_given,
-                  bool wls_given) {
+void RunDisparity(const DisparityArgs& args) {
   ApplyCommonFlags(args.common);
-  stereo::MatcherSpec spec;
-  if (!args.matcher_config.empty()) {
-    spec = stereo::ReadMatcherConfig(args.matcher_config);
-  }
-  // Flags given on the command line override the config file.
-  if (matcher_given || args.matcher_config.empty()) spec.name = args.matcher;
-  if (range_given || args.matcher_config.empty()) {
-    spec.range.num_disparities = args.num_disparities;
-  }
-  if (min_given || args.matcher_config.empty()) {
-    spec.range.min_disparity = args.min_disparity;
-  }
-  if (wls_given) spec.wls = args.wls;
+  const stereo::MatcherSpec spec = ResolveMatcherSpec(args.matcher);
   std::unique_ptr<stereo::Matcher> matcher = stereo::MakeMatcher(spec);
 
   const std::string png =
       args.png.empty() ? WithExtension(args.out, ".png") : args.png;
   std::vector<std::string> inputs = {args.left, args.right};
   if (!args.rig.empty()) inputs.push_back(args.rig);
-  if (!args.matcher_config.empty()) inputs.push_back(args.matcher_config);
+  if (!args.matcher.config.empty()) inputs.push_back(args.matcher.config);
   io::OutputSet outputs(inputs);
   outputs.Add(args.out);
   outputs.Add(png);
   if (!args.confidence.empty()) outputs.Add(args.confidence);
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
 
-  cv::Mat left = io::ReadImage(args.left, io::ImageMode::kUnchanged);
-  cv::Mat right = io::ReadImage(args.right, io::ImageMode::kUnchanged);
-  if (left.type() != right.type()) {
-    throw InvalidInput("'" + args.left + "' and '" + args.right +
-                       "' have different pixel formats (channels or depth)");
-  }
-  if (left.size() != right.size()) {
-    throw InvalidInput("'" + args.left + "' is " + std::to_string(left.cols) +
-                       "x" + std::to_string(left.rows) + " but '" + args.right +
-                       "' is " + std::to_string(right.cols) + "x" +
-                       std::to_string(right.rows));
-  }
-  double f_px = 0, baseline_mm = 0;
-  if (!args.rig.empty()) {
-    StereoRig rig = io::ReadAnyRig(args.rig);
-    if (!rig.has_rectification) rig = rectify::WithRectification({}, rig);
-    rectify::CheckPairSize(rig.image_size, left, right, args.left, args.right);
-    const rectify::RectifiedPair rect = rectify::RectifyPair(
-        rectify::BuildRectifyMaps(rig), left, right, args.left, args.right);
-    left = rect.left;
-    right = rect.right;
-    f_px = rig.rectification.f_px();
-    baseline_mm = rig.rectification.baseline_mm();
-  }
-  if (left.depth() != CV_8U) {
-    left.convertTo(left, CV_8U, 1.0 / 256);
-    right.convertTo(right, CV_8U, 1.0 / 256);
-  }
-  if (left.channels() == 4) {  // matchers take grey or BGR
-    cv::cvtColor(left, left, cv::COLOR_BGRA2BGR);
-    cv::cvtColor(right, right, cv::COLOR_BGRA2BGR);
-  }
+  const StereoPair pair =
+      ReadStereoPair(args.left, args.right, args.rig, false);
+  const cv::Mat& left = pair.left;
+  const cv::Mat& right = pair.right;
+  const double f_px = pair.f_px, baseline_mm = pair.baseline_mm;
   Progress progress("matching (" + spec.name + ")", 1, args.common.quiet);
   const auto t0 = std::chrono::steady_clock::now();
   cv::Mat confidence;
@@ -191,24 +136,7 @@ void SetupDisparity(CLI::App* app) {
                   args->rig,
                   "Rectify the pair with this rig first (and report the "
                   "depth range the disparities cover)");
-  auto* matcher = cmd->add_option("--matcher", args->matcher, "Matcher name")
-                      ->capture_default_str()
-                      ->check(CLI::IsMember(stereo::MatcherNames()));
-  auto* range = cmd->add_option("--num-disparities",
-                                args->num_disparities,
-                                "Disparities searched (OpenCV matchers: a "
-                                "multiple of 16)")
-                    ->capture_default_str()
-                    ->check(CLI::Range(1, 1024));
-  auto* min = cmd->add_option("--min-disparity",
-                              args->min_disparity,
-                              "Smallest disparity searched")
-                  ->capture_default_str();
-  cmd->add_option("--matcher-config",
-                  args->matcher_config,
-                  "Matcher settings saved as JSON (flags given here win)");
-  auto* wls = cmd->add_flag(
-      "--wls", args->wls, "OpenCV matchers: WLS post-filter (opencv-contrib)");
+  AddMatcherFlags(cmd, &args->matcher);
   cmd->add_option("-o,--out", args->out, "Disparity map (PFM)")
       ->capture_default_str();
   cmd->add_option("--png", args->png, "Picture (default: --out with .png)");
@@ -218,13 +146,7 @@ void SetupDisparity(CLI::App* app) {
                   "filled; sgm: 255 (S2 - S1) / S2 from its costs; OpenCV: "
                   "255 where valid, the WLS filter's map with --wls)");
   AddCommonFlags(cmd, &args->common);
-  cmd->callback([args, matcher, range, min, wls] {
-    RunDisparity(*args,
-                 matcher->count() > 0,
-                 range->count() > 0,
-                 min->count() > 0,
-                 wls->count() > 0);
-  });
+  cmd->callback([args] { RunDisparity(*args); });
 }
 
 }  // namespace stereocell::cli

@@ -53,4 +53,30 @@ OrganizedCloud Reproject(const cv::Mat& disparity,
   return cloud;
 }
 
+PointSet Flatten(const OrganizedCloud& cloud, const cv::Mat& keep) {
+  STEREOCELL_CHECK(cloud.points.type() == CV_32FC3 &&
+                   cloud.colours.type() == CV_8UC3 &&
+                   cloud.colours.size() == cloud.points.size());
+  STEREOCELL_CHECK(keep.empty() ||
+                   (keep.type() == CV_8UC1 && keep.size() == cloud.points.size()));
+  PointSet out;
+  out.frame = cloud.frame;
+  out.points.reserve(static_cast<std::size_t>(cloud.points.total()));
+  out.colours.reserve(static_cast<std::size_t>(cloud.points.total()));
+  for (int y = 0; y < cloud.points.rows; ++y) {
+    const auto* p = cloud.points.ptr<cv::Vec3f>(y);
+    const auto* c = cloud.colours.ptr<cv::Vec3b>(y);
+    const uchar* k = keep.empty() ? nullptr : keep.ptr(y);
+    for (int x = 0; x < cloud.points.cols; ++x) {
+      if (!std::isfinite(p[x][0]) || !std::isfinite(p[x][1]) ||
+          !std::isfinite(p[x][2]) || (k != nullptr && k[x] == 0)) {
+        continue;
+      }
+      out.points.emplace_back(p[x][0], p[x][1], p[x][2]);
+      out.colours.emplace_back(c[x][2], c[x][1], c[x][0]);  // BGR -> RGB
+    }
+  }
+  return out;
+}
+
 }  // namespace stereocell::cloud

@@ -5,6 +5,8 @@
 // (x, y), so grid neighbours are free for later filters.
 #pragma once
 
+#include "stereocell/core/point_set.h"
+
 #include <opencv2/core.hpp>
 
 #include <string>
@@ -27,5 +29,9 @@ OrganizedCloud Reproject(const cv::Mat& disparity,
                          const cv::Matx44d& disparity_to_depth,
                          const cv::Mat& left_colour,
                          double max_depth_mm = 1e7);
+
+// The finite points of `cloud` as a flat list in row-major pixel order
+// (colours as R, G, B), only where `keep` (CV_8U, may be empty) is nonzero.
+PointSet Flatten(const OrganizedCloud& cloud, const cv::Mat& keep = cv::Mat());
 
 }  // namespace stereocell::cloud

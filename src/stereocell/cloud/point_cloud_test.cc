@@ -3,7 +3,9 @@
 #include "stereocell/io/file_util.h"
 #include "stereocell/io/middlebury_calib.h"
 #include "stereocell/io/pfm.h"
-#include "stereocell/io/ply.h"
+#include "stereocell/rectify/rectification.h"
+#include "stereocell/synth/render.h"
+#include "stereocell/synth/stage.h"
 
 #include <gtest/gtest.h>
 
@@ -41,29 +43,57 @@ TEST(Reproject, MiddleburyGroundTruthGivesTheDepthFormula) {
   EXPECT_GT(checked, 10000);
 }
 
-TEST(WritePly, HeaderCountAndRecordsReadBack) {
-  testing::TempDir dir;
+TEST(Flatten, KeepsFinitePointsInPixelOrderWithRgbColours) {
   cv::Mat points(2, 3, CV_32FC3, cv::Scalar(NAN, NAN, NAN));
   points.at<cv::Vec3f>(0, 1) = {1.5f, -2.0f, 650.25f};
+  points.at<cv::Vec3f>(1, 0) = {7.0f, 8.0f, 900.0f};
   points.at<cv::Vec3f>(1, 2) = {-3.0f, 4.0f, 700.0f};
-  cv::Mat colours(2, 3, CV_8UC3, cv::Scalar(10, 20, 30));  // BGR
-  EXPECT_EQ(io::WritePlyPoints(dir / "c.ply", points, colours), 2);
-  const std::string bytes = io::ReadFile(dir / "c.ply");
-  const auto end = bytes.find("end_header\n");
-  ASSERT_NE(end, std::string::npos);
-  EXPECT_NE(bytes.find("element vertex 2\n"), std::string::npos);
-  const std::string body = bytes.substr(end + 11);
-  ASSERT_EQ(body.size(), 2u * 15);
-  // Records in row-major order of the finite points: x y z r g b.
-  const float expected[2][3] = {{1.5f, -2.0f, 650.25f}, {-3.0f, 4.0f, 700.0f}};
-  for (int k = 0; k < 2; ++k) {
-    float xyz[3];
-    std::memcpy(xyz, body.data() + 15 * k, 12);
-    for (int i = 0; i < 3; ++i) EXPECT_EQ(xyz[i], expected[k][i]) << k;
-    EXPECT_EQ(static_cast<unsigned char>(body[15 * k + 12]), 30);  // red
-    EXPECT_EQ(static_cast<unsigned char>(body[15 * k + 13]), 20);  // green
-    EXPECT_EQ(static_cast<unsigned char>(body[15 * k + 14]), 10);  // blue
+  OrganizedCloud cloud;
+  cloud.points = points;
+  cloud.colours = cv::Mat(2, 3, CV_8UC3, cv::Scalar(10, 20, 30));  // BGR
+  const PointSet flat = Flatten(cloud);
+  ASSERT_EQ(flat.size(), 3u);
+  EXPECT_EQ(flat.points[0], cv::Point3f(1.5f, -2.0f, 650.25f));
+  EXPECT_EQ(flat.points[2], cv::Point3f(-3.0f, 4.0f, 700.0f));
+  EXPECT_EQ(flat.colours[1], cv::Vec3b(30, 20, 10));  // RGB
+  cv::Mat keep(2, 3, CV_8U, cv::Scalar(255));
+  keep.at<uchar>(1, 0) = 0;
+  const PointSet kept = Flatten(cloud, keep);
+  ASSERT_EQ(kept.size(), 2u);
+  EXPECT_EQ(kept.points[1], cv::Point3f(-3.0f, 4.0f, 700.0f));
+}
+
+// A rendered stage: the cloud from its true disparity has the true depth.
+TEST(Reproject, RenderedStageGroundTruthGivesTheTrueDepth) {
+  synth::SynthRigOptions rig_options;
+  rig_options.image_size = {640, 480};
+  rig_options.focal_px = 525;  // as the SGM stage test
+  const synth::SynthRig rig = synth::RandomRig(rig_options, 5);
+  const synth::Scene scene = synth::RandomStage({}, rig, 5);
+  const StereoRig rectified = rectify::WithRectification({}, rig.rig);
+  const auto truth =
+      synth::RenderRectifiedTruth(scene,
+                                  rectified,
+                                  rig.table_from_left_rotation,
+                                  rig.table_from_left_translation_mm,
+                                  rig.table_from_right_translation_mm());
+  const OrganizedCloud cloud = Reproject(
+      truth.disparity, rectified.rectification.disparity_to_depth, cv::Mat());
+  int checked = 0;
+  double worst = 0;
+  for (int y = 0; y < truth.depth.rows; ++y) {
+    for (int x = 0; x < truth.depth.cols; ++x) {
+      const float z = truth.depth.at<float>(y, x);
+      const float d = truth.disparity.at<float>(y, x);
+      if (!std::isfinite(z) || !std::isfinite(d) || d <= 0) continue;
+      worst = std::max(
+          worst, std::abs(static_cast<double>(cloud.points.at<cv::Vec3f>(y, x)[2]) - z));
+      ++checked;
+    }
   }
+  RecordProperty("worst_depth_error_mm", std::to_string(worst));
+  EXPECT_GT(checked, 100000);
+  EXPECT_LT(worst, 0.1);
 }
 
 }  // namespace

@@ -1,0 +1,54 @@
+// What the commands that match a pair share: the matcher flags (and their
+// config file), reading a pair, and rectifying it with a rig.
+#pragma once
+
+#include "stereocell/core/stereo_rig.h"
+#include "stereocell/stereo/matcher.h"
+
+#include <CLI/CLI.hpp>
+#include <opencv2/core.hpp>
+
+#include <string>
+#include <vector>
+
+namespace stereocell::cli {
+
+struct MatcherFlags {
+  std::string matcher = "sgm";
+  std::string config;  // --matcher-config
+  int num_disparities = 128;
+  int min_disparity = 0;
+  bool wls = false;
+  // Set by AddMatcherFlags: which flags the user gave.
+  CLI::Option* matcher_option = nullptr;
+  CLI::Option* num_option = nullptr;
+  CLI::Option* min_option = nullptr;
+  CLI::Option* wls_option = nullptr;
+};
+
+// Adds --matcher, --num-disparities, --min-disparity, --matcher-config and
+// --wls to `command`.
+void AddMatcherFlags(CLI::App* command, MatcherFlags* flags);
+
+// The matcher spec: the config file (if any), then the flags given on the
+// command line on top.
+stereo::MatcherSpec ResolveMatcherSpec(const MatcherFlags& flags);
+
+struct StereoPair {
+  cv::Mat left, right;  // 8-bit grey or BGR, rectified when rectified_by
+  bool rectified_by_rig = false;
+  double f_px = 0, baseline_mm = 0;  // when a rig was given
+};
+
+// Reads the pair (same size and type, 16-bit scaled to 8, BGRA to BGR);
+// with `rig_path`, rectifies it unless `already_rectified`. `right_path`
+// may be empty: then only the left image is read.
+StereoPair ReadStereoPair(const std::string& left_path,
+                          const std::string& right_path,
+                          const std::string& rig_path,
+                          bool already_rectified);
+
+// `path` with its extension replaced by (or, without one, followed by) ext.
+std::string WithExtension(const std::string& path, const std::string& ext);
+
+}  // namespace stereocell::cli

@@ -1,0 +1,151 @@
+// `stereocell cloud` end to end: metric points against the depth formula,
+// every output format read back, and bad input.
+#include "stereocell/io/pfm.h"
+#include "stereocell/io/point_cloud_file.h"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "tests/testing/cli_runner.h"
+#include "tests/testing/testing.h"
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+namespace stereocell {
+namespace {
+
+// A rectified pair shifted by 9 px and a Middlebury calib.txt for it:
+// f = 500 px, B = 100 mm, doffs = 1, so Z = 500 * 100 / (9 + 1) = 5000 mm.
+void WriteScene(const testing::TempDir& dir) {
+  const int w = 241, h = 121;
+  cv::Mat texture(h, w + 32, CV_8UC3);
+  cv::RNG rng(5);
+  rng.fill(texture, cv::RNG::UNIFORM, 0, 256);
+  cv::GaussianBlur(texture, texture, cv::Size(3, 3), 0.7);
+  cv::imwrite(dir / "l.png", texture(cv::Rect(0, 0, w, h)));
+  cv::imwrite(dir / "r.png", texture(cv::Rect(9, 0, w, h)));
+  std::ofstream(dir / "calib.txt")
+      << "cam0=[500 0 120; 0 500 60; 0 0 1]\n"
+         "cam1=[500 0 121; 0 500 60; 0 0 1]\n"
+         "doffs=1\nbaseline=100\nwidth=241\nheight=121\nndisp=32\n";
+  cv::Mat disparity(h, w, CV_32F, cv::Scalar(9.0f));
+  disparity(cv::Rect(0, 0, 10, h)).setTo(NAN);
+  io::WritePfm(dir / "d.pfm", disparity);
+}
+
+TEST(CliCloud, PointsFollowTheDepthFormulaInEveryFormat) {
+  testing::TempDir dir;
+  WriteScene(dir);
+  for (const char* name : {"c.ply", "c.xyz", "c.pcd"}) {
+    const auto r = testing::RunCli({"cloud",
+                                    dir / "l.png",
+                                    "--disparity",
+                                    dir / "d.pfm",
+                                    "--rig",
+                                    dir / "calib.txt",
+                                    "--rectified",
+                                    "-o",
+                                    dir / name,
+                                    "-q"});
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const PointSet c = io::ReadPointSet(dir / name);
+    ASSERT_EQ(c.size(), static_cast<std::size_t>((241 - 10) * 121)) << name;
+    for (const cv::Point3f& p : c.points) {
+      ASSERT_NEAR(p.z, 5000.0f, 0.01f) << name;
+    }
+    // x = (u - cx) Z / f: the rightmost column u = 240.
+    float x_max = -1e9f;
+    for (const cv::Point3f& p : c.points) x_max = std::max(x_max, p.x);
+    EXPECT_NEAR(x_max, (240 - 120) * 5000.0f / 500.0f, 0.05f) << name;
+    EXPECT_TRUE(std::filesystem::exists(
+        dir / (std::string(name).substr(0, 1) + ".png")));
+  }
+}
+
+TEST(CliCloud, MatchesThePairAndKeepsMeasuredPoints) {
+  testing::TempDir dir;
+  WriteScene(dir);
+  const auto r = testing::RunCli({"cloud",
+                                  dir / "l.png",
+                                  dir / "r.png",
+                                  "--rig",
+                                  dir / "calib.txt",
+                                  "--rectified",
+                                  "--num-disparities",
+                                  "32",
+                                  "-o",
+                                  dir / "m.ply",
+                                  "--json",
+                                  dir / "m.json",
+                                  "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const PointSet c = io::ReadPointSet(dir / "m.ply");
+  int near_truth = 0;
+  for (const cv::Point3f& p : c.points)
+    near_truth += std::abs(p.z - 5000) < 300;
+  EXPECT_GT(near_truth, 0.95 * static_cast<double>(c.size()));
+  std::ifstream in(dir / "m.json");
+  const auto json = nlohmann::json::parse(in);
+  EXPECT_EQ(json["points"].get<std::size_t>(), c.size());
+  EXPECT_TRUE(json["measured_only"].get<bool>());
+  EXPECT_NEAR(json["depth_mm"]["median"].get<double>(), 5000.0, 300.0);
+}
+
+TEST(CliCloud, BadInputGivesOneLineAndNoOutput) {
+  testing::TempDir dir;
+  WriteScene(dir);
+  io::WritePfm(dir / "small.pfm", cv::Mat(10, 10, CV_32F, cv::Scalar(3)));
+  struct Case {
+    std::vector<std::string> args;
+    int exit_code;
+    std::string names;
+  };
+  const std::vector<Case> cases = {
+      {{dir / "l.png", "--rig", dir / "calib.txt", "-o", dir / "o.ply"},
+       2,
+       "--disparity"},
+      {{dir / "l.png",
+        dir / "r.png",
+        "--rig",
+        dir / "calib.txt",
+        "-o",
+        dir / "o.obj"},
+       2,
+       "o.obj"},
+      {{dir / "l.png",
+        "--disparity",
+        dir / "small.pfm",
+        "--rig",
+        dir / "calib.txt",
+        "--rectified",
+        "-o",
+        dir / "o.ply"},
+       3,
+       "small.pfm"},
+      {{dir / "l.png",
+        dir / "r.png",
+        "--rig",
+        dir / "none.txt",
+        "-o",
+        dir / "o.ply"},
+       3,
+       "none.txt"},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = {"cloud"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    args.emplace_back("-q");
+    const auto r = testing::RunCli(args);
+    EXPECT_EQ(r.exit_code, c.exit_code) << r.err;
+    ASSERT_EQ(r.err_lines().size(), 1u) << r.err;
+    EXPECT_NE(r.err.find(c.names), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "o.ply")) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "o.png")) << r.err;
+  }
+}
+
+}  // namespace
+}  // namespace stereocell
