@@ -95,7 +95,7 @@ void RunBench(const BenchArgs& args) {
   nlohmann::json json = {{"matchers", nlohmann::json::object()}};
   std::string table =
       "matcher                  scene         bad0.5%  bad1%   bad2%   bad4%  "
-      "valid-bad2% cover%  avgerr     ms  peakMB\n";
+      "valid-bad2% cover%  avgerr  depthmm     ms  peakMB\n";
   Progress progress(
       "benchmarking", dirs.size() * matchers.size(), args.common.quiet);
   std::vector<eval::StereoScene> scenes;
@@ -148,6 +148,14 @@ void RunBench(const BenchArgs& args) {
       const auto s05 = eval::ScoreDisparity(d, scene.truth, scene.mask, 0.5);
       const auto s4 = eval::ScoreDisparity(d, scene.truth, scene.mask, 4.0);
       t.bad2_sum += s2.bad_pct;
+      const double depth_mm = scene.focal_px > 0
+                                  ? eval::MedianDepthErrorMm(d,
+                                                             scene.truth,
+                                                             scene.mask,
+                                                             scene.focal_px,
+                                                             scene.baseline_mm,
+                                                             scene.doffs_px)
+                                  : NAN;
       t.json["scenes"][scene.name] = {{"bad2_pct", s2.bad_pct},
                                       {"bad1_pct", s1.bad_pct},
                                       {"avgerr_px", s2.mean_abs_error_px},
@@ -157,7 +165,7 @@ void RunBench(const BenchArgs& args) {
       std::snprintf(line,
                     sizeof(line),
                     "%-24s %-12s %7.2f %7.2f %7.2f %7.2f %8.2f %8.1f %7.2f "
-                    "%6.1f %7.0f\n",
+                    "%8.1f %6.1f %7.0f\n",
                     matchers[i].label.c_str(),
                     scene.name.c_str(),
                     s05.bad_pct,
@@ -167,6 +175,7 @@ void RunBench(const BenchArgs& args) {
                     s2.bad_valid_pct,
                     s2.coverage_pct,
                     s2.mean_abs_error_px,
+                    depth_mm,
                     median_ms,
                     peaks[i]);
       t.rows += line;
@@ -182,7 +191,7 @@ void RunBench(const BenchArgs& args) {
     char line[200];
     std::snprintf(line,
                   sizeof(line),
-                  "%-24s %-12s %23.2f %50.1f %7.0f\n",
+                  "%-24s %-12s %23.2f %59.1f %7.0f\n",
                   matchers[i].label.c_str(),
                   "MEAN",
                   t.json["mean_bad2_pct"].get<double>(),
@@ -195,7 +204,9 @@ void RunBench(const BenchArgs& args) {
   std::fputs(table.c_str(), stdout);
   std::printf(
       "(bad-N: %% of non-occluded pixels off by more than N px, no estimate "
-      "counted as bad; MEAN: mean bad2 and median ms over the scenes; "
+      "counted as bad; depthmm: median |Z - Z_true| in mm on the same "
+      "pixels where both are valid, for scenes with a calib.txt; MEAN: mean "
+      "bad2 and median ms over the scenes; "
       "peakMB: the most resident memory the matcher's first call on a "
       "scene added to the process)\n");
   if (!args.common.json_path.empty()) {

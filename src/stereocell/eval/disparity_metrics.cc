@@ -2,7 +2,9 @@
 
 #include "stereocell/core/error.h"
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace stereocell::eval {
 
@@ -49,6 +51,37 @@ DisparityScore ScoreDisparity(const cv::Mat& estimate,
     score.mean_abs_error_px = abs_sum / valid;
   }
   return score;
+}
+
+double MedianDepthErrorMm(const cv::Mat& estimate,
+                          const cv::Mat& truth,
+                          const cv::Mat& mask,
+                          double focal_px,
+                          double baseline_mm,
+                          double doffs_px) {
+  STEREOCELL_CHECK(estimate.type() == CV_32FC1 && truth.type() == CV_32FC1 &&
+                   estimate.size() == truth.size());
+  STEREOCELL_CHECK(mask.empty() || mask.size() == truth.size());
+  const double fb = focal_px * baseline_mm;
+  std::vector<double> errors;
+  for (int y = 0; y < truth.rows; ++y) {
+    const float* e = estimate.ptr<float>(y);
+    const float* t = truth.ptr<float>(y);
+    const uchar* m = mask.empty() ? nullptr : mask.ptr(y);
+    for (int x = 0; x < truth.cols; ++x) {
+      if ((m != nullptr && m[x] == 0) || !std::isfinite(e[x]) ||
+          !std::isfinite(t[x]) || e[x] + doffs_px <= 0 ||
+          t[x] + doffs_px <= 0) {
+        continue;
+      }
+      errors.push_back(
+          std::abs(fb / (e[x] + doffs_px) - fb / (t[x] + doffs_px)));
+    }
+  }
+  if (errors.empty()) return NAN;
+  auto mid = errors.begin() + static_cast<std::ptrdiff_t>(errors.size() / 2);
+  std::nth_element(errors.begin(), mid, errors.end());
+  return *mid;
 }
 
 }  // namespace stereocell::eval

@@ -21,4 +21,14 @@ DisparityScore ScoreDisparity(const cv::Mat& estimate,
                               const cv::Mat& mask,
                               double threshold_px);
 
+// Median |Z - Z_true| in mm over the pixels of `mask` (may be empty) where
+// both disparities are valid, with Z = f B / (d + doffs); NaN when no
+// pixel qualifies.
+double MedianDepthErrorMm(const cv::Mat& estimate,
+                          const cv::Mat& truth,
+                          const cv::Mat& mask,
+                          double focal_px,
+                          double baseline_mm,
+                          double doffs_px);
+
 }  // namespace stereocell::eval

@@ -29,5 +29,19 @@ TEST(DisparityMetrics, CountsInvalidAsBadAndHonoursMaskAndUnknown) {
                    100.0 / 8);
 }
 
+// Depth error from its definition on a tiny map: f B = 1000 * 100.
+TEST(DisparityMetrics, MedianDepthErrorFollowsTheFormula) {
+  cv::Mat truth = (cv::Mat_<float>(1, 4) << 9, 19, 49, NAN);
+  cv::Mat estimate = (cv::Mat_<float>(1, 4) << 9, 20, NAN, 5);
+  // doffs 1: Z_true = 10000, 5000, 2000; estimates 10000, 100000/21.
+  const double e = MedianDepthErrorMm(estimate, truth, cv::Mat(), 1000, 100, 1);
+  // errors {0, 5000 - 4761.90...}: the median of two is the upper one.
+  EXPECT_NEAR(e, 5000.0 - 100000.0 / 21.0, 1e-9);
+  cv::Mat mask = (cv::Mat_<uchar>(1, 4) << 255, 0, 255, 255);
+  EXPECT_EQ(MedianDepthErrorMm(estimate, truth, mask, 1000, 100, 1), 0.0);
+  EXPECT_TRUE(std::isnan(MedianDepthErrorMm(
+      estimate, truth, cv::Mat(1, 4, CV_8U, cv::Scalar(0)), 1000, 100, 1)));
+}
+
 }  // namespace
 }  // namespace stereocell::eval

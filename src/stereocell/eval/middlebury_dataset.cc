@@ -100,6 +100,9 @@ StereoScene LoadScene(const std::string& dir) {
     scene.mask = MaskFrom(d + "mask0nocc.png", scene.truth);
     const io::MiddleburyCalib calib = io::ReadMiddleburyCalib(d + "calib.txt");
     scene.num_disparities = 16 * ((std::max(1, calib.ndisp) + 15) / 16);
+    scene.focal_px = calib.cam0(0, 0);
+    scene.baseline_mm = calib.baseline_mm;
+    scene.doffs_px = calib.doffs_px;
   } else if (scene.layout == "2006") {
     scene.left = io::ReadImage(d + "view1.png");
     scene.right = io::ReadImage(d + "view5.png");

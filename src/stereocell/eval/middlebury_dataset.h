@@ -31,6 +31,8 @@ struct StereoScene {
   cv::Mat truth;        // CV_32FC1 px; NaN where unknown
   cv::Mat mask;         // CV_8UC1, 255 where scored
   int num_disparities = 0;
+  // From calib.txt (eval3 only; 0 elsewhere): Z = f B / (d + doffs).
+  double focal_px = 0, baseline_mm = 0, doffs_px = 0;
 };
 
 // The layout of a scene folder, or "" if it is none of the four.
