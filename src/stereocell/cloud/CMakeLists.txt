@@ -1,8 +1,14 @@
 stereocell_add_library(
   NAME stereocell_cloud
-  SRCS point_cloud.cc
-  PUBLIC_LINK_LIBS stereocell_io opencv_imgproc)
+  SRCS clean.cc plane_fit.cc point_cloud.cc
+  PUBLIC_LINK_LIBS stereocell_io opencv_imgproc
+  PRIVATE_LINK_LIBS Open3D::Open3D)
 
 stereocell_add_test(NAME cloud/point_cloud_test SRCS point_cloud_test.cc
                     LINK_LIBS stereocell_cloud stereocell_synth
                               stereocell_rectify)
+stereocell_add_test(NAME cloud/plane_fit_test SRCS plane_fit_test.cc
+                    LINK_LIBS stereocell_cloud stereocell_stereo stereocell_synth
+                              stereocell_rectify)
+stereocell_add_test(NAME cloud/clean_test SRCS clean_test.cc
+                    LINK_LIBS stereocell_cloud Open3D::Open3D)

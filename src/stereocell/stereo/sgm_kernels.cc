@@ -90,9 +90,12 @@ inline float Decide(const uint16_t* s,
   }
   double d = o.min_disparity + k_best;
   if (o.subpixel && k_best - 1 >= k_lo && k_best + 1 < k_hi) {
+    // Equiangular (V) fit, which suits L1-like census costs: the parabola
+    // locked sub-pixel values towards whole pixels (+-0.1 px, tilting a
+    // rendered table's fitted plane by 0.64 degrees).
     const double a = s[k_best - 1], b = s[k_best], e = s[k_best + 1];
-    const double den = a - 2 * b + e;
-    if (den > 0) d += 0.5 * (a - e) / den;
+    const double rise = std::max(a, e) - b;
+    if (rise > 0) d += 0.5 * (a - e) / rise;
   }
   return static_cast<float>(d);
 }

@@ -1,0 +1,236 @@
+#include "stereocell/cloud/clean.h"
+
+#include "stereocell/core/error.h"
+#include "stereocell/core/options.h"
+
+#include <open3d/geometry/PointCloud.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+namespace stereocell::cloud {
+namespace {
+
+open3d::geometry::PointCloud ToOpen3d(const PointSet& c) {
+  open3d::geometry::PointCloud o;
+  o.points_.reserve(c.size());
+  for (const auto& p : c.points) o.points_.emplace_back(p.x, p.y, p.z);
+  if (c.has_colours()) {
+    o.colors_.reserve(c.size());
+    for (const auto& k : c.colours) {
+      o.colors_.emplace_back(k[0] / 255.0, k[1] / 255.0, k[2] / 255.0);
+    }
+  }
+  return o;
+}
+
+PointSet FromOpen3d(const open3d::geometry::PointCloud& o,
+                    const std::string& frame) {
+  PointSet c;
+  c.frame = frame;
+  c.points.reserve(o.points_.size());
+  for (const auto& p : o.points_) {
+    c.points.emplace_back(static_cast<float>(p.x()),
+                          static_cast<float>(p.y()),
+                          static_cast<float>(p.z()));
+  }
+  for (const auto& k : o.colors_) {
+    c.colours.emplace_back(cv::saturate_cast<uchar>(k.x() * 255.0),
+                           cv::saturate_cast<uchar>(k.y() * 255.0),
+                           cv::saturate_cast<uchar>(k.z() * 255.0));
+  }
+  return c;
+}
+
+PointSet Select(const PointSet& c, const std::vector<std::size_t>& keep) {
+  PointSet out;
+  out.frame = c.frame;
+  out.points.reserve(keep.size());
+  for (std::size_t i : keep) {
+    out.points.push_back(c.points[i]);
+    if (c.has_colours()) out.colours.push_back(c.colours[i]);
+  }
+  return out;
+}
+
+// The table frame: z along the plane normal towards the cameras, origin
+// where the left camera's optical centre projects onto the plane, x along
+// the camera's x projected onto the plane.
+void TableFrame(const Plane& plane, cv::Matx33d* r, cv::Vec3d* t) {
+  const cv::Vec3d z = plane.normal;  // the camera is on its positive side
+  cv::Vec3d x = cv::Vec3d(1, 0, 0) - z * z[0];
+  x = cv::normalize(x);
+  const cv::Vec3d y = z.cross(x);
+  *r = cv::Matx33d(x[0], x[1], x[2], y[0], y[1], y[2], z[0], z[1], z[2]);
+  // Origin o = -offset * n (on the plane, under the camera centre):
+  // X_table = R (X - o).
+  const cv::Vec3d origin = -plane.offset_mm * plane.normal;
+  *t = -((*r) * origin);
+}
+
+}  // namespace
+
+bool CleanOptions::Check(std::string* error) const {
+  if (voxel_mm < 0) {
+    return ViolatedConstraint(
+        error, "CleanOptions", "voxel_mm", voxel_mm, "voxel_mm >= 0 (0 = off)");
+  }
+  if (outlier_neighbours < 0 || !(outlier_std_ratio > 0)) {
+    return ViolatedConstraint(error,
+                              "CleanOptions",
+                              "outlier_neighbours",
+                              outlier_neighbours,
+                              "outlier_neighbours >= 0 and std ratio > 0");
+  }
+  if (radius_min_points < 0 || !(radius_mm > 0)) {
+    return ViolatedConstraint(error,
+                              "CleanOptions",
+                              "radius_min_points",
+                              radius_min_points,
+                              "radius_min_points >= 0 and radius_mm > 0");
+  }
+  if ((remove_table || frame == CleanFrame::kTable) && !fit_table) {
+    return ViolatedConstraint(error,
+                              "CleanOptions",
+                              "fit_table",
+                              fit_table,
+                              "the table plane is needed to remove the table "
+                              "or to use the table frame");
+  }
+  if (crop) {
+    const cv::Vec6d& b = *crop;
+    if (!(b[0] < b[3] && b[1] < b[4] && b[2] < b[5])) {
+      return ViolatedConstraint(
+          error, "CleanOptions", "crop", b[0], "x0 < x1, y0 < y1, z0 < z1");
+    }
+  }
+  return table.Check(error);
+}
+
+CleanResult Clean(const PointSet& input, const CleanOptions& o) {
+  CheckOptionsOrThrow(o);
+  if (input.size() == 0) throw InvalidInput("the cloud has no points");
+  {
+    cv::Point3f lo = input.points[0], hi = input.points[0];
+    for (const auto& p : input.points) {
+      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    }
+    if (!(std::isfinite(lo.x) && std::isfinite(hi.x) && std::isfinite(lo.y) &&
+          std::isfinite(hi.y) && std::isfinite(lo.z) && std::isfinite(hi.z))) {
+      throw InvalidInput("the cloud has non-finite coordinates");
+    }
+    if (lo == hi) {
+      throw InvalidInput("all " + std::to_string(input.size()) +
+                         " points of the cloud are the same point");
+    }
+  }
+  CleanResult result;
+  result.cloud = input;
+  auto step = [&](const std::string& name, auto&& run) {
+    CleanStep s;
+    s.name = name;
+    s.points_in = result.cloud.size();
+    const auto t0 = std::chrono::steady_clock::now();
+    run();
+    s.ms = std::chrono::duration<double, std::milli>(
+               std::chrono::steady_clock::now() - t0)
+               .count();
+    s.points_out = result.cloud.size();
+    result.steps.push_back(s);
+    if (result.cloud.size() == 0) {
+      throw InvalidInput("the step '" + name + "' left no point");
+    }
+  };
+  if (o.voxel_mm > 0) {
+    step("voxel downsample", [&] {
+      const auto down = ToOpen3d(result.cloud).VoxelDownSample(o.voxel_mm);
+      result.cloud = FromOpen3d(*down, result.cloud.frame);
+    });
+  }
+  if (o.outlier_neighbours > 0) {
+    step("statistical outlier removal", [&] {
+      const auto [kept, index] =
+          ToOpen3d(result.cloud)
+              .RemoveStatisticalOutliers(
+                  static_cast<std::size_t>(o.outlier_neighbours),
+                  o.outlier_std_ratio);
+      result.cloud = Select(result.cloud, index);
+    });
+  }
+  if (o.radius_min_points > 0) {
+    step("radius outlier removal", [&] {
+      const auto [kept, index] =
+          ToOpen3d(result.cloud)
+              .RemoveRadiusOutliers(
+                  static_cast<std::size_t>(o.radius_min_points), o.radius_mm);
+      result.cloud = Select(result.cloud, index);
+    });
+  }
+  if (o.fit_table) {
+    step("table plane",
+         [&] { result.table = FitTablePlane(result.cloud, o.table); });
+  }
+  if (o.remove_table) {
+    step("remove table", [&] {
+      std::vector<std::size_t> keep;
+      for (std::size_t i = 0; i < result.cloud.size(); ++i) {
+        // Keep what stands above the band (towards the cameras).
+        if (result.table->SignedDistance(result.cloud.points[i]) >
+            o.table.distance_mm) {
+          keep.push_back(i);
+        }
+      }
+      result.cloud = Select(result.cloud, keep);
+    });
+  }
+  if (o.frame != CleanFrame::kCamera) {
+    step(o.frame == CleanFrame::kTable ? "table frame" : "minimum corner", [&] {
+      if (o.frame == CleanFrame::kTable) {
+        TableFrame(*result.table, &result.rotation, &result.translation_mm);
+      }
+      for (auto& p : result.cloud.points) {
+        const cv::Vec3d q =
+            result.rotation * cv::Vec3d(p.x, p.y, p.z) + result.translation_mm;
+        p = cv::Point3f(static_cast<float>(q[0]),
+                        static_cast<float>(q[1]),
+                        static_cast<float>(q[2]));
+      }
+      cv::Point3f lo = result.cloud.points[0];
+      for (const auto& p : result.cloud.points) {
+        lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+      }
+      const bool corner = o.frame == CleanFrame::kMinCorner;
+      // Table frame: z stays as is (the table is z = 0).
+      const cv::Vec3d shift =
+          corner ? cv::Vec3d(-lo.x, -lo.y, -lo.z) : cv::Vec3d(0, 0, 0);
+      for (auto& p : result.cloud.points) {
+        p.x += static_cast<float>(shift[0]);
+        p.y += static_cast<float>(shift[1]);
+        p.z += static_cast<float>(shift[2]);
+      }
+      result.translation_mm += shift;
+      result.cloud.frame =
+          o.frame == CleanFrame::kTable ? "table" : "min_corner";
+    });
+  }
+  if (o.crop) {
+    step("crop", [&] {
+      const cv::Vec6d& b = *o.crop;
+      std::vector<std::size_t> keep;
+      for (std::size_t i = 0; i < result.cloud.size(); ++i) {
+        const cv::Point3f& p = result.cloud.points[i];
+        if (p.x >= b[0] && p.x <= b[3] && p.y >= b[1] && p.y <= b[4] &&
+            p.z >= b[2] && p.z <= b[5]) {
+          keep.push_back(i);
+        }
+      }
+      result.cloud = Select(result.cloud, keep);
+    });
+  }
+  return result;
+}
+
+}  // namespace stereocell::cloud

@@ -1,0 +1,58 @@
+// The `clean` stage: a metric cloud made ready for the stage model and
+// the cube model. Every step is optional and reported: voxel downsampling,
+// statistical and radius outlier removal (Open3D), the table plane
+// (FitTablePlane), removing the table, and a change of frame: the table
+// frame (z up, origin on the table under the left camera centre, x along
+// the camera's x) or the minimum corner at 0 (all axes start at 0), then a
+// crop box in the final frame.
+#pragma once
+
+#include "stereocell/cloud/plane_fit.h"
+#include "stereocell/core/point_set.h"
+
+#include <opencv2/core.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace stereocell::cloud {
+
+enum class CleanFrame { kCamera, kTable, kMinCorner };
+
+struct CleanOptions {
+  double voxel_mm = 0;         // 0 = off
+  int outlier_neighbours = 0;  // statistical outlier removal, 0 = off
+  double outlier_std_ratio = 2.0;
+  int radius_min_points = 0;  // radius outlier removal, 0 = off
+  double radius_mm = 5.0;
+  bool fit_table = true;  // needed by remove_table and kTable
+  PlaneFitOptions table;
+  bool remove_table = false;
+  CleanFrame frame = CleanFrame::kTable;
+  std::optional<cv::Vec6d> crop;  // x0 y0 z0 x1 y1 z1 in the final frame
+
+  bool Check(std::string* error) const;
+};
+
+struct CleanStep {
+  std::string name;
+  std::size_t points_in = 0, points_out = 0;
+  double ms = 0;
+};
+
+struct CleanResult {
+  PointSet cloud;
+  std::vector<CleanStep> steps;
+  std::optional<Plane> table;  // in the input frame
+  // final_from_input: X_final = R X + t.
+  cv::Matx33d rotation = cv::Matx33d::eye();
+  cv::Vec3d translation_mm{0, 0, 0};
+};
+
+// Throws InvalidInput for an empty cloud or one whose points are all the
+// same, NotConverged when the table is needed and not found, and
+// InvalidInput when a step leaves no point.
+CleanResult Clean(const PointSet& cloud, const CleanOptions& options);
+
+}  // namespace stereocell::cloud
