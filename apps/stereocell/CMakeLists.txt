@@ -3,6 +3,7 @@ add_executable(stereocell
   cli_common.cc
   cmd_bench.cc
   cmd_calibrate.cc
+  cmd_clean.cc
   cmd_cloud.cc
   cmd_demo.cc
   cmd_disparity.cc

@@ -9,6 +9,7 @@
 
 #include "apps/stereocell/cmd_bench.h"
 #include "apps/stereocell/cmd_calibrate.h"
+#include "apps/stereocell/cmd_clean.h"
 #include "apps/stereocell/cmd_cloud.h"
 #include "apps/stereocell/cmd_demo.h"
 #include "apps/stereocell/cmd_disparity.h"
@@ -66,6 +67,7 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupBench(&app);
   stereocell::cli::SetupDisparity(&app);
   stereocell::cli::SetupCloud(&app);
+  stereocell::cli::SetupClean(&app);
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

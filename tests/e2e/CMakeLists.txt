@@ -9,3 +9,5 @@ stereocell_add_test(NAME e2e/cli_disparity_test SRCS cli_disparity_test.cc
                     LINK_LIBS stereocell_io opencv_imgproc)
 stereocell_add_test(NAME e2e/cli_cloud_test SRCS cli_cloud_test.cc
                     LINK_LIBS stereocell_io opencv_imgproc)
+stereocell_add_test(NAME e2e/cli_clean_test SRCS cli_clean_test.cc
+                    LINK_LIBS stereocell_io)
