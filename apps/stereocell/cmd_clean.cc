@@ -119,6 +119,22 @@ void RunClean(CleanArgs args) {
              {"rms_mm", p.rms_mm},
              {"frame", input.frame}};
   }
+  nlohmann::json walls = nlohmann::json::array();
+  for (const auto& w : result.walls) {
+    std::snprintf(line,
+                  sizeof(line),
+                  "wall removed: %.1f mm from the camera, normal (%.3f, %.3f, "
+                  "%.3f), %zu points\n",
+                  w.offset_mm,
+                  w.normal[0],
+                  w.normal[1],
+                  w.normal[2],
+                  w.inliers);
+    text += line;
+    walls.push_back({{"normal", {w.normal[0], w.normal[1], w.normal[2]}},
+                     {"offset_mm", w.offset_mm},
+                     {"inliers", w.inliers}});
+  }
   std::snprintf(line,
                 sizeof(line),
                 "%zu points in the %s frame (mm)",
@@ -135,6 +151,7 @@ void RunClean(CleanArgs args) {
                            {"non_finite_dropped", dropped},
                            {"steps", steps},
                            {"table_plane", table},
+                           {"walls", walls},
                            {"frame", result.cloud.frame},
                            {"final_from_input",
                             {{"rotation",
@@ -190,6 +207,11 @@ void SetupClean(CLI::App* app) {
                   "Table plane: largest angle between its normal and the "
                   "optical axis (walls, parallel to the axis, are never "
                   "taken)")
+      ->capture_default_str();
+  cmd->add_option("--remove-walls",
+                  args->options.remove_walls,
+                  "Remove up to this many walls (planes parallel to the "
+                  "optical axis)")
       ->capture_default_str();
   cmd->add_flag("--remove-table",
                 args->options.remove_table,

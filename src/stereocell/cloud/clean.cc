@@ -84,6 +84,13 @@ bool CleanOptions::Check(std::string* error) const {
                               outlier_neighbours,
                               "outlier_neighbours >= 0 and std ratio > 0");
   }
+  if (remove_walls < 0) {
+    return ViolatedConstraint(error,
+                              "CleanOptions",
+                              "remove_walls",
+                              remove_walls,
+                              "remove_walls >= 0");
+  }
   if (radius_min_points < 0 || !(radius_mm > 0)) {
     return ViolatedConstraint(error,
                               "CleanOptions",
@@ -172,6 +179,24 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
   if (o.fit_table) {
     step("table plane",
          [&] { result.table = FitTablePlane(result.cloud, o.table); });
+  }
+  if (o.remove_walls > 0) {
+    step("remove walls", [&] {
+      for (int k = 0; k < o.remove_walls; ++k) {
+        const std::optional<Plane> wall = FitWallPlane(result.cloud, o.table);
+        if (!wall) break;
+        std::vector<std::size_t> keep;
+        for (std::size_t i = 0; i < result.cloud.size(); ++i) {
+          if (std::abs(wall->SignedDistance(result.cloud.points[i])) >
+              o.table.distance_mm) {
+            keep.push_back(i);
+          }
+        }
+        result.walls.push_back(*wall);
+        result.cloud = Select(result.cloud, keep);
+        if (result.cloud.size() == 0) break;
+      }
+    });
   }
   if (o.remove_table) {
     step("remove table", [&] {

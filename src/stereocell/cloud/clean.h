@@ -1,7 +1,8 @@
 // The `clean` stage: a metric cloud made ready for the stage model and
 // the cube model. Every step is optional and reported: voxel downsampling,
 // statistical and radius outlier removal (Open3D), the table plane
-// (FitTablePlane), removing the table, and a change of frame: the table
+// (FitTablePlane), removing walls (FitWallPlane) and the table, and a
+// change of frame: the table
 // frame (z up, origin on the table under the left camera centre, x along
 // the camera's x) or the minimum corner at 0 (all axes start at 0), then a
 // crop box in the final frame.
@@ -29,6 +30,9 @@ struct CleanOptions {
   bool fit_table = true;  // needed by remove_table and kTable
   PlaneFitOptions table;
   bool remove_table = false;
+  // Walls (planes parallel to the optical axis, up to this many, each
+  // holding table.min_inlier_share of what is left) are removed.
+  int remove_walls = 0;
   CleanFrame frame = CleanFrame::kTable;
   std::optional<cv::Vec6d> crop;  // x0 y0 z0 x1 y1 z1 in the final frame
 
@@ -45,6 +49,7 @@ struct CleanResult {
   PointSet cloud;
   std::vector<CleanStep> steps;
   std::optional<Plane> table;  // in the input frame
+  std::vector<Plane> walls;    // removed, in the input frame
   // final_from_input: X_final = R X + t.
   cv::Matx33d rotation = cv::Matx33d::eye();
   cv::Vec3d translation_mm{0, 0, 0};

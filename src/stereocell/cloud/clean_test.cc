@@ -93,6 +93,34 @@ TEST(Clean, RemovingTheTableKeepsWhatStandsOnIt) {
 }
 
 // Open3D's voxel grid: cells of voxel_mm from min_bound - voxel_mm / 2.
+// Two walls beside the table, each with more points than the table: the
+// table is still found, and both walls go.
+TEST(Clean, WallsGoAndTheTableStays) {
+  Stage s = MakeStage();
+  cv::RNG rng(11);
+  const std::size_t before = s.cloud.size();
+  for (int i = 0; i < 35000; ++i) {
+    s.cloud.points.emplace_back(310.0f + static_cast<float>(rng.gaussian(0.3)),
+                                static_cast<float>(rng.uniform(-200.0, 200.0)),
+                                static_cast<float>(rng.uniform(350.0, 600.0)));
+    s.cloud.points.emplace_back(static_cast<float>(rng.uniform(-300.0, 300.0)),
+                                -210.0f + static_cast<float>(rng.gaussian(0.3)),
+                                static_cast<float>(rng.uniform(350.0, 600.0)));
+  }
+  s.cloud.colours.resize(s.cloud.size(), cv::Vec3b(1, 2, 3));
+  CleanOptions o;
+  o.remove_walls = 3;
+  const CleanResult r = Clean(s.cloud, o);
+  ASSERT_TRUE(r.table.has_value());
+  EXPECT_NEAR(r.table->offset_mm, s.offset, 0.3);
+  EXPECT_EQ(r.walls.size(), 2u);
+  // What is left: the table, the box and the few outliers, in table frame.
+  EXPECT_NEAR(static_cast<double>(r.cloud.size()),
+              static_cast<double>(before),
+              0.01 * before);
+  for (const auto& w : r.walls) EXPECT_LT(std::abs(w.normal[2]), 0.05);
+}
+
 TEST(Clean, VoxelDownsampleLeavesOnePointPerOccupiedVoxel) {
   const Stage s = MakeStage();
   CleanOptions o;

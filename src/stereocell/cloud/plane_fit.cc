@@ -81,10 +81,16 @@ bool PlaneFitOptions::Check(std::string* error) const {
   return true;
 }
 
-Plane FitTablePlane(const PointSet& cloud, const PlaneFitOptions& o) {
+namespace {
+
+// RANSAC + least squares over planes whose normal passes `accept`;
+// std::nullopt when none holds min_inlier_share of the points.
+template <class Accept>
+std::optional<Plane> FitPlane(const PointSet& cloud,
+                              const PlaneFitOptions& o,
+                              Accept accept) {
   CheckOptionsOrThrow(o);
   const std::size_t n = cloud.size();
-  if (n == 0) throw InvalidInput("the cloud has no points");
   std::mt19937_64 rng(o.seed);
   // The points scored per RANSAC sample: all, or a fixed random subset.
   std::vector<cv::Point3f> scored;
@@ -97,7 +103,6 @@ Plane FitTablePlane(const PointSet& cloud, const PlaneFitOptions& o) {
       scored.push_back(cloud.points[pick(rng)]);
     }
   }
-  const double cos_tilt = std::cos(o.max_tilt_deg * CV_PI / 180.0);
   std::uniform_int_distribution<std::size_t> any(0, scored.size() - 1);
   Plane best;
   std::size_t best_count = 0;
@@ -111,7 +116,7 @@ Plane FitTablePlane(const PointSet& cloud, const PlaneFitOptions& o) {
     const double len = cv::norm(normal);
     if (!(len > 1e-9)) continue;  // degenerate sample
     normal *= 1.0 / len;
-    if (std::abs(normal[2]) < cos_tilt) continue;  // not facing the cameras
+    if (!accept(normal)) continue;
     Plane candidate;
     candidate.normal = normal;
     candidate.offset_mm = -normal.dot(cv::Vec3d(a.x, a.y, a.z));
@@ -126,12 +131,7 @@ Plane FitTablePlane(const PointSet& cloud, const PlaneFitOptions& o) {
   }
   const double needed = o.min_inlier_share * static_cast<double>(scored.size());
   if (best_count < 3 || static_cast<double>(best_count) < needed) {
-    throw NotConverged("no plane facing the cameras (normal within " +
-                       std::to_string(o.max_tilt_deg) +
-                       " deg of the optical axis) holds " +
-                       std::to_string(o.min_inlier_share * 100) + " % of the " +
-                       std::to_string(n) + " points within " +
-                       std::to_string(o.distance_mm) + " mm");
+    return std::nullopt;
   }
   // Least squares on the inliers of the whole cloud, twice (the band moves
   // with the plane).
@@ -145,7 +145,7 @@ Plane FitTablePlane(const PointSet& cloud, const PlaneFitOptions& o) {
     }
     Plane refined;
     if (!LeastSquaresPlane(inliers, &refined)) break;
-    if (std::abs(refined.normal[2]) < cos_tilt) break;
+    if (!accept(refined.normal)) break;
     refined.inliers = inliers.size();
     double sum = 0;
     for (const auto& p : inliers) {
@@ -155,12 +155,37 @@ Plane FitTablePlane(const PointSet& cloud, const PlaneFitOptions& o) {
     refined.rms_mm = std::sqrt(sum / static_cast<double>(inliers.size()));
     plane = refined;
   }
-  if (plane.inliers == 0) {
-    throw NotConverged(
-        "the table plane's inliers span no plane (identical "
-        "or collinear points)");
-  }
+  if (plane.inliers == 0) return std::nullopt;  // identical or collinear
   return plane;
+}
+
+}  // namespace
+
+Plane FitTablePlane(const PointSet& cloud, const PlaneFitOptions& o) {
+  if (cloud.size() == 0) throw InvalidInput("the cloud has no points");
+  const double cos_tilt = std::cos(o.max_tilt_deg * CV_PI / 180.0);
+  const std::optional<Plane> plane =
+      FitPlane(cloud, o, [&](const cv::Vec3d& n) {
+        return std::abs(n[2]) >= cos_tilt;  // facing the cameras
+      });
+  if (!plane) {
+    throw NotConverged("no plane facing the cameras (normal within " +
+                       std::to_string(o.max_tilt_deg) +
+                       " deg of the optical axis) holds " +
+                       std::to_string(o.min_inlier_share * 100) + " % of the " +
+                       std::to_string(cloud.size()) + " points within " +
+                       std::to_string(o.distance_mm) + " mm");
+  }
+  return *plane;
+}
+
+std::optional<Plane> FitWallPlane(const PointSet& cloud,
+                                  const PlaneFitOptions& o) {
+  if (cloud.size() == 0) return std::nullopt;
+  const double sin_tilt = std::sin(o.max_tilt_deg * CV_PI / 180.0);
+  return FitPlane(cloud, o, [&](const cv::Vec3d& n) {
+    return std::abs(n[2]) <= sin_tilt;  // parallel to the optical axis
+  });
 }
 
 }  // namespace stereocell::cloud

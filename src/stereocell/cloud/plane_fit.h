@@ -9,6 +9,7 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 namespace stereocell::cloud {
@@ -41,5 +42,12 @@ struct Plane {
 // facing the cameras holds min_inlier_share of the points (including a
 // cloud whose points are all identical or collinear).
 Plane FitTablePlane(const PointSet& cloud, const PlaneFitOptions& options);
+
+// The largest wall: a plane whose normal is within max_tilt_deg of
+// perpendicular to the optical axis (a wall beside the table runs parallel
+// to the axis), by the same RANSAC and least squares; std::nullopt when
+// none holds min_inlier_share of the points.
+std::optional<Plane> FitWallPlane(const PointSet& cloud,
+                                  const PlaneFitOptions& options);
 
 }  // namespace stereocell::cloud

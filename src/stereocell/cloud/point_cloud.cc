@@ -57,8 +57,8 @@ PointSet Flatten(const OrganizedCloud& cloud, const cv::Mat& keep) {
   STEREOCELL_CHECK(cloud.points.type() == CV_32FC3 &&
                    cloud.colours.type() == CV_8UC3 &&
                    cloud.colours.size() == cloud.points.size());
-  STEREOCELL_CHECK(keep.empty() ||
-                   (keep.type() == CV_8UC1 && keep.size() == cloud.points.size()));
+  STEREOCELL_CHECK(keep.empty() || (keep.type() == CV_8UC1 &&
+                                    keep.size() == cloud.points.size()));
   PointSet out;
   out.frame = cloud.frame;
   out.points.reserve(static_cast<std::size_t>(cloud.points.total()));

@@ -87,7 +87,9 @@ TEST(Reproject, RenderedStageGroundTruthGivesTheTrueDepth) {
       const float d = truth.disparity.at<float>(y, x);
       if (!std::isfinite(z) || !std::isfinite(d) || d <= 0) continue;
       worst = std::max(
-          worst, std::abs(static_cast<double>(cloud.points.at<cv::Vec3f>(y, x)[2]) - z));
+          worst,
+          std::abs(static_cast<double>(cloud.points.at<cv::Vec3f>(y, x)[2]) -
+                   z));
       ++checked;
     }
   }
