@@ -14,3 +14,6 @@ endfunction()
 stereocell_add_bench(calib_bench calib/calib_bench.cc bench_data.cc)
 stereocell_add_bench(rectify_bench rectify/rectify_bench.cc bench_data.cc)
 stereocell_add_bench(sgm_bench stereo/sgm_bench.cc)
+stereocell_add_bench(cloud_bench cloud/cloud_bench.cc)
+target_link_libraries(cloud_bench PRIVATE stereocell_cloud stereocell_synth
+                      Open3D::Open3D)

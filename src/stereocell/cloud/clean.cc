@@ -1,5 +1,6 @@
 #include "stereocell/cloud/clean.h"
 
+#include "stereocell/cloud/voxel_grid.h"
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
 
@@ -24,24 +25,6 @@ open3d::geometry::PointCloud ToOpen3d(const PointSet& c) {
     }
   }
   return o;
-}
-
-PointSet FromOpen3d(const open3d::geometry::PointCloud& o,
-                    const std::string& frame) {
-  PointSet c;
-  c.frame = frame;
-  c.points.reserve(o.points_.size());
-  for (const auto& p : o.points_) {
-    c.points.emplace_back(static_cast<float>(p.x()),
-                          static_cast<float>(p.y()),
-                          static_cast<float>(p.z()));
-  }
-  for (const auto& k : o.colors_) {
-    c.colours.emplace_back(cv::saturate_cast<uchar>(k.x() * 255.0),
-                           cv::saturate_cast<uchar>(k.y() * 255.0),
-                           cv::saturate_cast<uchar>(k.z() * 255.0));
-  }
-  return c;
 }
 
 PointSet Select(const PointSet& c, const std::vector<std::size_t>& keep) {
@@ -152,10 +135,8 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
     }
   };
   if (o.voxel_mm > 0) {
-    step("voxel downsample", [&] {
-      const auto down = ToOpen3d(result.cloud).VoxelDownSample(o.voxel_mm);
-      result.cloud = FromOpen3d(*down, result.cloud.frame);
-    });
+    step("voxel downsample",
+         [&] { result.cloud = VoxelDownsample(result.cloud, o.voxel_mm); });
   }
   if (o.outlier_neighbours > 0) {
     step("statistical outlier removal", [&] {
