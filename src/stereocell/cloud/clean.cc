@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <memory>
 
 namespace stereocell::cloud {
@@ -25,6 +27,80 @@ open3d::geometry::PointCloud ToOpen3d(const PointSet& c) {
     }
   }
   return o;
+}
+
+// The distinct points of `c` (exact coordinates) and, for every point, the
+// index of its distinct representative. Open3D's k-d tree neighbour search
+// does not end in reasonable time on many identical points (200 000
+// points at two positions: over a minute), so the outlier filters run on
+// the distinct points and a point's copies share its verdict.
+struct Distinct {
+  PointSet points;
+  std::vector<uint32_t> of;  // per input point
+};
+
+Distinct DistinctPoints(const PointSet& c) {
+  Distinct d;
+  d.points.frame = c.frame;
+  d.of.resize(c.size());
+  std::size_t capacity = 1024;
+  constexpr uint64_t kEmpty = ~uint64_t{0};
+  struct Entry {
+    uint64_t xy = kEmpty;
+    uint32_t z = 0, index = 0;
+  };
+  std::vector<Entry> table(capacity);
+  auto hash = [](uint64_t m) {
+    m = (m ^ (m >> 30)) * 0xBF58476D1CE4E5B9ULL;
+    m = (m ^ (m >> 27)) * 0x94D049BB133111EBULL;
+    return m ^ (m >> 31);
+  };
+  auto slot = [&](std::vector<Entry>& t, uint64_t xy, uint32_t z) {
+    std::size_t h =
+        hash(xy ^ (static_cast<uint64_t>(z) * 0x9E3779B97F4A7C15ULL)) &
+        (t.size() - 1);
+    while (t[h].xy != kEmpty && !(t[h].xy == xy && t[h].z == z)) {
+      h = (h + 1) & (t.size() - 1);
+    }
+    return h;
+  };
+  for (std::size_t i = 0; i < c.size(); ++i) {
+    uint32_t bx, by, bz;
+    std::memcpy(&bx, &c.points[i].x, 4);
+    std::memcpy(&by, &c.points[i].y, 4);
+    std::memcpy(&bz, &c.points[i].z, 4);
+    const uint64_t xy = (static_cast<uint64_t>(bx) << 32) | by;
+    std::size_t h = slot(table, xy, bz);
+    if (table[h].xy == kEmpty) {
+      table[h] = {xy, bz, static_cast<uint32_t>(d.points.size())};
+      d.points.points.push_back(c.points[i]);
+      if (c.has_colours()) d.points.colours.push_back(c.colours[i]);
+      if (2 * d.points.size() > capacity) {
+        std::vector<Entry> bigger(capacity * 2);
+        for (const Entry& e : table) {
+          if (e.xy != kEmpty) bigger[slot(bigger, e.xy, e.z)] = e;
+        }
+        table.swap(bigger);
+        capacity *= 2;
+        h = slot(table, xy, bz);
+      }
+    }
+    d.of[i] = table[h].index;
+  }
+  return d;
+}
+
+// Keeps the points whose distinct representative is in `kept` (indices of
+// d.points).
+std::vector<std::size_t> KeptPoints(const Distinct& d,
+                                    const std::vector<std::size_t>& kept) {
+  std::vector<char> keep(d.points.size(), 0);
+  for (std::size_t k : kept) keep[k] = 1;
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < d.of.size(); ++i) {
+    if (keep[d.of[i]]) out.push_back(i);
+  }
+  return out;
 }
 
 PointSet Select(const PointSet& c, const std::vector<std::size_t>& keep) {
@@ -140,21 +216,18 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
   }
   if (o.outlier_neighbours > 0) {
     step("statistical outlier removal", [&] {
-      const auto [kept, index] =
-          ToOpen3d(result.cloud)
-              .RemoveStatisticalOutliers(
-                  static_cast<std::size_t>(o.outlier_neighbours),
-                  o.outlier_std_ratio);
-      result.cloud = Select(result.cloud, index);
+      const Distinct d = DistinctPoints(result.cloud);
+      const auto [kept, index] = ToOpen3d(d.points).RemoveStatisticalOutliers(
+          static_cast<std::size_t>(o.outlier_neighbours), o.outlier_std_ratio);
+      result.cloud = Select(result.cloud, KeptPoints(d, index));
     });
   }
   if (o.radius_min_points > 0) {
     step("radius outlier removal", [&] {
-      const auto [kept, index] =
-          ToOpen3d(result.cloud)
-              .RemoveRadiusOutliers(
-                  static_cast<std::size_t>(o.radius_min_points), o.radius_mm);
-      result.cloud = Select(result.cloud, index);
+      const Distinct d = DistinctPoints(result.cloud);
+      const auto [kept, index] = ToOpen3d(d.points).RemoveRadiusOutliers(
+          static_cast<std::size_t>(o.radius_min_points), o.radius_mm);
+      result.cloud = Select(result.cloud, KeptPoints(d, index));
     });
   }
   if (o.fit_table) {

@@ -156,6 +156,26 @@ TEST(Clean, MinimumCornerStartsEveryAxisAtZero) {
   EXPECT_EQ(lo, cv::Point3f(0, 0, 0));
 }
 
+// Many identical points (where a k-d tree neighbour search crawls): the
+// outlier filters end at once, copies share their point's verdict.
+TEST(Clean, OutlierFiltersEndOnDuplicatedPoints) {
+  PointSet dup;
+  for (int i = 0; i < 200000; ++i) {
+    dup.points.emplace_back(i % 2 ? cv::Point3f(1, 2, 3)
+                                  : cv::Point3f(4, 5, 6));
+  }
+  dup.points.emplace_back(400, 500, 600);  // far from both
+  CleanOptions o;
+  o.fit_table = false;
+  o.frame = CleanFrame::kCamera;
+  o.outlier_neighbours = 2;  // itself and the nearest other
+  o.outlier_std_ratio = 0.5;
+  o.radius_min_points = 1;
+  o.radius_mm = 10;
+  const CleanResult r = Clean(dup, o);
+  EXPECT_EQ(r.cloud.size(), 200000u);  // the far point goes, copies stay
+}
+
 TEST(Clean, CropAndDegenerateInput) {
   const Stage s = MakeStage();
   CleanOptions o;

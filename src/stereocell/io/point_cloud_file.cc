@@ -163,8 +163,12 @@ PointSet ReadPly(const std::string& path,
       } else {
         in_vertex = false;
         if (!seen_vertex && count > 0) {
-          throw Unsupported("'" + path + "': elements before 'vertex' (" +
-                            name + ") are not supported");
+          std::string message = "'";
+          message += path;
+          message += "': elements before 'vertex' (";
+          message += name;
+          message += ") are not supported";
+          throw Unsupported(message);
         }
       }
     } else if (key == "property" && in_vertex) {
