@@ -172,11 +172,7 @@ void RunDemo(const DemoArgs& args) {
 
   // 5. Against the truth, in the estimated rectified frame.
   const synth::RectifiedTruth gt =
-      synth::RenderRectifiedTruth(stage,
-                                  estimated,
-                                  truth.table_from_left_rotation,
-                                  truth.table_from_left_translation_mm,
-                                  truth.table_from_right_translation_mm());
+      synth::RenderRectifiedTruth(stage, estimated, truth);
   const cv::Mat visible = gt.visibility == 255;
   const eval::DisparityScore score =
       eval::ScoreDisparity(disparity, gt.disparity, visible, 2.0);

@@ -83,12 +83,7 @@ void RunStage(const SynthArgs& args) {
   const auto& right = views.right;
   progress.Step();
   const StereoRig rectified = rectify::WithRectification({}, rig.rig);
-  const auto truth =
-      synth::RenderRectifiedTruth(scene,
-                                  rectified,
-                                  rig.table_from_left_rotation,
-                                  rig.table_from_left_translation_mm,
-                                  rig.table_from_right_translation_mm());
+  const auto truth = synth::RenderRectifiedTruth(scene, rectified, rig);
   progress.Step();
   progress.Done();
   const std::string& dir = args.out_dir;

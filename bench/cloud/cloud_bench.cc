@@ -27,12 +27,7 @@ const Frame& BenchFrame() {
     const synth::SynthRig rig = synth::RandomRig(rig_options, 3);
     const synth::Scene scene = synth::RandomStage({}, rig, 3);
     const StereoRig rectified = rectify::WithRectification({}, rig.rig);
-    const auto truth =
-        synth::RenderRectifiedTruth(scene,
-                                    rectified,
-                                    rig.table_from_left_rotation,
-                                    rig.table_from_left_translation_mm,
-                                    rig.table_from_right_translation_mm());
+    const auto truth = synth::RenderRectifiedTruth(scene, rectified, rig);
     Frame f;
     f.disparity = truth.disparity;
     f.left = cv::Mat(truth.disparity.size(), CV_8UC3, cv::Scalar(90, 120, 150));

@@ -99,12 +99,7 @@ TEST(PlaneFit, RenderedStageThroughOurMatcher) {
   const cv::Vec3d n_true = rectified.rectification.rect_left_from_left * n_left;
   const double offset_true = rig.table_from_left_translation_mm[2];
   // The same fit on the true disparity: checks the truth's frame.
-  const auto truth =
-      synth::RenderRectifiedTruth(scene,
-                                  rectified,
-                                  rig.table_from_left_rotation,
-                                  rig.table_from_left_translation_mm,
-                                  rig.table_from_right_translation_mm());
+  const auto truth = synth::RenderRectifiedTruth(scene, rectified, rig);
   const Plane exact = FitTablePlane(
       Flatten(Reproject(truth.disparity,
                         rectified.rectification.disparity_to_depth,

@@ -71,12 +71,7 @@ TEST(Reproject, RenderedStageGroundTruthGivesTheTrueDepth) {
   const synth::SynthRig rig = synth::RandomRig(rig_options, 5);
   const synth::Scene scene = synth::RandomStage({}, rig, 5);
   const StereoRig rectified = rectify::WithRectification({}, rig.rig);
-  const auto truth =
-      synth::RenderRectifiedTruth(scene,
-                                  rectified,
-                                  rig.table_from_left_rotation,
-                                  rig.table_from_left_translation_mm,
-                                  rig.table_from_right_translation_mm());
+  const auto truth = synth::RenderRectifiedTruth(scene, rectified, rig);
   const OrganizedCloud cloud = Reproject(
       truth.disparity, rectified.rectification.disparity_to_depth, cv::Mat());
   int checked = 0;

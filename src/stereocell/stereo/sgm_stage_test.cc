@@ -25,12 +25,7 @@ TEST(SgmStage, RenderedStageBad2AtMostTwoPercent) {
   const StereoRig rectified = rectify::WithRectification({}, rig.rig);
   const auto rect = rectify::RectifyPair(
       rectify::BuildRectifyMaps(rectified), left.image, right.image);
-  const auto truth =
-      synth::RenderRectifiedTruth(scene,
-                                  rectified,
-                                  rig.table_from_left_rotation,
-                                  rig.table_from_left_translation_mm,
-                                  rig.table_from_right_translation_mm());
+  const auto truth = synth::RenderRectifiedTruth(scene, rectified, rig);
   SgmOptions options;
   const double f = rectified.rectification.f_px();
   const double b = rectified.rectification.baseline_mm();

@@ -149,10 +149,12 @@ StereoViews RenderStereo(const Scene& scene,
 
 RectifiedTruth RenderRectifiedTruth(const Scene& scene,
                                     const StereoRig& rig,
-                                    const cv::Matx33d& table_from_left_rotation,
-                                    const cv::Vec3d& table_from_left_mm,
-                                    const cv::Vec3d& true_right_centre_mm) {
+                                    const SynthRig& truth) {
   STEREOCELL_CHECK(rig.has_rectification);
+  const cv::Matx33d& table_from_left_rotation = truth.table_from_left_rotation;
+  const cv::Vec3d& table_from_left_mm = truth.table_from_left_translation_mm;
+  const cv::Vec3d true_right_centre_mm =
+      truth.table_from_right_translation_mm();
   const SceneTracer tracer(scene);
   const Rectification& r = rig.rectification;
   const cv::Matx33d k_rect(r.projection_left(0, 0),

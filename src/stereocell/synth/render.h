@@ -68,13 +68,11 @@ struct RectifiedTruth {
   cv::Mat depth;
 };
 
-// Ground-truth disparity for `rig`'s rectification; the rig's left camera
-// frame is the true left camera at table_from_left. `true_right_centre`
-// (table frame) is the right camera's true centre, for the visibility test.
+// Ground-truth disparity for `rig`'s rectification (the true rig's or one
+// calibrated from its images); the rig's left camera frame is the true left
+// camera of `truth`, whose right camera's true centre decides visibility.
 RectifiedTruth RenderRectifiedTruth(const Scene& scene,
                                     const StereoRig& rig,
-                                    const cv::Matx33d& table_from_left_rotation,
-                                    const cv::Vec3d& table_from_left_mm,
-                                    const cv::Vec3d& true_right_centre_mm);
+                                    const SynthRig& truth);
 
 }  // namespace stereocell::synth

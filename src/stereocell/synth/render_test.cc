@@ -151,11 +151,7 @@ TEST(Render, GroundTruthDisparityWarpsTheRightImageOntoTheLeft) {
   const RenderedStage stage = RenderSmallStage(5, 2);
   const StereoRig rig = rectify::WithRectification({}, stage.rig.rig);
   const RectifiedTruth truth =
-      RenderRectifiedTruth(stage.scene,
-                           rig,
-                           stage.rig.table_from_left_rotation,
-                           stage.rig.table_from_left_translation_mm,
-                           stage.rig.table_from_right_translation_mm());
+      RenderRectifiedTruth(stage.scene, rig, stage.rig);
   const auto maps = rectify::BuildRectifyMaps(rig);
   const auto rect =
       rectify::RectifyPair(maps, stage.left.image, stage.right.image);
