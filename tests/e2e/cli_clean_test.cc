@@ -65,31 +65,15 @@ TEST(CliClean, BadInputGivesOneLineAndNoOutput) {
     io::WritePointSet(dir / "same.ply", same, io::CloudFormat::kPlyBinary);
     std::ofstream(dir / "empty.xyz") << "# nothing\n";
   }
-  struct Case {
-    std::vector<std::string> args;
-    int exit_code;
-    std::string names;
-  };
-  const std::vector<Case> cases = {
+  const std::vector<testing::RejectedRun> cases = {
       {{dir / "none.ply"}, 3, "none.ply"},
       {{dir / "same.ply"}, 3, "same point"},
       {{dir / "empty.xyz"}, 3, "no points"},
       {{dir / "in.ply", "--crop", "1,2,3"}, 2, "--crop"},
       {{dir / "in.ply", "--no-table"}, 2, "fit_table"},
   };
-  for (const Case& c : cases) {
-    std::vector<std::string> args = {"clean"};
-    args.insert(args.end(), c.args.begin(), c.args.end());
-    for (const std::string& a :
-         {std::string("-o"), dir / "o.ply", std::string("-q")}) {
-      args.push_back(a);
-    }
-    const auto r = testing::RunCli(args);
-    EXPECT_EQ(r.exit_code, c.exit_code) << r.err;
-    ASSERT_EQ(r.err_lines().size(), 1u) << r.err;
-    EXPECT_NE(r.err.find(c.names), std::string::npos) << r.err;
-    EXPECT_FALSE(std::filesystem::exists(dir / "o.ply")) << r.err;
-  }
+  testing::ExpectRejected(
+      "clean", cases, {"-o", dir / "o.ply", "-q"}, {dir / "o.ply"});
 }
 
 }  // namespace

@@ -98,12 +98,7 @@ TEST(CliCloud, BadInputGivesOneLineAndNoOutput) {
   testing::TempDir dir;
   WriteScene(dir);
   io::WritePfm(dir / "small.pfm", cv::Mat(10, 10, CV_32F, cv::Scalar(3)));
-  struct Case {
-    std::vector<std::string> args;
-    int exit_code;
-    std::string names;
-  };
-  const std::vector<Case> cases = {
+  const std::vector<testing::RejectedRun> cases = {
       {{dir / "l.png", "--rig", dir / "calib.txt", "-o", dir / "o.ply"},
        2,
        "--disparity"},
@@ -134,17 +129,8 @@ TEST(CliCloud, BadInputGivesOneLineAndNoOutput) {
        3,
        "none.txt"},
   };
-  for (const Case& c : cases) {
-    std::vector<std::string> args = {"cloud"};
-    args.insert(args.end(), c.args.begin(), c.args.end());
-    args.emplace_back("-q");
-    const auto r = testing::RunCli(args);
-    EXPECT_EQ(r.exit_code, c.exit_code) << r.err;
-    ASSERT_EQ(r.err_lines().size(), 1u) << r.err;
-    EXPECT_NE(r.err.find(c.names), std::string::npos) << r.err;
-    EXPECT_FALSE(std::filesystem::exists(dir / "o.ply")) << r.err;
-    EXPECT_FALSE(std::filesystem::exists(dir / "o.png")) << r.err;
-  }
+  testing::ExpectRejected(
+      "cloud", cases, {"-q"}, {dir / "o.ply", dir / "o.png"});
 }
 
 }  // namespace

@@ -110,12 +110,7 @@ TEST(CliDisparity, BadInputGivesOneLineAndNoOutput) {
     std::ofstream out(dir / "bad.json");
     out << R"({"matcher": "sgm", "settings": {"p3": 1}})";
   }
-  struct Case {
-    std::vector<std::string> args;
-    int exit_code;
-    std::string names;  // in the error line
-  };
-  const std::vector<Case> cases = {
+  const std::vector<testing::RejectedRun> cases = {
       {{dir / "none.png", dir / "r.png"}, 3, "none.png"},
       {{dir / "l.png", dir / "small.png"}, 3, "small.png"},
       {{dir / "l.png", dir / "r.png", "--num-disparities", "256"},
@@ -126,18 +121,10 @@ TEST(CliDisparity, BadInputGivesOneLineAndNoOutput) {
        "'p3'"},
       {{dir / "l.png", dir / "r.png", "--matcher", "sgm", "--wls"}, 2, "wls"},
   };
-  for (const Case& c : cases) {
-    std::vector<std::string> args = {"disparity"};
-    args.insert(args.end(), c.args.begin(), c.args.end());
-    for (const char* a : {"-o", "", "-q"}) args.emplace_back(a);
-    args[args.size() - 2] = dir / "out.pfm";
-    const auto r = testing::RunCli(args);
-    EXPECT_EQ(r.exit_code, c.exit_code) << r.err;
-    ASSERT_EQ(r.err_lines().size(), 1u) << r.err;
-    EXPECT_NE(r.err.find(c.names), std::string::npos) << r.err;
-    EXPECT_FALSE(std::filesystem::exists(dir / "out.pfm")) << r.err;
-    EXPECT_FALSE(std::filesystem::exists(dir / "out.png")) << r.err;
-  }
+  testing::ExpectRejected("disparity",
+                          cases,
+                          {"-o", dir / "out.pfm", "-q"},
+                          {dir / "out.pfm", dir / "out.png"});
 }
 
 }  // namespace

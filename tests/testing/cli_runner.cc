@@ -1,7 +1,10 @@
 #include "tests/testing/cli_runner.h"
 
+#include <gtest/gtest.h>
+
 #include "tests/testing/testing.h"
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <sys/wait.h>
@@ -53,6 +56,24 @@ CliResult RunCli(const std::vector<std::string>& args) {
   result.out = Slurp(capture / "out");
   result.err = Slurp(capture / "err");
   return result;
+}
+
+void ExpectRejected(const std::string& command,
+                    const std::vector<RejectedRun>& runs,
+                    const std::vector<std::string>& extra_args,
+                    const std::vector<std::string>& must_not_exist) {
+  for (const RejectedRun& run : runs) {
+    std::vector<std::string> args = {command};
+    args.insert(args.end(), run.args.begin(), run.args.end());
+    args.insert(args.end(), extra_args.begin(), extra_args.end());
+    const CliResult r = RunCli(args);
+    EXPECT_EQ(r.exit_code, run.exit_code) << r.err;
+    EXPECT_EQ(r.err_lines().size(), 1u) << r.err;
+    EXPECT_NE(r.err.find(run.names), std::string::npos) << r.err;
+    for (const std::string& path : must_not_exist) {
+      EXPECT_FALSE(std::filesystem::exists(path)) << path << ": " << r.err;
+    }
+  }
 }
 
 }  // namespace stereocell::testing

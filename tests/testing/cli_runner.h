@@ -18,4 +18,20 @@ struct CliResult {
 // single-quoted, so globs reach the CLI unexpanded.
 CliResult RunCli(const std::vector<std::string>& args);
 
+// One bad invocation: its arguments, the exit code it must give and a text
+// its single error line must contain.
+struct RejectedRun {
+  std::vector<std::string> args;
+  int exit_code = 3;
+  std::string names;
+};
+
+// Runs `stereocell <command> <run.args> <extra_args>` for every run and
+// expects the exit code, exactly one error line naming what it must, and
+// none of `must_not_exist` on disk afterwards.
+void ExpectRejected(const std::string& command,
+                    const std::vector<RejectedRun>& runs,
+                    const std::vector<std::string>& extra_args,
+                    const std::vector<std::string>& must_not_exist);
+
 }  // namespace stereocell::testing
