@@ -12,9 +12,35 @@
 namespace stereocell::stereo {
 namespace {
 
-bool CheckWls(const OpenCvWlsOptions& wls,
-              const char* owner,
-              std::string* error) {
+// The settings both OpenCV matchers share: a range OpenCV accepts, the
+// prefilter cap, the uniqueness ratio and the WLS filter's parameters.
+bool CheckShared(const char* owner,
+                 const DisparityRange& range,
+                 int pre_filter_cap,
+                 int uniqueness_ratio,
+                 const OpenCvWlsOptions& wls,
+                 std::string* error) {
+  if (range.num_disparities < 16 || range.num_disparities % 16 != 0) {
+    return ViolatedConstraint(error,
+                              owner,
+                              "range.num_disparities",
+                              range.num_disparities,
+                              "num_disparities % 16 == 0 and >= 16");
+  }
+  if (pre_filter_cap < 1 || pre_filter_cap > 63) {
+    return ViolatedConstraint(error,
+                              owner,
+                              "pre_filter_cap",
+                              pre_filter_cap,
+                              "1 <= pre_filter_cap <= 63");
+  }
+  if (uniqueness_ratio < 0 || uniqueness_ratio > 100) {
+    return ViolatedConstraint(error,
+                              owner,
+                              "uniqueness_ratio",
+                              uniqueness_ratio,
+                              "0 <= uniqueness_ratio <= 100");
+  }
   if (!(wls.lambda > 0)) {
     return ViolatedConstraint(error, owner, "wls.lambda", wls.lambda, "> 0");
   }
@@ -34,13 +60,6 @@ bool OpenCvSgbmOptions::Check(std::string* error) const {
                               block_size,
                               "odd and in [1, 11]");
   }
-  if (range.num_disparities < 16 || range.num_disparities % 16 != 0) {
-    return ViolatedConstraint(error,
-                              "OpenCvSgbmOptions",
-                              "range.num_disparities",
-                              range.num_disparities,
-                              "num_disparities % 16 == 0 and >= 16");
-  }
   if (p1 < 0 || p2 < 0 || (p2 != 0 && p2 <= p1)) {
     return ViolatedConstraint(error,
                               "OpenCvSgbmOptions",
@@ -48,21 +67,8 @@ bool OpenCvSgbmOptions::Check(std::string* error) const {
                               p2,
                               "p1, p2 >= 0 and p2 > p1 (0 = default)");
   }
-  if (uniqueness_ratio < 0 || uniqueness_ratio > 100) {
-    return ViolatedConstraint(error,
-                              "OpenCvSgbmOptions",
-                              "uniqueness_ratio",
-                              uniqueness_ratio,
-                              "0 <= uniqueness_ratio <= 100");
-  }
-  if (pre_filter_cap < 1 || pre_filter_cap > 63) {
-    return ViolatedConstraint(error,
-                              "OpenCvSgbmOptions",
-                              "pre_filter_cap",
-                              pre_filter_cap,
-                              "1 <= pre_filter_cap <= 63");
-  }
-  return CheckWls(wls, "OpenCvSgbmOptions", error);
+  return CheckShared(
+      "OpenCvSgbmOptions", range, pre_filter_cap, uniqueness_ratio, wls, error);
 }
 
 bool OpenCvBmOptions::Check(std::string* error) const {
@@ -73,27 +79,6 @@ bool OpenCvBmOptions::Check(std::string* error) const {
                               block_size,
                               "odd and in [5, 255]");
   }
-  if (range.num_disparities < 16 || range.num_disparities % 16 != 0) {
-    return ViolatedConstraint(error,
-                              "OpenCvBmOptions",
-                              "range.num_disparities",
-                              range.num_disparities,
-                              "num_disparities % 16 == 0 and >= 16");
-  }
-  if (pre_filter_cap < 1 || pre_filter_cap > 63) {
-    return ViolatedConstraint(error,
-                              "OpenCvBmOptions",
-                              "pre_filter_cap",
-                              pre_filter_cap,
-                              "1 <= pre_filter_cap <= 63");
-  }
-  if (uniqueness_ratio < 0 || uniqueness_ratio > 100) {
-    return ViolatedConstraint(error,
-                              "OpenCvBmOptions",
-                              "uniqueness_ratio",
-                              uniqueness_ratio,
-                              "0 <= uniqueness_ratio <= 100");
-  }
   if (texture_threshold < 0) {
     return ViolatedConstraint(error,
                               "OpenCvBmOptions",
@@ -101,7 +86,8 @@ bool OpenCvBmOptions::Check(std::string* error) const {
                               texture_threshold,
                               "texture_threshold >= 0");
   }
-  return CheckWls(wls, "OpenCvBmOptions", error);
+  return CheckShared(
+      "OpenCvBmOptions", range, pre_filter_cap, uniqueness_ratio, wls, error);
 }
 
 namespace {
