@@ -106,6 +106,22 @@ inline std::pair<int, int> ValidLanes(int x, const WtaInput& o) {
           std::clamp(x - o.min_disparity + 1, 0, o.num_disparities)};
 }
 
+// NaN where the right image's winner at the matched pixel xr (right(xr))
+// differs from the left winner by more than lr_max_diff lanes.
+template <class RightWinner>
+void LeftRightCheck(const WtaInput& o,
+                    const std::vector<int>& best,
+                    float* out,
+                    RightWinner right) {
+  if (o.lr_max_diff < 0) return;
+  for (int x = 0; x < o.width; ++x) {
+    const int k = best[static_cast<std::size_t>(x)];
+    if (k < 0 || std::isnan(out[x])) continue;
+    const int kr = right(x - o.min_disparity - k);
+    if (kr < 0 || std::abs(kr - k) > o.lr_max_diff) out[x] = NAN;
+  }
+}
+
 void WtaRowGeneric(const uint16_t* sum,
                    const WtaInput& o,
                    float* out,
@@ -142,14 +158,9 @@ void WtaRowGeneric(const uint16_t* sum,
                     o,
                     confidence == nullptr ? nullptr : confidence + x);
   }
-  if (o.lr_max_diff < 0) return;
-  for (int x = 0; x < w; ++x) {
-    const int k = scratch->best[static_cast<std::size_t>(x)];
-    if (k < 0 || std::isnan(out[x])) continue;
-    const int kr =
-        scratch->right_best[static_cast<std::size_t>(x - o.min_disparity - k)];
-    if (kr < 0 || std::abs(kr - k) > o.lr_max_diff) out[x] = NAN;
-  }
+  LeftRightCheck(o, scratch->best, out, [&](int xr) {
+    return scratch->right_best[static_cast<std::size_t>(xr)];
+  });
 }
 
 // Hamming costs of row y: lane k of pixel x is left x against right
@@ -458,14 +469,10 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
                     o,
                     confidence == nullptr ? nullptr : confidence + x);
   }
-  if (o.lr_max_diff < 0) return;
-  for (int x = 0; x < w; ++x) {
-    const int k = scratch->best[static_cast<std::size_t>(x)];
-    if (k < 0 || std::isnan(out[x])) continue;
-    const int kr = scratch->right_lane[static_cast<std::size_t>(
-        origin - (x - o.min_disparity - k))];
-    if (kr < 0 || std::abs(kr - k) > o.lr_max_diff) out[x] = NAN;
-  }
+  LeftRightCheck(o, scratch->best, out, [&](int xr) {
+    return static_cast<int>(
+        scratch->right_lane[static_cast<std::size_t>(origin - xr)]);
+  });
 }
 
 #define SGM_SUFFIX Avx2
