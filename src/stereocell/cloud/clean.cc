@@ -1,10 +1,9 @@
 #include "stereocell/cloud/clean.h"
 
+#include "stereocell/cloud/outlier_filters.h"
 #include "stereocell/cloud/voxel_grid.h"
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
-
-#include <open3d/geometry/PointCloud.h>
 
 #include <algorithm>
 #include <chrono>
@@ -16,24 +15,12 @@
 namespace stereocell::cloud {
 namespace {
 
-open3d::geometry::PointCloud ToOpen3d(const PointSet& c) {
-  open3d::geometry::PointCloud o;
-  o.points_.reserve(c.size());
-  for (const auto& p : c.points) o.points_.emplace_back(p.x, p.y, p.z);
-  if (c.has_colours()) {
-    o.colors_.reserve(c.size());
-    for (const auto& k : c.colours) {
-      o.colors_.emplace_back(k[0] / 255.0, k[1] / 255.0, k[2] / 255.0);
-    }
-  }
-  return o;
-}
-
 // The distinct points of `c` (exact coordinates) and, for every point, the
 // index of its distinct representative. Open3D's k-d tree neighbour search
 // does not end in reasonable time on many identical points (200 000
-// points at two positions: over a minute), so the outlier filters run on
-// the distinct points and a point's copies share its verdict.
+// points at two positions: over a minute), nor would a grid cell holding
+// them all, so the outlier filters run on the distinct points and a
+// point's copies share its verdict.
 struct Distinct {
   PointSet points;
   std::vector<uint32_t> of;  // per input point
@@ -136,12 +123,20 @@ bool CleanOptions::Check(std::string* error) const {
     return ViolatedConstraint(
         error, "CleanOptions", "voxel_mm", voxel_mm, "voxel_mm >= 0 (0 = off)");
   }
-  if (outlier_neighbours < 0 || !(outlier_std_ratio > 0)) {
+  if (outlier_neighbours < 0 || outlier_neighbours == 1) {
     return ViolatedConstraint(error,
                               "CleanOptions",
                               "outlier_neighbours",
                               outlier_neighbours,
-                              "outlier_neighbours >= 0 and std ratio > 0");
+                              "0 (off) or >= 2 (the point itself counts as "
+                              "one of its neighbours)");
+  }
+  if (!(outlier_std_ratio > 0)) {
+    return ViolatedConstraint(error,
+                              "CleanOptions",
+                              "outlier_std_ratio",
+                              outlier_std_ratio,
+                              "outlier_std_ratio > 0");
   }
   if (remove_walls < 0) {
     return ViolatedConstraint(error,
@@ -194,48 +189,73 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
     }
   }
   CleanResult result;
-  result.cloud = input;
+  // result.cloud holds the current cloud once a step has run; before, the
+  // input is read in place (a copy of a 1.2 M point frame costs 5 ms).
+  bool started = false;
+  bool distinct = false;  // the current cloud has no repeated point
+  auto current = [&]() -> const PointSet& {
+    return started ? result.cloud : input;
+  };
+  auto own = [&] {  // before a step that changes result.cloud in place
+    if (!started) result.cloud = input;
+    started = true;
+  };
   auto step = [&](const std::string& name, auto&& run) {
     CleanStep s;
     s.name = name;
-    s.points_in = result.cloud.size();
+    s.points_in = current().size();
     const auto t0 = std::chrono::steady_clock::now();
     run();
     s.ms = std::chrono::duration<double, std::milli>(
                std::chrono::steady_clock::now() - t0)
                .count();
-    s.points_out = result.cloud.size();
+    s.points_out = current().size();
     result.steps.push_back(s);
-    if (result.cloud.size() == 0) {
+    if (current().size() == 0) {
       throw InvalidInput("the step '" + name + "' left no point");
     }
   };
   if (o.voxel_mm > 0) {
-    step("voxel downsample",
-         [&] { result.cloud = VoxelDownsample(result.cloud, o.voxel_mm); });
+    step("voxel downsample", [&] {
+      result.cloud = VoxelDownsample(current(), o.voxel_mm);
+      started = true;
+      distinct = true;  // one mean per cell: no two alike
+    });
   }
+  // Runs an outlier filter (points -> kept indices) on the distinct points
+  // of the current cloud; a point's copies share its verdict.
+  auto filter = [&](auto&& inliers_of) {
+    if (distinct) {
+      result.cloud = Select(current(), inliers_of(current().points));
+    } else {
+      const Distinct d = DistinctPoints(current());
+      result.cloud =
+          Select(current(), KeptPoints(d, inliers_of(d.points.points)));
+    }
+    started = true;
+  };
   if (o.outlier_neighbours > 0) {
     step("statistical outlier removal", [&] {
-      const Distinct d = DistinctPoints(result.cloud);
-      const auto [kept, index] = ToOpen3d(d.points).RemoveStatisticalOutliers(
-          static_cast<std::size_t>(o.outlier_neighbours), o.outlier_std_ratio);
-      result.cloud = Select(result.cloud, KeptPoints(d, index));
+      filter([&](const std::vector<cv::Point3f>& points) {
+        return StatisticalOutlierInliers(
+            points, o.outlier_neighbours, o.outlier_std_ratio);
+      });
     });
   }
   if (o.radius_min_points > 0) {
     step("radius outlier removal", [&] {
-      const Distinct d = DistinctPoints(result.cloud);
-      const auto [kept, index] = ToOpen3d(d.points).RemoveRadiusOutliers(
-          static_cast<std::size_t>(o.radius_min_points), o.radius_mm);
-      result.cloud = Select(result.cloud, KeptPoints(d, index));
+      filter([&](const std::vector<cv::Point3f>& points) {
+        return RadiusOutlierInliers(points, o.radius_min_points, o.radius_mm);
+      });
     });
   }
   if (o.fit_table) {
     step("table plane",
-         [&] { result.table = FitTablePlane(result.cloud, o.table); });
+         [&] { result.table = FitTablePlane(current(), o.table); });
   }
   if (o.remove_walls > 0) {
     step("remove walls", [&] {
+      own();
       for (int k = 0; k < o.remove_walls; ++k) {
         const std::optional<Plane> wall = FitWallPlane(result.cloud, o.table);
         if (!wall) break;
@@ -254,6 +274,7 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
   }
   if (o.remove_table) {
     step("remove table", [&] {
+      own();
       std::vector<std::size_t> keep;
       for (std::size_t i = 0; i < result.cloud.size(); ++i) {
         // Keep what stands above the band (towards the cameras).
@@ -267,6 +288,7 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
   }
   if (o.frame != CleanFrame::kCamera) {
     step(o.frame == CleanFrame::kTable ? "table frame" : "minimum corner", [&] {
+      own();
       if (o.frame == CleanFrame::kTable) {
         TableFrame(*result.table, &result.rotation, &result.translation_mm);
       }
@@ -297,6 +319,7 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
   }
   if (o.crop) {
     step("crop", [&] {
+      own();
       const cv::Vec6d& b = *o.crop;
       std::vector<std::size_t> keep;
       for (std::size_t i = 0; i < result.cloud.size(); ++i) {
@@ -309,6 +332,7 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
       result.cloud = Select(result.cloud, keep);
     });
   }
+  own();
   return result;
 }
 

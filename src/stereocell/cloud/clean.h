@@ -1,6 +1,7 @@
 // The `clean` stage: a metric cloud made ready for the stage model and
 // the cube model. Every step is optional and reported: voxel downsampling,
-// statistical and radius outlier removal (Open3D), the table plane
+// statistical and radius outlier removal (Open3D's rules, on our grid
+// neighbour search: outlier_filters.h), the table plane
 // (FitTablePlane), removing walls (FitWallPlane) and the table, and a
 // change of frame: the table
 // frame (z up, origin on the table under the left camera centre, x along
@@ -22,8 +23,10 @@ namespace stereocell::cloud {
 enum class CleanFrame { kCamera, kTable, kMinCorner };
 
 struct CleanOptions {
-  double voxel_mm = 0;         // 0 = off
-  int outlier_neighbours = 0;  // statistical outlier removal, 0 = off
+  double voxel_mm = 0;  // 0 = off
+  // Statistical outlier removal: the k of Open3D's nb_neighbors (the point
+  // itself counts as one), 0 = off, else at least 2.
+  int outlier_neighbours = 0;
   double outlier_std_ratio = 2.0;
   int radius_min_points = 0;  // radius outlier removal, 0 = off
   double radius_mm = 5.0;

@@ -2,44 +2,98 @@
 
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
+#include "stereocell/core/parallel.h"
 
 #include <opencv2/core.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <vector>
 
 namespace stereocell::cloud {
 namespace {
 
-// Least-squares plane of `points` (smallest principal axis), oriented with
-// the origin on the positive side; false when the points span no plane.
-bool LeastSquaresPlane(const std::vector<cv::Point3f>& points, Plane* plane) {
-  if (points.size() < 3) return false;
-  cv::Vec3d mean(0, 0, 0);
-  for (const auto& p : points) mean += cv::Vec3d(p.x, p.y, p.z);
-  mean *= 1.0 / static_cast<double>(points.size());
-  cv::Matx33d cov = cv::Matx33d::zeros();
-  for (const auto& p : points) {
-    const cv::Vec3d d = cv::Vec3d(p.x, p.y, p.z) - mean;
-    cov += d * d.t();
+// First and second moments of the points within a band of a plane,
+// about a reference point near them (so that the sums of squares do not
+// cancel), summed in one pass on two threads: 4x faster than collecting
+// the inliers first on bench/cloud's 1.2 M point frame.
+struct BandMoments {
+  std::size_t n = 0;
+  cv::Vec3d sum{0, 0, 0};
+  cv::Matx33d squares = cv::Matx33d::zeros();
+};
+
+BandMoments MomentsInBand(const std::vector<cv::Point3f>& points,
+                          const Plane& plane,
+                          double band_mm,
+                          const cv::Vec3d& ref) {
+  constexpr std::size_t kChunk = 1 << 16;
+  const std::size_t chunks = (points.size() + kChunk - 1) / kChunk;
+  std::vector<BandMoments> part(chunks);
+  ParallelFor(chunks, [&](std::size_t c) {
+    BandMoments& m = part[c];
+    double sx = 0, sy = 0, sz = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0,
+           zz = 0;
+    std::size_t n = 0;
+    const std::size_t end = std::min(points.size(), (c + 1) * kChunk);
+    for (std::size_t i = c * kChunk; i < end; ++i) {
+      const cv::Point3f& p = points[i];
+      if (!(std::abs(plane.SignedDistance(p)) <= band_mm)) continue;
+      const double x = p.x - ref[0], y = p.y - ref[1], z = p.z - ref[2];
+      sx += x;
+      sy += y;
+      sz += z;
+      xx += x * x;
+      xy += x * y;
+      xz += x * z;
+      yy += y * y;
+      yz += y * z;
+      zz += z * z;
+      ++n;
+    }
+    m.n = n;
+    m.sum = {sx, sy, sz};
+    m.squares = cv::Matx33d(xx, xy, xz, xy, yy, yz, xz, yz, zz);
+  });
+  BandMoments all;
+  for (const BandMoments& m : part) {
+    all.n += m.n;
+    all.sum += m.sum;
+    all.squares += m.squares;
   }
+  return all;
+}
+
+// Least-squares plane of the points with these moments (smallest principal
+// axis), oriented with the origin on the positive side, rms_mm the RMS of
+// their distances to it; false when they span no plane.
+bool LeastSquaresPlane(const BandMoments& m,
+                       const cv::Vec3d& ref,
+                       Plane* plane) {
+  if (m.n < 3) return false;
+  const double n = static_cast<double>(m.n);
+  const cv::Vec3d mean = m.sum * (1.0 / n);
+  const cv::Matx33d cov = m.squares * (1.0 / n) - mean * mean.t();
   cv::Mat values, vectors;
   cv::eigen(cv::Mat(cov), values, vectors);  // descending eigenvalues
   if (!(values.at<double>(1) > 1e-9 * std::max(1.0, values.at<double>(0)))) {
     return false;  // collinear or identical points
   }
-  cv::Vec3d n(vectors.at<double>(2, 0),
-              vectors.at<double>(2, 1),
-              vectors.at<double>(2, 2));
-  double offset = -n.dot(mean);
+  cv::Vec3d normal(vectors.at<double>(2, 0),
+                   vectors.at<double>(2, 1),
+                   vectors.at<double>(2, 2));
+  double offset = -normal.dot(mean + ref);
   if (offset < 0) {
-    n = -n;
+    normal = -normal;
     offset = -offset;
   }
-  plane->normal = n;
+  plane->normal = normal;
   plane->offset_mm = offset;
+  plane->inliers = m.n;
+  // The variance along the normal is the mean squared distance.
+  plane->rms_mm = std::sqrt(std::max(0.0, values.at<double>(2)));
   return true;
 }
 
@@ -103,6 +157,15 @@ std::optional<Plane> FitPlane(const PointSet& cloud,
       scored.push_back(cloud.points[pick(rng)]);
     }
   }
+  // Scored as separate float arrays, so that the count vectorises (4x
+  // faster than Point3f in double on bench/cloud's frame); a float
+  // distance is off by at most 1e-4 mm at 1 m.
+  std::vector<float> sx(scored.size()), sy(scored.size()), sz(scored.size());
+  for (std::size_t i = 0; i < scored.size(); ++i) {
+    sx[i] = scored[i].x;
+    sy[i] = scored[i].y;
+    sz[i] = scored[i].z;
+  }
   std::uniform_int_distribution<std::size_t> any(0, scored.size() - 1);
   Plane best;
   std::size_t best_count = 0;
@@ -120,10 +183,16 @@ std::optional<Plane> FitPlane(const PointSet& cloud,
     Plane candidate;
     candidate.normal = normal;
     candidate.offset_mm = -normal.dot(cv::Vec3d(a.x, a.y, a.z));
-    std::size_t count = 0;
-    for (const auto& p : scored) {
-      count += std::abs(candidate.SignedDistance(p)) <= o.distance_mm;
+    const auto nx = static_cast<float>(normal[0]);
+    const auto ny = static_cast<float>(normal[1]);
+    const auto nz = static_cast<float>(normal[2]);
+    const auto d0 = static_cast<float>(candidate.offset_mm);
+    const auto band = static_cast<float>(o.distance_mm);
+    uint32_t count32 = 0;
+    for (std::size_t i = 0; i < sx.size(); ++i) {
+      count32 += std::abs(nx * sx[i] + ny * sy[i] + nz * sz[i] + d0) <= band;
     }
+    const std::size_t count = count32;
     if (count > best_count) {
       best_count = count;
       best = candidate;
@@ -136,23 +205,14 @@ std::optional<Plane> FitPlane(const PointSet& cloud,
   // Least squares on the inliers of the whole cloud, twice (the band moves
   // with the plane).
   Plane plane = best;
+  // The reference point: the plane's point under the camera centre.
+  const cv::Vec3d ref = -best.offset_mm * best.normal;
   for (int round = 0; round < 3; ++round) {
-    std::vector<cv::Point3f> inliers;
-    for (const auto& p : cloud.points) {
-      if (std::abs(plane.SignedDistance(p)) <= o.distance_mm) {
-        inliers.push_back(p);
-      }
-    }
     Plane refined;
-    if (!LeastSquaresPlane(inliers, &refined)) break;
+    const BandMoments m =
+        MomentsInBand(cloud.points, plane, o.distance_mm, ref);
+    if (!LeastSquaresPlane(m, ref, &refined)) break;
     if (!accept(refined.normal)) break;
-    refined.inliers = inliers.size();
-    double sum = 0;
-    for (const auto& p : inliers) {
-      const double d = refined.SignedDistance(p);
-      sum += d * d;
-    }
-    refined.rms_mm = std::sqrt(sum / static_cast<double>(inliers.size()));
     plane = refined;
   }
   if (plane.inliers == 0) return std::nullopt;  // identical or collinear

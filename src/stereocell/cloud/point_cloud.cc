@@ -1,9 +1,11 @@
 #include "stereocell/cloud/point_cloud.h"
 
 #include "stereocell/core/error.h"
+#include "stereocell/core/parallel.h"
 
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace stereocell::cloud {
@@ -35,21 +37,30 @@ OrganizedCloud Reproject(const cv::Mat& disparity,
     cloud.colours = left_colour.clone();
   }
   const cv::Vec3f none(NAN, NAN, NAN);
-  for (int y = 0; y < disparity.rows; ++y) {
-    for (int x = 0; x < disparity.cols; ++x) {
-      const float d = disparity.at<float>(y, x);
-      cv::Vec3f& p = cloud.points.at<cv::Vec3f>(y, x);
-      p = none;
-      if (!std::isfinite(d) || d <= 0) continue;
-      const cv::Vec4d h = q * cv::Vec4d(x, y, d, 1.0);
-      if (!(h[3] > 0)) continue;
-      const double z = h[2] / h[3];
-      if (!(z > 0 && z <= max_depth_mm)) continue;
-      p = cv::Vec3f(static_cast<float>(h[0] / h[3]),
-                    static_cast<float>(h[1] / h[3]),
-                    static_cast<float>(z));
-    }
-  }
+  // Rows in bands on all cores.
+  constexpr int kBand = 32;
+  ParallelFor(static_cast<std::size_t>((disparity.rows + kBand - 1) / kBand),
+              [&](std::size_t band) {
+                const int y0 = static_cast<int>(band) * kBand;
+                const int y1 = std::min(disparity.rows, y0 + kBand);
+                for (int y = y0; y < y1; ++y) {
+                  const float* drow = disparity.ptr<float>(y);
+                  auto* prow = cloud.points.ptr<cv::Vec3f>(y);
+                  for (int x = 0; x < disparity.cols; ++x) {
+                    const float d = drow[x];
+                    cv::Vec3f& p = prow[x];
+                    p = none;
+                    if (!std::isfinite(d) || d <= 0) continue;
+                    const cv::Vec4d h = q * cv::Vec4d(x, y, d, 1.0);
+                    if (!(h[3] > 0)) continue;
+                    const double z = h[2] / h[3];
+                    if (!(z > 0 && z <= max_depth_mm)) continue;
+                    p = cv::Vec3f(static_cast<float>(h[0] / h[3]),
+                                  static_cast<float>(h[1] / h[3]),
+                                  static_cast<float>(z));
+                  }
+                }
+              });
   return cloud;
 }
 
