@@ -15,14 +15,35 @@ packages=(
 )
 
 missing=()
+# Node.js and npm, from Debian unless the machine has them already (a
+# Node.js from elsewhere bundles its own npm, which Debian's npm conflicts
+# with).
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  missing+=(nodejs npm)
+fi
 for p in "${packages[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
     missing+=("$p")
   fi
 done
 
+# The front-end packages (three.js), pinned by web/package-lock.json,
+# installed into web/node_modules when missing or when the lock changed.
+npm_deps() {
+  local web
+  web="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/web"
+  if [ -f "$web/node_modules/.package-lock.json" ] &&
+     [ "$web/node_modules/.package-lock.json" -nt "$web/package-lock.json" ]; then
+    echo "deps: npm packages present"
+    return 0
+  fi
+  echo "deps: installing npm packages into web/node_modules"
+  (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+}
+
 if [ ${#missing[@]} -eq 0 ]; then
   echo "deps: all ${#packages[@]} packages present"
+  npm_deps
   exit 0
 fi
 
@@ -36,3 +57,4 @@ if [ -z "$(ls -A /var/lib/apt/lists/ 2>/dev/null | grep -v -e '^lock$' -e '^part
 fi
 echo "deps: installing ${missing[*]}"
 DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"
+npm_deps

@@ -44,8 +44,13 @@ std::vector<std::string> CliResult::err_lines() const {
 }
 
 CliResult RunCli(const std::vector<std::string>& args) {
+  return RunProgram(CliPath(), args);
+}
+
+CliResult RunProgram(const std::string& program,
+                     const std::vector<std::string>& args) {
   TempDir capture;
-  std::string command = Quote(CliPath());
+  std::string command = Quote(program);
   for (const auto& a : args) command.append(" ").append(Quote(a));
   command.append(" >").append(Quote(capture / "out"));
   command.append(" 2>").append(Quote(capture / "err"));

@@ -18,6 +18,10 @@ struct CliResult {
 // single-quoted, so globs reach the CLI unexpanded.
 CliResult RunCli(const std::vector<std::string>& args);
 
+// The same for any program (a path, or a name looked up on PATH).
+CliResult RunProgram(const std::string& program,
+                     const std::vector<std::string>& args);
+
 // One bad invocation: its arguments, the exit code it must give and a text
 // its single error line must contain.
 struct RejectedRun {

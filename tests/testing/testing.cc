@@ -33,4 +33,6 @@ TempDir::~TempDir() {
 
 std::string CliPath() { return STEREOCELL_BINARY_DIR "/stereocell"; }
 
+std::string SourceDir() { return STEREOCELL_SOURCE_DIR; }
+
 }  // namespace stereocell::testing

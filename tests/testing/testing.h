@@ -30,6 +30,9 @@ class TempDir {
 // Path of the built CLI (for subprocess tests).
 std::string CliPath();
 
+// The project's source folder.
+std::string SourceDir();
+
 }  // namespace stereocell::testing
 
 // Skips the current test, visibly, when `subdir` of the data folder is

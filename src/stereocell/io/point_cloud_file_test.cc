@@ -6,8 +6,11 @@
 #include <open3d/geometry/PointCloud.h>
 #include <open3d/io/PointCloudIO.h>
 
+#include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 
@@ -199,6 +202,49 @@ TEST(PointCloudFile, NonFinitePointsAreDroppedAndCounted) {
   EXPECT_EQ(c.size(), 2u);
   EXPECT_EQ(dropped, 2u);
   EXPECT_FALSE(c.has_colours());
+}
+
+// three.js's PLYLoader (npm `three`, what the viewer reads clouds with)
+// reads our binary and ASCII PLY with the same points and colours.
+TEST(PointCloudFile, ThreeJsPlyLoaderReadsTheSamePoints) {
+  const std::string script = testing::SourceDir() + "/web/tests/ply_reader.mjs";
+  if (std::system("command -v node >/dev/null 2>&1") != 0) {
+    GTEST_SKIP() << "node not found (make deps installs it)";
+  }
+  if (!std::filesystem::exists(testing::SourceDir() +
+                               "/web/node_modules/three/package.json")) {
+    GTEST_SKIP() << "web/node_modules/three missing (make deps installs it)";
+  }
+  testing::TempDir dir;
+  const PointSet cloud = Finite(RandomCloud(2000, 11));
+  {
+    std::ofstream expected(dir / "expected.txt");
+    char line[128];
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      const cv::Point3f& p = cloud.points[i];
+      std::snprintf(line,
+                    sizeof line,
+                    "%.9g %.9g %.9g %d %d %d\n",
+                    p.x,
+                    p.y,
+                    p.z,
+                    cloud.colours[i][0],
+                    cloud.colours[i][1],
+                    cloud.colours[i][2]);
+      expected << line;
+    }
+  }
+  for (const CloudFormat format :
+       {CloudFormat::kPlyBinary, CloudFormat::kPlyAscii}) {
+    const std::string ply = dir / "cloud.ply";
+    WritePointSet(ply, cloud, format);
+    const testing::CliResult r =
+        testing::RunProgram("node", {script, ply, dir / "expected.txt"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_NE(r.out.find(std::to_string(cloud.size()) + " vertices agree"),
+              std::string::npos)
+        << r.out;
+  }
 }
 
 }  // namespace
