@@ -1,16 +1,20 @@
 // `stereocell cloud` end to end: metric points against the depth formula,
-// every output format read back, and bad input.
+// every output format read back, the floor of a real top-down rig, and bad
+// input.
 #include "stereocell/io/pfm.h"
 #include "stereocell/io/point_cloud_file.h"
+#include "stereocell/io/rig_yaml.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -92,6 +96,108 @@ TEST(CliCloud, MatchesThePairAndKeepsMeasuredPoints) {
   EXPECT_EQ(json["points"].get<std::size_t>(), c.size());
   EXPECT_TRUE(json["measured_only"].get<bool>());
   EXPECT_NEAR(json["depth_mm"]["median"].get<double>(), 5000.0, 300.0);
+}
+
+// The real top-down rig (../shared/data/topdown-box-rig), calibrated by
+// `stereocell calibrate`: in pair 01 the board lies flat on the white
+// floor. The floor plane that `stereocell cloud` + `clean` fit to our
+// matcher's points (mostly the board's: the floor itself has no texture)
+// must agree with the board's plane from its own corners (solvePnP on the
+// rectified left image), which no stereo matching went into. Measured:
+// 302.2 mm against 301.6 mm, 0.49 degrees apart.
+TEST(CliCloud, RealTopDownRigFloorPlaneMatchesTheBoardLyingOnIt) {
+  STEREOCELL_REQUIRE_DATA(dir, "topdown-box-rig");
+  testing::TempDir out;
+  ASSERT_EQ(testing::RunCli({"calibrate",
+                             "--left",
+                             dir + "/left*.png",
+                             "--right",
+                             dir + "/right*.png",
+                             "--board",
+                             "8x5",
+                             "--square-mm",
+                             "15",
+                             "-o",
+                             out / "rig.yaml",
+                             "--quiet"})
+                .exit_code,
+            0);
+  const std::string left = dir + "/left01.png", right = dir + "/right01.png";
+  ASSERT_EQ(testing::RunCli({"rectify",
+                             left,
+                             right,
+                             "--rig",
+                             out / "rig.yaml",
+                             "-o",
+                             out / "rect",
+                             "--quiet"})
+                .exit_code,
+            0);
+  // The board's plane in the rectified left frame.
+  const StereoRig rig = io::ReadRigYaml(out / "rig.yaml");
+  const cv::Mat rect =
+      cv::imread(out / "rect/left_rect.png", cv::IMREAD_GRAYSCALE);
+  std::vector<cv::Point2f> corners;
+  ASSERT_TRUE(cv::findChessboardCorners(rect, cv::Size(8, 5), corners));
+  cv::cornerSubPix(rect,
+                   corners,
+                   cv::Size(11, 11),
+                   cv::Size(-1, -1),
+                   cv::TermCriteria(3, 30, 0.01));
+  std::vector<cv::Point3f> board;
+  for (int y = 0; y < 5; ++y) {
+    for (int x = 0; x < 8; ++x) board.emplace_back(15.0f * x, 15.0f * y, 0.0f);
+  }
+  const cv::Matx33d k = rig.rectification.projection_left.get_minor<3, 3>(0, 0);
+  cv::Vec3d rvec, tvec;
+  ASSERT_TRUE(cv::solvePnP(board, corners, k, cv::noArray(), rvec, tvec));
+  cv::Matx33d r;
+  cv::Rodrigues(rvec, r);
+  cv::Vec3d board_normal(r(0, 2), r(1, 2), r(2, 2));
+  double board_distance = board_normal.dot(tvec);
+  if (board_distance < 0) {
+    board_normal = -board_normal;
+    board_distance = -board_distance;
+  }
+  board_normal = -board_normal;  // towards the camera, as `clean` gives it
+
+  ASSERT_EQ(testing::RunCli({"cloud",
+                             left,
+                             right,
+                             "--rig",
+                             out / "rig.yaml",
+                             "-o",
+                             out / "cloud.ply",
+                             "--quiet"})
+                .exit_code,
+            0);
+  const auto clean = testing::RunCli({"clean",
+                                      out / "cloud.ply",
+                                      "-o",
+                                      out / "clean.ply",
+                                      "--frame",
+                                      "camera",
+                                      "--json",
+                                      out / "clean.json",
+                                      "--quiet"});
+  ASSERT_EQ(clean.exit_code, 0) << clean.err;
+  const nlohmann::json j =
+      nlohmann::json::parse(std::ifstream(out / "clean.json"));
+  const auto& table = j.at("table_plane");
+  const cv::Vec3d normal(table.at("normal")[0].get<double>(),
+                         table.at("normal")[1].get<double>(),
+                         table.at("normal")[2].get<double>());
+  const double offset = table.at("offset_mm").get<double>();
+  const double angle_deg =
+      std::acos(std::min(1.0, normal.dot(board_normal))) * 180.0 / CV_PI;
+  std::printf("floor plane: fitted %.2f mm, board %.2f mm, %.2f deg apart\n",
+              offset,
+              board_distance,
+              angle_deg);
+  EXPECT_LT(angle_deg, 1.0)
+      << "fitted " << normal << ", board " << board_normal;
+  EXPECT_NEAR(offset, board_distance, 1.5);
+  EXPECT_GT(board_distance, 250.0);  // the floor, not the raised board
 }
 
 TEST(CliCloud, BadInputGivesOneLineAndNoOutput) {
