@@ -7,7 +7,12 @@ mkdir -p "$out"
 for b in "$build"/bench/*_bench; do
   name=$(basename "$b")
   echo "== $name"
-  "$b" --benchmark_out="$out/$name.json" --benchmark_out_format=json
+  # Repetitions in random order, so that the load of this shared machine
+  # falls on ours and the reference alike; medians are what count.
+  "$b" --benchmark_out="$out/$name.json" --benchmark_out_format=json \
+    --benchmark_repetitions=3 --benchmark_enable_random_interleaving=true \
+    --benchmark_report_aggregates_only=true
+  python3 "$(dirname "$0")/bench_ratios.py" "$out/$name.json"
 done
 # The matchers on MiddEval3 (the acceptance figure), when the data is here.
 here=$(cd "$(dirname "$0")/.." && pwd)

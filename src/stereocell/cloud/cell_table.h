@@ -2,8 +2,7 @@
 // dense ids 0, 1, 2, ... in order of insertion: open addressing with
 // linear probing, kept at most half full. The voxel grid and the
 // neighbour grid bucket points with it; it is several times faster than
-// std::unordered_map for this (the voxel step took 87 ms with Open3D's
-// unordered_map and 30 ms with this table on a 1280 x 960 frame).
+// the std::unordered_map Open3D's voxel step uses (voxel_grid.h).
 #pragma once
 
 #include <cstddef>

@@ -10,9 +10,9 @@
 // (a far outlier) is answered by a k-d tree instead.
 //
 // Measured on the voxel cloud of a 1280 x 960 frame (2 mm, 126 k points,
-// 20 neighbours; bench/cloud `BM_StatisticalOutliers*`): 51 ms against
-// 214 ms for Open3D's RemoveStatisticalOutliers on its KDTreeFlann, and
-// 8 ms against 158 ms for the radius filter (5 mm, 6 points); see
+// 20 neighbours; bench/cloud `BM_StatisticalOutliers*`): 36 ms against
+// 190 ms for Open3D's RemoveStatisticalOutliers on its KDTreeFlann, and
+// 9 ms against 182 ms for the radius filter (5 mm, 6 points); see
 // docs/BENCHMARKS.md.
 #pragma once
 
@@ -24,9 +24,11 @@
 namespace stereocell::cloud {
 
 // For every point, the mean Euclidean distance to its k nearest points of
-// `points`, the point itself included (so k = 1 gives 0), with the k
-// distances summed in ascending order: Open3D's definition in
-// RemoveStatisticalOutliers. k larger than the cloud means the whole cloud.
+// `points`, the point itself included (so k = 1 gives 0): Open3D's
+// definition in RemoveStatisticalOutliers. Open3D sums the k distances in
+// ascending order, this function in another, so the two means differ in
+// the last bits (1e-12 relative at most, tested). k larger than the cloud
+// means the whole cloud.
 // The points must be finite. `threads` 0 = all cores.
 std::vector<double> MeanNeighbourDistances(
     const std::vector<cv::Point3f>& points, int k, int threads = 0);

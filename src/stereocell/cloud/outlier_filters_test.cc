@@ -58,8 +58,8 @@ std::vector<std::size_t> RadiusReference(const open3d::geometry::PointCloud& o,
 }
 
 // The statistical and radius filters keep exactly Open3D's points on
-// `pts` for a range of parameters (tolerance: none; the mean distances
-// are the same sums in the same order).
+// `pts` for a range of parameters. Tolerance: none; only a point whose
+// mean distance lies within 1e-12 of the threshold could go the other way.
 void ExpectSameAsOpen3d(const std::vector<cv::Point3f>& pts,
                         const std::string& what) {
   const open3d::geometry::PointCloud o = ToOpen3d(pts);
@@ -130,7 +130,8 @@ TEST(OutlierFilters, SameAsOpen3dOnTinyAndOneDimensionalClouds) {
   ExpectSameAsOpen3d(few, "3 points");
 }
 
-// The mean distances themselves, bit for bit, against Open3D's k-d tree.
+// The mean distances themselves against Open3D's k-d tree, to the last
+// bits (the sums run in another order).
 TEST(NeighbourGrid, MeanDistancesEqualTheKdTreeSums) {
   const auto pts = MixedCloud(5000, 8);
   const open3d::geometry::PointCloud o = ToOpen3d(pts);
@@ -143,7 +144,7 @@ TEST(NeighbourGrid, MeanDistancesEqualTheKdTreeSums) {
     tree.SearchKNN(o.points_[i], 10, index, d2);
     double sum = 0;
     for (double d : d2) sum += std::sqrt(d);
-    differ += mean[i] != sum / 10;
+    differ += !(std::abs(mean[i] - sum / 10) <= 1e-12 * (sum / 10));
   }
   EXPECT_EQ(differ, 0u);
 }
