@@ -206,14 +206,15 @@ std::vector<double> MeanNeighbourDistances(
   const int kk = static_cast<int>(
       std::min<std::size_t>(static_cast<std::size_t>(k), points.size()));
   TreeFallback fallback(points);
-  auto by_tree = [&](std::size_t i, double* kth) {
+  auto by_tree = [&](std::size_t i) {
     std::vector<int> index;
     std::vector<double> d2;
     fallback.Tree().SearchKNN(
         Eigen::Vector3d(points[i].x, points[i].y, points[i].z), kk, index, d2);
-    if (kth != nullptr) *kth = std::sqrt(d2.back());
     return MeanOfRoots(d2.data(), static_cast<int>(d2.size()));
   };
+  std::vector<uint32_t> pending;
+  std::mutex pending_mutex;
   const Bounds b = BoundsOf(points);
   // About k points per cell: the 27-cell block then holds the k nearest of
   // nearly every point. On a 126 k point surface, k = 20, one thread:
@@ -222,9 +223,7 @@ std::vector<double> MeanNeighbourDistances(
   const double cell = CellSizeFor(points, b, std::max(2.0, 1.0 * kk));
   if (cell == 0) {
     ParallelFor(
-        points.size(),
-        [&](std::size_t i) { mean[i] = by_tree(i, nullptr); },
-        threads);
+        points.size(), [&](std::size_t i) { mean[i] = by_tree(i); }, threads);
     return mean;
   }
   const Grid g = BuildGrid(points, b, cell);
@@ -363,14 +362,51 @@ std::vector<double> MeanNeighbourDistances(
         if (n == kk && best[kk - 1] <= reach * reach) {
           mean[g.order[s]] = MeanOfRoots(best.data(), kk);
           prev_kth = std::sqrt(best[kk - 1]);
+          prev = p;
+          have_prev = true;
         } else {
-          mean[g.order[s]] = by_tree(g.order[s], &prev_kth);
+          const std::lock_guard<std::mutex> lock(pending_mutex);
+          pending.push_back(g.order[s]);
+          have_prev = false;
         }
-        prev = p;
-        have_prev = true;
       }
     }
   });
+  // The points two rings of cells could not answer (far outliers: 39 of
+  // the demo's 183 k): a scan of the whole cloud each when they are few
+  // (a k-d tree's build alone cost more), else the tree.
+  if (pending.size() * points.size() <= 200'000'000) {
+    ParallelFor(
+        pending.size(),
+        [&](std::size_t j) {
+          const std::size_t i = pending[j];
+          std::vector<double> best;
+          best.reserve(static_cast<std::size_t>(kk));
+          const cv::Point3d p(points[i].x, points[i].y, points[i].z);
+          for (const cv::Point3f& qf : points) {
+            const double dx = p.x - qf.x, dy = p.y - qf.y, dz = p.z - qf.z;
+            const double d2 = dx * dx + dy * dy + dz * dz;
+            if (best.size() == static_cast<std::size_t>(kk) &&
+                d2 >= best.back()) {
+              continue;
+            }
+            if (best.size() < static_cast<std::size_t>(kk)) best.push_back(d2);
+            std::size_t m = best.size() - 1;
+            while (m > 0 && best[m - 1] > d2) {
+              best[m] = best[m - 1];
+              --m;
+            }
+            best[m] = d2;
+          }
+          mean[i] = MeanOfRoots(best.data(), kk);
+        },
+        threads);
+  } else {
+    ParallelFor(
+        pending.size(),
+        [&](std::size_t j) { mean[pending[j]] = by_tree(pending[j]); },
+        threads);
+  }
   return mean;
 }
 

@@ -122,6 +122,20 @@ TEST(OutlierFilters, SameAsOpen3dOnSurfacesLinesAndOutliers) {
   ExpectSameAsOpen3d(MixedCloud(20000, 4), "mixed cloud");
 }
 
+// A dense table in a sparse haze over a 10 m cube: too many points for the
+// cell blocks to answer and for a scan of the cloud each, so the k-d tree
+// answers them.
+TEST(OutlierFilters, SameAsOpen3dOnADenseTableInASparseHaze) {
+  std::vector<cv::Point3f> pts = MixedCloud(10000, 6);
+  cv::RNG rng(7);
+  for (int i = 0; i < 12000; ++i) {
+    pts.emplace_back(static_cast<float>(rng.uniform(-5000.0, 5000.0)),
+                     static_cast<float>(rng.uniform(-5000.0, 5000.0)),
+                     static_cast<float>(rng.uniform(0.0, 10000.0)));
+  }
+  ExpectSameAsOpen3d(pts, "table in a haze");
+}
+
 TEST(OutlierFilters, SameAsOpen3dOnTinyAndOneDimensionalClouds) {
   std::vector<cv::Point3f> line;
   for (int i = 0; i < 30; ++i) line.emplace_back(0.7f * i, 0.0f, 500.0f);
