@@ -11,6 +11,7 @@
 #include "apps/stereocell/cmd_calibrate.h"
 #include "apps/stereocell/cmd_clean.h"
 #include "apps/stereocell/cmd_cloud.h"
+#include "apps/stereocell/cmd_objects.h"
 #include "apps/stereocell/cmd_demo.h"
 #include "apps/stereocell/cmd_disparity.h"
 #include "apps/stereocell/cmd_rectify.h"
@@ -68,6 +69,8 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupDisparity(&app);
   stereocell::cli::SetupCloud(&app);
   stereocell::cli::SetupClean(&app);
+  stereocell::cli::SetupObjects(&app);
+  stereocell::cli::SetupEval(&app);
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

@@ -101,21 +101,6 @@ PointSet Select(const PointSet& c, const std::vector<std::size_t>& keep) {
   return out;
 }
 
-// The table frame: z along the plane normal towards the cameras, origin
-// where the left camera's optical centre projects onto the plane, x along
-// the camera's x projected onto the plane.
-void TableFrame(const Plane& plane, cv::Matx33d* r, cv::Vec3d* t) {
-  const cv::Vec3d z = plane.normal;  // the camera is on its positive side
-  cv::Vec3d x = cv::Vec3d(1, 0, 0) - z * z[0];
-  x = cv::normalize(x);
-  const cv::Vec3d y = z.cross(x);
-  *r = cv::Matx33d(x[0], x[1], x[2], y[0], y[1], y[2], z[0], z[1], z[2]);
-  // Origin o = -offset * n (on the plane, under the camera centre):
-  // X_table = R (X - o).
-  const cv::Vec3d origin = -plane.offset_mm * plane.normal;
-  *t = -((*r) * origin);
-}
-
 }  // namespace
 
 bool CleanOptions::Check(std::string* error) const {
@@ -290,7 +275,7 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
     step(o.frame == CleanFrame::kTable ? "table frame" : "minimum corner", [&] {
       own();
       if (o.frame == CleanFrame::kTable) {
-        TableFrame(*result.table, &result.rotation, &result.translation_mm);
+        TableFrameOf(*result.table, &result.rotation, &result.translation_mm);
       }
       for (auto& p : result.cloud.points) {
         const cv::Vec3d q =

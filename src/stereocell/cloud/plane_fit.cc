@@ -221,6 +221,18 @@ std::optional<Plane> FitPlane(const PointSet& cloud,
 
 }  // namespace
 
+void TableFrameOf(const Plane& plane, cv::Matx33d* r, cv::Vec3d* t) {
+  const cv::Vec3d z = plane.normal;  // the camera is on its positive side
+  cv::Vec3d x = cv::Vec3d(1, 0, 0) - z * z[0];
+  x = cv::normalize(x);
+  const cv::Vec3d y = z.cross(x);
+  *r = cv::Matx33d(x[0], x[1], x[2], y[0], y[1], y[2], z[0], z[1], z[2]);
+  // Origin o = -offset * n (on the plane, under the camera centre):
+  // X_table = R (X - o).
+  const cv::Vec3d origin = -plane.offset_mm * plane.normal;
+  *t = -((*r) * origin);
+}
+
 Plane FitTablePlane(const PointSet& cloud, const PlaneFitOptions& o) {
   if (cloud.size() == 0) throw InvalidInput("the cloud has no points");
   const double cos_tilt = std::cos(o.max_tilt_deg * CV_PI / 180.0);

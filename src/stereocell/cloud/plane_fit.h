@@ -38,6 +38,11 @@ struct Plane {
   }
 };
 
+// The table frame of a table plane: z along the normal towards the
+// cameras, origin where the camera centre projects onto the plane, x along
+// the camera's x projected onto the plane: X_table = R X + t.
+void TableFrameOf(const Plane& plane, cv::Matx33d* r, cv::Vec3d* t);
+
 // Throws InvalidInput for an empty cloud and NotConverged when no plane
 // facing the cameras holds min_inlier_share of the points (including a
 // cloud whose points are all identical or collinear).

@@ -1,0 +1,7 @@
+stereocell_add_library(
+  NAME stereocell_objects
+  SRCS assignment.cc detection.cc matching.cc shape.cc stage_objects.cc
+  PUBLIC_LINK_LIBS stereocell_cloud opencv_imgproc nlohmann_json::nlohmann_json)
+
+stereocell_add_test(NAME objects/objects_test SRCS objects_test.cc
+                    LINK_LIBS stereocell_objects)

@@ -1,0 +1,392 @@
+#include "stereocell/objects/detection.h"
+
+#include "stereocell/core/error.h"
+#include "stereocell/core/options.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace stereocell::objects {
+
+bool DetectOptions::Check(std::string* error) const {
+  if (work_max_side < 64) {
+    return ViolatedConstraint(error,
+                              "DetectOptions",
+                              "work_max_side",
+                              work_max_side,
+                              "work_max_side >= 64");
+  }
+  if (!(meanshift_spatial > 0 && meanshift_colour > 0)) {
+    return ViolatedConstraint(error,
+                              "DetectOptions",
+                              "meanshift_spatial",
+                              meanshift_spatial,
+                              "meanshift windows > 0");
+  }
+  if (!(table_colour_distance > 0)) {
+    return ViolatedConstraint(error,
+                              "DetectOptions",
+                              "table_colour_distance",
+                              table_colour_distance,
+                              "table_colour_distance > 0");
+  }
+  if (!(min_area_share > 0 && min_area_share < 0.5)) {
+    return ViolatedConstraint(error,
+                              "DetectOptions",
+                              "min_area_share",
+                              min_area_share,
+                              "0 < min_area_share < 0.5");
+  }
+  if (!(canny_low > 0 && canny_high > canny_low)) {
+    return ViolatedConstraint(error,
+                              "DetectOptions",
+                              "canny_high",
+                              canny_high,
+                              "0 < canny_low < canny_high");
+  }
+  return shape.Check(error);
+}
+
+namespace {
+
+// Lab distance with lightness at half weight.
+float ColourDistance(const cv::Vec3f& a, const cv::Vec3f& b) {
+  const float dl = 0.5f * (a[0] - b[0]), da = a[1] - b[1], db = a[2] - b[2];
+  return std::sqrt(dl * dl + da * da + db * db);
+}
+
+// The dominant colour: the per-channel median of the filtered image.
+cv::Vec3f DominantColour(const cv::Mat& lab) {
+  cv::Vec3f out;
+  std::vector<cv::Mat> ch;
+  cv::split(lab, ch);
+  for (int k = 0; k < 3; ++k) {
+    std::vector<float> v(ch[k].begin<float>(), ch[k].end<float>());
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    out[k] = v[v.size() / 2];
+  }
+  return out;
+}
+
+// Otsu's threshold of values in [0, 100] (Lab lightness).
+double OtsuThreshold(const std::vector<float>& v) {
+  constexpr int kBins = 101;
+  std::vector<double> hist(kBins, 0);
+  for (float x : v) hist[std::clamp(static_cast<int>(x), 0, kBins - 1)] += 1;
+  const double total = static_cast<double>(v.size());
+  double sum = 0;
+  for (int i = 0; i < kBins; ++i) sum += i * hist[i];
+  double best = 0, w0 = 0, sum0 = 0, threshold = 50;
+  for (int t = 0; t < kBins - 1; ++t) {
+    w0 += hist[t];
+    sum0 += t * hist[t];
+    if (w0 == 0 || w0 == total) continue;
+    const double m0 = sum0 / w0, m1 = (sum - sum0) / (total - w0);
+    const double between = w0 * (total - w0) * (m0 - m1) * (m0 - m1);
+    if (between > best) {
+      best = between;
+      threshold = t + 0.5;
+    }
+  }
+  return threshold;
+}
+
+// The largest 8-connected piece of `mask`, holes filled; its outer
+// contour in `outline`.
+cv::Mat LargestFilled(const cv::Mat& mask, std::vector<cv::Point>* outline) {
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(
+      mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_NONE);
+  cv::Mat out = cv::Mat::zeros(mask.size(), CV_8U);
+  int best = -1;
+  double best_area = 0;
+  for (int i = 0; i < static_cast<int>(contours.size()); ++i) {
+    const double a = cv::contourArea(contours[i]);
+    if (a > best_area) {
+      best_area = a;
+      best = i;
+    }
+  }
+  if (best >= 0) {
+    cv::drawContours(out, contours, best, cv::Scalar(255), cv::FILLED);
+    *outline = contours[best];
+  }
+  return out;
+}
+
+// The top of a blob seen under overhead light: its brighter part, when
+// an Otsu split of its lightness gives two parts that differ clearly
+// (by top_contrast levels or by a quarter), cut along the Canny edges
+// inside the blob. Leaves *top as is otherwise (a top seen alone).
+void SplitBrighterPart(const cv::Mat& blob,
+                       const cv::Mat& lab,
+                       const cv::Mat& edges,
+                       const DetectOptions& o,
+                       cv::Mat* top) {
+  std::vector<float> lightness;
+  for (int y = 0; y < blob.rows; ++y) {
+    for (int x = 0; x < blob.cols; ++x) {
+      if (blob.at<uchar>(y, x)) lightness.push_back(lab.at<cv::Vec3f>(y, x)[0]);
+    }
+  }
+  const double t = OtsuThreshold(lightness);
+  double hi = 0, lo = 0;
+  int n_hi = 0, n_lo = 0;
+  for (float v : lightness) {
+    if (v >= t) {
+      hi += v;
+      ++n_hi;
+    } else {
+      lo += v;
+      ++n_lo;
+    }
+  }
+  if (n_hi == 0 || n_lo == 0) return;
+  hi /= n_hi;
+  lo /= n_lo;
+  if (hi - lo < o.top_contrast && hi < 1.25 * lo) return;
+  for (int y = 0; y < blob.rows; ++y) {
+    for (int x = 0; x < blob.cols; ++x) {
+      if (lab.at<cv::Vec3f>(y, x)[0] < t) top->at<uchar>(y, x) = 0;
+    }
+  }
+  const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3});
+  const cv::Mat k5 = cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5});
+  cv::Mat cut, inner;
+  cv::dilate(edges, cut, k3);
+  cv::erode(blob, inner, k5);
+  top->setTo(0, cut & inner);  // cut along inner edges only
+  cv::morphologyEx(*top, *top, cv::MORPH_OPEN, k3);
+}
+
+}  // namespace
+
+std::vector<Detection> DetectObjects(const cv::Mat& image,
+                                     const DetectOptions& o,
+                                     const cv::Mat& height_mm,
+                                     DebugImages* debug) {
+  CheckOptionsOrThrow(o);
+  if (image.empty() || image.depth() != CV_8U ||
+      (image.channels() != 1 && image.channels() != 3)) {
+    throw InvalidInput("the image must be 8-bit gray or colour");
+  }
+  STEREOCELL_CHECK(height_mm.empty() || (height_mm.type() == CV_32F &&
+                                         height_mm.size() == image.size()));
+  cv::Mat bgr;
+  if (image.channels() == 1) {
+    cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
+  } else {
+    bgr = image;
+  }
+  const double scale = std::min(
+      1.0, static_cast<double>(o.work_max_side) / std::max(bgr.cols, bgr.rows));
+  cv::Mat work;
+  if (scale < 1) {
+    cv::resize(bgr, work, cv::Size(), scale, scale, cv::INTER_AREA);
+  } else {
+    work = bgr;
+  }
+  // 1. Meanshift.
+  cv::Mat filtered;
+  cv::pyrMeanShiftFiltering(
+      work, filtered, o.meanshift_spatial, o.meanshift_colour, 1);
+  cv::Mat lab;
+  filtered.convertTo(lab, CV_32F, 1 / 255.0);
+  cv::cvtColor(lab, lab, cv::COLOR_BGR2Lab);
+  cv::Mat gray;
+  cv::cvtColor(filtered, gray, cv::COLOR_BGR2GRAY);
+  cv::Mat edges;
+  cv::Canny(gray, edges, o.canny_low, o.canny_high);
+  // 2. Foreground.
+  const cv::Vec3f table = DominantColour(lab);
+  cv::Mat foreground(work.size(), CV_8U);
+  for (int y = 0; y < lab.rows; ++y) {
+    const auto* l = lab.ptr<cv::Vec3f>(y);
+    auto* f = foreground.ptr<uchar>(y);
+    for (int x = 0; x < lab.cols; ++x) {
+      f[x] = ColourDistance(l[x], table) > o.table_colour_distance ? 255 : 0;
+    }
+  }
+  cv::Mat height;  // at the working scale
+  if (!height_mm.empty()) {
+    if (scale < 1) {
+      cv::resize(height_mm, height, work.size(), 0, 0, cv::INTER_NEAREST);
+    } else {
+      height = height_mm;
+    }
+    foreground |= height > o.min_height_mm;  // NaN compares false
+  }
+  const cv::Mat k3 = cv::getStructuringElement(cv::MORPH_ELLIPSE, {3, 3});
+  const cv::Mat k5 = cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5});
+  cv::morphologyEx(foreground, foreground, cv::MORPH_OPEN, k3);
+  cv::morphologyEx(foreground, foreground, cv::MORPH_CLOSE, k5);
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(
+      foreground, labels, stats, centroids, 8, CV_32S);
+  const double min_area = o.min_area_share * work.total();
+  // HoughCircles on the filtered image: the paper's circle detector,
+  // here the confirmation of round tops.
+  std::vector<cv::Vec3f> circles;
+  cv::HoughCircles(gray,
+                   circles,
+                   cv::HOUGH_GRADIENT,
+                   1.5,
+                   std::max(8.0, std::sqrt(min_area)),
+                   o.canny_high,
+                   30,
+                   static_cast<int>(std::sqrt(min_area / CV_PI)),
+                   std::max(work.cols, work.rows) / 4);
+  std::vector<Detection> out;
+  cv::Mat tops_debug = filtered.clone();
+  for (int b = 1; b < n; ++b) {
+    if (stats.at<int>(b, cv::CC_STAT_AREA) < min_area) continue;
+    const cv::Rect roi(stats.at<int>(b, cv::CC_STAT_LEFT),
+                       stats.at<int>(b, cv::CC_STAT_TOP),
+                       stats.at<int>(b, cv::CC_STAT_WIDTH),
+                       stats.at<int>(b, cv::CC_STAT_HEIGHT));
+    // A blob touching the border may be cut off: not a whole top.
+    if (roi.x == 0 || roi.y == 0 || roi.br().x == work.cols ||
+        roi.br().y == work.rows) {
+      continue;
+    }
+    const cv::Mat blob = labels(roi) == b;
+    // 3. The top. Where the matcher measured most of the blob: the
+    // highest part (the top is flat, the sides run down to the table).
+    std::vector<float> heights;
+    if (!height.empty()) {
+      for (int y = 0; y < roi.height; ++y) {
+        for (int x = 0; x < roi.width; ++x) {
+          const float h = height.at<float>(roi.y + y, roi.x + x);
+          if (blob.at<uchar>(y, x) && std::isfinite(h)) heights.push_back(h);
+        }
+      }
+    }
+    cv::Mat top = blob.clone();
+    if (o.top_from_heights &&
+        2 * heights.size() >
+            static_cast<std::size_t>(stats.at<int>(b, cv::CC_STAT_AREA))) {
+      const std::size_t k = heights.size() * 9 / 10;
+      std::nth_element(heights.begin(), heights.begin() + k, heights.end());
+      const float level = heights[k] - o.top_band_mm;
+      for (int y = 0; y < roi.height; ++y) {
+        for (int x = 0; x < roi.width; ++x) {
+          const float h = height.at<float>(roi.y + y, roi.x + x);
+          if (std::isfinite(h) && h < level) top.at<uchar>(y, x) = 0;
+        }
+      }
+      cv::morphologyEx(top, top, cv::MORPH_OPEN, k5);
+      cv::morphologyEx(top, top, cv::MORPH_CLOSE, k5);
+    } else {
+      SplitBrighterPart(blob, lab(roi), edges(roi), o, &top);
+    }
+    std::vector<cv::Point> outline;
+
+    cv::Mat filled = LargestFilled(top, &outline);
+    if (outline.size() < 5 || cv::contourArea(outline) < min_area) continue;
+    // Close again what the edge cut opened, then the final outline.
+    cv::dilate(filled, filled, k3);
+    cv::Mat padded;
+    cv::copyMakeBorder(filled, padded, 2, 2, 2, 2, cv::BORDER_CONSTANT, 0);
+    std::vector<cv::Point> work_outline;
+    LargestFilled(padded, &work_outline);
+    Detection d;
+    d.outline.reserve(work_outline.size());
+    for (const cv::Point& p : work_outline) {
+      // Back to full resolution, pixel centres aligned.
+      const double x = (p.x - 2 + roi.x + 0.5) / scale - 0.5;
+      const double y = (p.y - 2 + roi.y + 0.5) / scale - 0.5;
+      d.outline.emplace_back(cvRound(x), cvRound(y));
+    }
+    d.shape = ClassifyOutline(d.outline, o.shape);
+    const cv::Scalar mean = cv::mean(work(roi), filled);
+    d.colour = cv::Vec3b(cv::saturate_cast<uchar>(mean[0]),
+                         cv::saturate_cast<uchar>(mean[1]),
+                         cv::saturate_cast<uchar>(mean[2]));
+    if (d.shape.shape == ShapeClass::kCircle ||
+        d.shape.shape == ShapeClass::kEllipse) {
+      for (const cv::Vec3f& c : circles) {
+        const cv::Point2d centre((c[0] + 0.5) / scale - 0.5,
+                                 (c[1] + 0.5) / scale - 0.5);
+        const double r = c[2] / scale;
+        if (cv::norm(centre - d.shape.centre) < 0.15 * r &&
+            std::abs(r - d.shape.size.width / 2) < 0.2 * r) {
+          d.hough_confirmed = true;
+          d.shape.confidence = std::max(d.shape.confidence, 0.9);
+        }
+      }
+    }
+    if (debug != nullptr) {
+      std::vector<std::vector<cv::Point>> c = {work_outline};
+      for (auto& p : c[0]) p += cv::Point(roi.x - 2, roi.y - 2);
+      cv::drawContours(tops_debug, c, 0, cv::Scalar(0, 0, 255), 2);
+    }
+    out.push_back(std::move(d));
+  }
+  // Left to right, top to bottom: a stable order.
+  std::sort(out.begin(), out.end(), [](const Detection& a, const Detection& b) {
+    return std::make_pair(a.shape.centre.y, a.shape.centre.x) <
+           std::make_pair(b.shape.centre.y, b.shape.centre.x);
+  });
+  if (debug != nullptr) {
+    (*debug)["meanshift"] = filtered;
+    (*debug)["edges"] = edges;
+    (*debug)["foreground"] = foreground;
+    (*debug)["tops"] = tops_debug;
+    cv::Mat hough = filtered.clone();
+    for (const cv::Vec3f& c : circles) {
+      cv::circle(hough,
+                 cv::Point(cvRound(c[0]), cvRound(c[1])),
+                 cvRound(c[2]),
+                 cv::Scalar(0, 255, 255),
+                 2);
+    }
+    std::vector<cv::Vec4i> lines;
+    cv::HoughLinesP(
+        edges, lines, 1, CV_PI / 180, 40, std::sqrt(min_area) / 2, 3);
+    for (const cv::Vec4i& l : lines) {
+      cv::line(hough, {l[0], l[1]}, {l[2], l[3]}, cv::Scalar(255, 0, 255), 1);
+    }
+    (*debug)["hough"] = hough;
+  }
+  return out;
+}
+
+cv::Mat DrawDetections(const cv::Mat& image,
+                       const std::vector<Detection>& detections,
+                       const std::vector<std::string>& labels) {
+  cv::Mat out;
+  if (image.channels() == 1) {
+    cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
+  } else {
+    out = image.clone();
+  }
+  const int thick = std::max(1, out.cols / 500);
+  for (std::size_t i = 0; i < detections.size(); ++i) {
+    const Detection& d = detections[i];
+    std::vector<std::vector<cv::Point>> c = {d.outline};
+    cv::drawContours(out, c, 0, cv::Scalar(0, 0, 255), thick);
+    cv::circle(
+        out, d.shape.centre, 3 * thick, cv::Scalar(0, 255, 255), cv::FILLED);
+    const std::string text =
+        i < labels.size() ? labels[i] : ShapeClassName(d.shape.shape);
+    cv::putText(out,
+                text,
+                d.shape.centre + cv::Point2d(6 * thick, -6 * thick),
+                cv::FONT_HERSHEY_SIMPLEX,
+                0.45 * thick,
+                cv::Scalar(0, 0, 0),
+                3 * thick);
+    cv::putText(out,
+                text,
+                d.shape.centre + cv::Point2d(6 * thick, -6 * thick),
+                cv::FONT_HERSHEY_SIMPLEX,
+                0.45 * thick,
+                cv::Scalar(255, 255, 255),
+                thick);
+  }
+  return out;
+}
+
+}  // namespace stereocell::objects

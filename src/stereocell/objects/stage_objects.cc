@@ -1,0 +1,238 @@
+#include "stereocell/objects/stage_objects.h"
+
+#include "stereocell/core/error.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+
+namespace stereocell::objects {
+
+cloud::Plane StageModel::Reference() const {
+  if (plane) return *plane;
+  if (!(stage_distance_mm > 0)) {
+    throw InvalidConfiguration(
+        "no table plane was found and no stage distance was given "
+        "(--stage-distance-mm)");
+  }
+  cloud::Plane p;
+  p.normal = {0, 0, -1};
+  p.offset_mm = stage_distance_mm;
+  return p;
+}
+
+namespace {
+
+// The median of the measured disparities inside the top (eroded), when
+// they cover at least half of it; NaN otherwise.
+double DenseMedian(const cv::Mat& disparity, const Detection& d) {
+  if (disparity.empty()) return NAN;
+  cv::Mat mask = cv::Mat::zeros(disparity.size(), CV_8U);
+  std::vector<std::vector<cv::Point>> c = {d.outline};
+  cv::drawContours(mask, c, 0, cv::Scalar(255), cv::FILLED);
+  cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+  std::vector<float> v;
+  int inside = 0;
+  const cv::Rect box = cv::boundingRect(d.outline) &
+                       cv::Rect(0, 0, disparity.cols, disparity.rows);
+  for (int y = box.y; y < box.br().y; ++y) {
+    for (int x = box.x; x < box.br().x; ++x) {
+      if (!mask.at<uchar>(y, x)) continue;
+      ++inside;
+      const float value = disparity.at<float>(y, x);
+      if (std::isfinite(value)) v.push_back(value);
+    }
+  }
+  if (inside == 0 || 2 * v.size() < static_cast<std::size_t>(inside)) {
+    return NAN;
+  }
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+double Wrap(double deg, double period) {
+  double a = std::fmod(deg, period);
+  if (a < 0) a += period;
+  return a;
+}
+
+}  // namespace
+
+StageObjects LocateObjects(const std::vector<Detection>& left,
+                           const std::vector<Detection>& right,
+                           const MatchResult& matches,
+                           const StereoRig& rig,
+                           const StageModel& stage,
+                           const cv::Mat& disparity) {
+  STEREOCELL_CHECK(rig.has_rectification);
+  StageObjects out;
+  out.reference = stage.Reference();
+  cloud::TableFrameOf(out.reference,
+                      &out.table_from_camera_rotation,
+                      &out.table_from_camera_translation_mm);
+  out.unmatched_left = matches.unmatched_left;
+  out.unmatched_right = matches.unmatched_right;
+  const cv::Matx44d& q = rig.rectification.disparity_to_depth;
+  const double f = rig.rectification.f_px();
+  for (const ObjectMatch& m : matches.matches) {
+    const Detection& l = left[m.left];
+    const Detection& r = right[m.right];
+    StageObject o;
+    o.left = m.left;
+    o.right = m.right;
+    o.shape = l.shape.shape;
+    if (l.shape.shape != r.shape.shape) {
+      // Neighbouring classes: the more confident view decides.
+      o.shape = l.shape.confidence >= r.shape.confidence ? l.shape.shape
+                                                         : r.shape.shape;
+    }
+    o.confidence = std::min(l.shape.confidence, r.shape.confidence);
+    o.disparity_px = m.disparity_px;
+    o.disparity_method = "centroid";
+    const double dense = DenseMedian(disparity, l);
+    if (std::isfinite(dense) && std::abs(dense - m.disparity_px) < 1.5) {
+      o.disparity_px = dense;
+      o.disparity_method = "dense median";
+    }
+    const cv::Vec4d h =
+        q * cv::Vec4d(l.shape.centre.x, l.shape.centre.y, o.disparity_px, 1);
+    if (!(h[3] > 0)) continue;  // at or behind infinity: not an object
+    o.top_centre_camera_mm = {h[0] / h[3], h[1] / h[3], h[2] / h[3]};
+    o.z_mm = o.top_centre_camera_mm[2];
+    o.height_mm = out.reference.normal.dot(o.top_centre_camera_mm) +
+                  out.reference.offset_mm;
+    if (stage.plane && stage.stage_distance_mm > 0) {
+      o.height_from_distance_mm = stage.stage_distance_mm - o.z_mm;
+    }
+    const cv::Vec3d top =
+        out.table_from_camera_rotation * o.top_centre_camera_mm +
+        out.table_from_camera_translation_mm;
+    o.centre_table_mm = {top[0], top[1], top[2] / 2};
+    // Pixels to mm at the top's depth, averaged over the two views.
+    const double mm = o.z_mm / f;
+    const cv::Size2d px((l.shape.size.width + r.shape.size.width) / 2,
+                        (l.shape.size.height + r.shape.size.height) / 2);
+    switch (o.shape) {
+      case ShapeClass::kCircle:
+        o.size_mm = {(px.width + px.height) / 2 * mm};
+        break;
+      case ShapeClass::kSquare:
+        o.size_mm = {(px.width + px.height) / 2 * mm};
+        break;
+      case ShapeClass::kTriangle: {
+        double sides = 0;
+        const auto& v = l.shape.vertices;
+        for (std::size_t k = 0; k < v.size(); ++k) {
+          sides += cv::norm(v[k] - v[(k + 1) % v.size()]);
+        }
+        o.size_mm = {sides / std::max<std::size_t>(1, v.size()) * mm};
+        break;
+      }
+      default:
+        o.size_mm = {px.width * mm, px.height * mm};
+    }
+    // Image y runs down, table y up: the angle changes sign.
+    const double period = o.shape == ShapeClass::kSquare     ? 90
+                          : o.shape == ShapeClass::kTriangle ? 120
+                          : o.shape == ShapeClass::kCircle   ? 360
+                                                             : 180;
+    o.yaw_deg =
+        o.shape == ShapeClass::kCircle ? 0 : Wrap(-l.shape.angle_deg, period);
+    out.objects.push_back(o);
+  }
+  return out;
+}
+
+namespace {
+
+nlohmann::json PixelGeometry(const Detection& d) {
+  nlohmann::json j = {{"class", ShapeClassName(d.shape.shape)},
+                      {"centre_px", {d.shape.centre.x, d.shape.centre.y}},
+                      {"size_px", {d.shape.size.width, d.shape.size.height}},
+                      {"angle_deg", d.shape.angle_deg},
+                      {"area_px", d.shape.area_px},
+                      {"confidence", d.shape.confidence},
+                      {"hough_confirmed", d.hough_confirmed}};
+  nlohmann::json vertices = nlohmann::json::array();
+  for (const auto& v : d.shape.vertices) vertices.push_back({v.x, v.y});
+  j["vertices_px"] = vertices;
+  return j;
+}
+
+nlohmann::json Matrix(const cv::Matx33d& m) {
+  return {{m(0, 0), m(0, 1), m(0, 2)},
+          {m(1, 0), m(1, 1), m(1, 2)},
+          {m(2, 0), m(2, 1), m(2, 2)}};
+}
+
+}  // namespace
+
+nlohmann::json StageObjectsJson(const StageObjects& r,
+                                const std::vector<Detection>& left,
+                                const std::vector<Detection>& right,
+                                const StereoRig& rig,
+                                const StageModel& stage) {
+  nlohmann::json objects = nlohmann::json::array();
+  for (const StageObject& o : r.objects) {
+    nlohmann::json j = {
+        {"class", ShapeClassName(o.shape)},
+        {"height_mm", o.height_mm},
+        {"centre_mm",
+         {o.centre_table_mm[0], o.centre_table_mm[1], o.centre_table_mm[2]}},
+        {"top_centre_camera_mm",
+         {o.top_centre_camera_mm[0],
+          o.top_centre_camera_mm[1],
+          o.top_centre_camera_mm[2]}},
+        {"size_mm", o.size_mm},
+        {"yaw_deg", o.yaw_deg},
+        {"disparity_px", o.disparity_px},
+        {"disparity_method", o.disparity_method},
+        {"z_mm", o.z_mm},
+        {"confidence", o.confidence},
+        {"left", PixelGeometry(left[o.left])},
+        {"right", PixelGeometry(right[o.right])}};
+    if (o.height_from_distance_mm) {
+      j["height_from_stage_distance_mm"] = *o.height_from_distance_mm;
+    }
+    objects.push_back(j);
+  }
+  nlohmann::json unmatched = nlohmann::json::array();
+  for (int i : r.unmatched_left) {
+    nlohmann::json j = PixelGeometry(left[i]);
+    j["image"] = "left";
+    unmatched.push_back(j);
+  }
+  for (int i : r.unmatched_right) {
+    nlohmann::json j = PixelGeometry(right[i]);
+    j["image"] = "right";
+    unmatched.push_back(j);
+  }
+  const cv::Vec3d& t = r.table_from_camera_translation_mm;
+  nlohmann::json j = {
+      {"objects", objects},
+      {"unmatched", unmatched},
+      {"stage_distance_mm", r.reference.offset_mm},
+      {"stage_distance_source", stage.plane ? "fitted table plane" : "given"},
+      {"units", "mm"},
+      {"frames",
+       {{"centre_mm",
+         "table: z up, origin on the table under the left "
+         "camera centre, x along the camera's x"},
+        {"top_centre_camera_mm", "left rectified camera"},
+        {"table_from_camera",
+         {{"rotation", Matrix(r.table_from_camera_rotation)},
+          {"translation_mm", {t[0], t[1], t[2]}}}},
+        {"rect_left_from_left",
+         Matrix(rig.rectification.rect_left_from_left)}}},
+      {"table_plane",
+       {{"normal",
+         {r.reference.normal[0], r.reference.normal[1], r.reference.normal[2]}},
+        {"offset_mm", r.reference.offset_mm}}}};
+  if (stage.plane && stage.stage_distance_mm > 0) {
+    j["stage_distance_given_mm"] = stage.stage_distance_mm;
+  }
+  return j;
+}
+
+}  // namespace stereocell::objects

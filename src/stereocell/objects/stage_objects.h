@@ -1,0 +1,74 @@
+// The objects of a stage in 3D from matched tops: disparity (the top
+// centroids' difference, or the median dense disparity inside the top
+// where the matcher measured most of it), Z = f B / d from the rig, and
+// the height above the table: from the fitted table plane when there is
+// one, else stage distance - Z. Positions in the table frame (z up,
+// origin on the table under the left camera centre), sizes in mm.
+#pragma once
+
+#include "stereocell/cloud/plane_fit.h"
+#include "stereocell/core/stereo_rig.h"
+#include "stereocell/objects/matching.h"
+
+#include <nlohmann/json.hpp>
+
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace stereocell::objects {
+
+// The table under the objects, in the left rectified frame.
+struct StageModel {
+  std::optional<cloud::Plane> plane;  // fitted to a cloud
+  double stage_distance_mm = 0;       // given (0 = not given)
+  // The plane the heights are measured from: the fitted one, else the
+  // plane facing the camera at the stage distance. Throws
+  // InvalidConfiguration when there is neither.
+  cloud::Plane Reference() const;
+};
+
+struct StageObject {
+  ShapeClass shape = ShapeClass::kOther;
+  double confidence = 0;
+  double disparity_px = 0;
+  std::string disparity_method;  // "centroid" or "dense median"
+  double z_mm = 0;               // of the top centre, rectified left frame
+  double height_mm = 0;          // above the reference plane
+  // Also stage distance - Z when a plane was fitted and a distance given.
+  std::optional<double> height_from_distance_mm;
+  cv::Vec3d top_centre_camera_mm;  // rectified left frame
+  cv::Vec3d centre_table_mm;       // footprint centre at half height
+  std::vector<double> size_mm;     // diameter | side | width, length
+  double yaw_deg = 0;              // table frame, about z
+  int left = -1, right = -1;       // detection indices
+};
+
+struct StageObjects {
+  std::vector<StageObject> objects;
+  std::vector<int> unmatched_left, unmatched_right;
+  cloud::Plane reference;
+  cv::Matx33d table_from_camera_rotation = cv::Matx33d::eye();
+  cv::Vec3d table_from_camera_translation_mm{0, 0, 0};
+};
+
+// `disparity` (may be empty): the dense map of the left rectified image,
+// NaN invalid.
+StageObjects LocateObjects(const std::vector<Detection>& left,
+                           const std::vector<Detection>& right,
+                           const MatchResult& matches,
+                           const StereoRig& rectified_rig,
+                           const StageModel& stage,
+                           const cv::Mat& disparity = cv::Mat());
+
+// objects.json: every object (class, height_mm, centre_mm in the table
+// frame, size_mm, yaw_deg, disparity_px, z_mm, confidence, the left and
+// right pixel geometry), the unmatched tops, the stage distance, the
+// reference plane and the frames.
+nlohmann::json StageObjectsJson(const StageObjects& result,
+                                const std::vector<Detection>& left,
+                                const std::vector<Detection>& right,
+                                const StereoRig& rectified_rig,
+                                const StageModel& stage);
+
+}  // namespace stereocell::objects

@@ -1,0 +1,125 @@
+// `stereocell objects` and `stereocell eval objects` end to end on a
+// rendered low-texture stage (flat colours: dense matching finds little,
+// the shape cue carries the method), and bad input.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/testing/cli_runner.h"
+#include "tests/testing/testing.h"
+#include <filesystem>
+#include <fstream>
+
+namespace stereocell {
+namespace {
+
+// Measured on this stage (seed 1, 6 objects): recall, precision and class
+// accuracy 1, height error mean 2.8 mm and max 4.1 mm, centre error mean
+// 0.7 mm. The limits leave room for platform rounding, not for a worse
+// method.
+TEST(CliObjects, LowTextureStageObjectsAndTheirHeights) {
+  testing::TempDir dir;
+  ASSERT_EQ(testing::RunCli({"synth",
+                             "stage",
+                             "-o",
+                             dir.path(),
+                             "--seed",
+                             "1",
+                             "--texture",
+                             "low",
+                             "--objects",
+                             "6",
+                             "--quiet"})
+                .exit_code,
+            0);
+  const auto run = testing::RunCli({"objects",
+                                    dir / "left.png",
+                                    dir / "right.png",
+                                    "--rig",
+                                    dir / "rig.yaml",
+                                    "--stage-distance-mm",
+                                    "650",
+                                    "-o",
+                                    dir / "objects.json",
+                                    "--debug-images",
+                                    dir / "debug",
+                                    "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  for (const char* f : {"objects_left.png",
+                        "objects_right.png",
+                        "debug/left_meanshift.png",
+                        "debug/left_edges.png",
+                        "debug/left_tops.png",
+                        "debug/right_hough.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  }
+  const auto eval = testing::RunCli({"eval",
+                                     "objects",
+                                     dir / "objects.json",
+                                     "--truth",
+                                     dir / "truth.json",
+                                     "--json",
+                                     dir / "e.json",
+                                     "--quiet"});
+  ASSERT_EQ(eval.exit_code, 0) << eval.err;
+  const nlohmann::json e = nlohmann::json::parse(std::ifstream(dir / "e.json"));
+  EXPECT_GE(e.at("recall").get<double>(), 0.99);
+  EXPECT_GE(e.at("precision").get<double>(), 0.99);
+  EXPECT_GE(e.at("class_accuracy").get<double>(), 0.99);
+  EXPECT_LE(e.at("mean_height_error_mm").get<double>(), 3.5);
+  EXPECT_LE(e.at("max_height_error_mm").get<double>(), 5.0);
+  EXPECT_LE(e.at("mean_centre_error_mm").get<double>(), 1.5);
+}
+
+TEST(CliObjects, BadInputGivesOneLineAndNoOutput) {
+  testing::TempDir dir;
+  ASSERT_EQ(testing::RunCli({"synth",
+                             "stage",
+                             "-o",
+                             dir.path(),
+                             "--seed",
+                             "2",
+                             "--texture",
+                             "low",
+                             "--width",
+                             "320",
+                             "--height",
+                             "240",
+                             "--quiet"})
+                .exit_code,
+            0);
+  const std::string out = dir / "objects.json";
+  testing::ExpectRejected(
+      "objects",
+      {// A plain table and no stage distance: no way to get heights.
+       {{dir / "left.png", dir / "right.png", "--rig", dir / "rig.yaml"},
+        3,
+        "--stage-distance-mm"},
+       {{dir / "missing.png",
+         dir / "right.png",
+         "--rig",
+         dir / "rig.yaml",
+         "--stage-distance-mm",
+         "650"},
+        3,
+        "missing.png"},
+       {{dir / "left.png",
+         dir / "right.png",
+         "--rig",
+         dir / "truth.json",
+         "--stage-distance-mm",
+         "650"},
+        3,
+        "truth.json"}},
+      {"-o", out, "--quiet"},
+      {out, dir / "objects_left.png"});
+  testing::ExpectRejected(
+      "eval",
+      {{{"objects", dir / "rig.yaml", "--truth", dir / "truth.json"},
+        3,
+        "rig.yaml"}},
+      {},
+      {});
+}
+
+}  // namespace
+}  // namespace stereocell
