@@ -77,6 +77,7 @@ void RunObjects(const ObjectsArgs& args) {
   }
   objects::StageModel stage;
   stage.stage_distance_mm = args.stage_distance_mm;
+  stage.down_axis = rig.rectification.rect_left_from_left * cv::Vec3d(0, 0, 1);
   cv::Mat disparity, height;
   if (!args.no_dense) {
     const stereo::MatcherSpec spec = ResolveMatcherSpec(flags);
@@ -127,19 +128,24 @@ void RunObjects(const ObjectsArgs& args) {
     }
   }
   objects::DetectOptions detect;
+  // With heights in both views (the right one warped from the left by the
+  // disparity), tops are cut by height alike in both.
+  const cv::Mat height_right =
+      height.empty() ? cv::Mat() : objects::WarpToRight(height, disparity);
+  detect.top_from_heights = false;
   objects::DebugImages debug_left, debug_right;
   const bool debug = !args.debug_dir.empty();
   const auto left = objects::DetectObjects(
       pair.left, detect, height, debug ? &debug_left : nullptr);
   const auto right = objects::DetectObjects(
-      pair.right, detect, cv::Mat(), debug ? &debug_right : nullptr);
+      pair.right, detect, height_right, debug ? &debug_right : nullptr);
   objects::MatchOptions match;
   match.min_disparity_px = d_min - 2;
   match.max_disparity_px = d_max + 2;
   const objects::MatchResult matches =
       objects::MatchObjects(left, right, match);
-  const objects::StageObjects located =
-      objects::LocateObjects(left, right, matches, rig, stage, disparity);
+  const objects::StageObjects located = objects::LocateObjects(
+      left, right, matches, rig, stage, disparity, pair.left, pair.right);
   nlohmann::json j =
       objects::StageObjectsJson(located, left, right, rig, stage);
   j["left_image"] = args.left;

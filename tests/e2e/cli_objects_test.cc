@@ -12,10 +12,10 @@
 namespace stereocell {
 namespace {
 
-// Measured on this stage (seed 1, 6 objects): recall, precision and class
-// accuracy 1, height error mean 2.8 mm and max 4.1 mm, centre error mean
-// 0.7 mm. The limits leave room for platform rounding, not for a worse
-// method.
+// Measured on this stage (seed 1, 6 objects, stage distance given):
+// recall, precision and class accuracy 1, height error mean 2.06 mm and
+// max 3.49 mm, centre error mean 0.93 mm. The limits leave room for
+// platform rounding, not for a worse method.
 TEST(CliObjects, LowTextureStageObjectsAndTheirHeights) {
   testing::TempDir dir;
   ASSERT_EQ(testing::RunCli({"synth",
@@ -65,8 +65,61 @@ TEST(CliObjects, LowTextureStageObjectsAndTheirHeights) {
   EXPECT_GE(e.at("recall").get<double>(), 0.99);
   EXPECT_GE(e.at("precision").get<double>(), 0.99);
   EXPECT_GE(e.at("class_accuracy").get<double>(), 0.99);
-  EXPECT_LE(e.at("mean_height_error_mm").get<double>(), 3.5);
+  EXPECT_LE(e.at("mean_height_error_mm").get<double>(), 3.0);
   EXPECT_LE(e.at("max_height_error_mm").get<double>(), 5.0);
+  EXPECT_LE(e.at("mean_centre_error_mm").get<double>(), 1.5);
+}
+
+// The textured stage without a stage distance: the table plane comes from
+// the dense cloud, and the heights from the matcher's disparities inside
+// the tops. Measured: recall and precision 1, class accuracy 0.83 (one
+// textured top of six cut into another class), height error mean 0.57 mm
+// and max 1.10 mm, centre error mean 0.92 mm.
+TEST(CliObjects, TexturedStageMeasuresItsOwnTable) {
+  testing::TempDir dir;
+  ASSERT_EQ(testing::RunCli({"synth",
+                             "stage",
+                             "-o",
+                             dir.path(),
+                             "--seed",
+                             "1",
+                             "--texture",
+                             "high",
+                             "--objects",
+                             "6",
+                             "--quiet"})
+                .exit_code,
+            0);
+  const auto run = testing::RunCli({"objects",
+                                    dir / "left.png",
+                                    dir / "right.png",
+                                    "--rig",
+                                    dir / "rig.yaml",
+                                    "-o",
+                                    dir / "objects.json",
+                                    "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json o =
+      nlohmann::json::parse(std::ifstream(dir / "objects.json"));
+  EXPECT_EQ(o.at("stage_distance_source").get<std::string>(),
+            "fitted table plane");
+  EXPECT_NEAR(o.at("stage_distance_mm").get<double>(), 650.0, 2.0);
+  ASSERT_EQ(testing::RunCli({"eval",
+                             "objects",
+                             dir / "objects.json",
+                             "--truth",
+                             dir / "truth.json",
+                             "--json",
+                             dir / "e.json",
+                             "--quiet"})
+                .exit_code,
+            0);
+  const nlohmann::json e = nlohmann::json::parse(std::ifstream(dir / "e.json"));
+  EXPECT_GE(e.at("recall").get<double>(), 0.99);
+  EXPECT_GE(e.at("precision").get<double>(), 0.99);
+  EXPECT_GE(e.at("class_accuracy").get<double>(), 0.8);
+  EXPECT_LE(e.at("mean_height_error_mm").get<double>(), 1.5);
+  EXPECT_LE(e.at("max_height_error_mm").get<double>(), 3.0);
   EXPECT_LE(e.at("mean_centre_error_mm").get<double>(), 1.5);
 }
 

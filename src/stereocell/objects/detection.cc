@@ -353,6 +353,28 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
   return out;
 }
 
+cv::Mat WarpToRight(const cv::Mat& values, const cv::Mat& disparity) {
+  STEREOCELL_CHECK(values.type() == CV_32F && disparity.type() == CV_32F &&
+                   values.size() == disparity.size());
+  cv::Mat out(values.size(), CV_32F, cv::Scalar(NAN));
+  for (int y = 0; y < values.rows; ++y) {
+    const float* v = values.ptr<float>(y);
+    const float* d = disparity.ptr<float>(y);
+    float* o = out.ptr<float>(y);
+    for (int x = 0; x < values.cols; ++x) {
+      if (!std::isfinite(v[x]) || !std::isfinite(d[x])) continue;
+      // Both pixels the shifted one overlaps.
+      const float xr = static_cast<float>(x) - d[x];
+      for (const int t : {static_cast<int>(std::floor(xr)),
+                          static_cast<int>(std::ceil(xr))}) {
+        if (t < 0 || t >= values.cols) continue;
+        if (!(o[t] >= v[x])) o[t] = v[x];  // NaN or lower: replace
+      }
+    }
+  }
+  return out;
+}
+
 cv::Mat DrawDetections(const cv::Mat& image,
                        const std::vector<Detection>& detections,
                        const std::vector<std::string>& labels) {

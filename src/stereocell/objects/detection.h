@@ -64,6 +64,11 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
                                      const cv::Mat& height_mm = cv::Mat(),
                                      DebugImages* debug = nullptr);
 
+// A map of the left rectified image (CV_32F, NaN unknown) seen from the
+// right camera: each left pixel moves to x - disparity; where two land on
+// one pixel the higher value (the nearer surface, for heights) wins.
+cv::Mat WarpToRight(const cv::Mat& left_values, const cv::Mat& disparity);
+
 // Draws detections (outline, class, index) over a copy of `image`.
 cv::Mat DrawDetections(const cv::Mat& image,
                        const std::vector<Detection>& detections,

@@ -35,7 +35,7 @@ bool MatchOptions::Check(std::string* error) const {
 
 namespace {
 
-// 0 for the same class, 1 for neighbouring classes, -1 incompatible.
+// 0 for the same class, 1 for neighbouring classes, more for the rest.
 int ClassDistance(ShapeClass a, ShapeClass b) {
   if (a == b) return 0;
   auto pair = [&](ShapeClass x, ShapeClass y) {
@@ -45,7 +45,13 @@ int ClassDistance(ShapeClass a, ShapeClass b) {
       pair(ShapeClass::kCircle, ShapeClass::kEllipse)) {
     return 1;
   }
-  return -1;
+  // A top classified "other" in one view (a ragged outline) may still be
+  // the same object; rows, disparity, size and colour must then agree.
+  if (a == ShapeClass::kOther || b == ShapeClass::kOther) return 3;
+  // Different classes: a top cut differently in the two views (a side
+  // face of the same shade joined to it in one). Admissible at a cost
+  // above any row or size mismatch of a same-class pair.
+  return 5;
 }
 
 }  // namespace
@@ -62,7 +68,6 @@ MatchResult MatchObjects(const std::vector<Detection>& left,
     for (std::size_t j = 0; j < right.size(); ++j) {
       const Shape& r = right[j].shape;
       const int classes = ClassDistance(l.shape, r.shape);
-      if (classes < 0) continue;
       const double size = std::max(l.size.width, r.size.width);
       const double dy = std::abs(l.centre.y - r.centre.y);
       if (dy > o.row_tolerance_px + 0.02 * size) continue;

@@ -1,10 +1,12 @@
 // Left/right matching of detected tops in a rectified pair as an
 // assignment problem (instead of the paper's sorted loop): a pair must
-// have compatible classes (the same, or square/rectangle, circle/ellipse,
-// which a top near a class boundary can flip between views), rows within
-// a tolerance, a disparity inside the searched range and similar areas;
-// among the admissible pairs, the assignment of least total cost. Tops
-// left without a partner are reported, not dropped.
+// have rows within a tolerance, a disparity inside the searched range and
+// similar areas; classes should agree, and cost more the less they do
+// (square/rectangle and circle/ellipse, which a top near a class boundary
+// flips between views, little; "other" more; any other pair most: a top
+// cut differently in the two views). Among the admissible pairs, the
+// assignment of least total cost. Tops left without a partner are
+// reported, not dropped.
 #pragma once
 
 #include "stereocell/objects/detection.h"

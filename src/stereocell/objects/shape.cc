@@ -97,19 +97,26 @@ Shape ClassifyOutline(const std::vector<cv::Point>& outline,
     const double ellipse_area =
         CV_PI * static_cast<double>(e.size.width) * e.size.height / 4;
     const double area_error = std::abs(ellipse_area - m.m00) / m.m00;
-    // The largest radial deviation of the outline from the ellipse, as a
-    // share of its radius: a hexagon's corners stand out by 5 %, its sides
-    // fall in by 9 %; a pixel outline of an ellipse stays within a pixel.
+    // The radial deviation of the outline from the ellipse, as a share of
+    // its radius: a hexagon's corners stand out by 5 %, its sides fall in
+    // by 9 %; a pixel outline of an ellipse stays within a pixel.
     const double a = e.size.width / 2.0, b = e.size.height / 2.0;
     const double c = std::cos(e.angle * CV_PI / 180);
     const double sn = std::sin(e.angle * CV_PI / 180);
-    double deviation = 0;
+    // The 90th percentile, not the largest: a textured top's outline has
+    // a few bumps that a polygon's corners and sides do not have.
+    std::vector<double> deviations;
+    deviations.reserve(outline.size());
     for (const cv::Point& p : outline) {
       const double dx = p.x - e.center.x, dy = p.y - e.center.y;
       const double u = (c * dx + sn * dy) / a, v = (-sn * dx + c * dy) / b;
-      deviation = std::max(deviation, std::abs(std::sqrt(u * u + v * v) - 1));
+      deviations.push_back(std::abs(std::sqrt(u * u + v * v) - 1));
     }
-    const double allowed = 0.04 + 1.5 / std::max(1.0, std::min(a, b));
+    const std::size_t k = deviations.size() * 9 / 10;
+    std::nth_element(
+        deviations.begin(), deviations.begin() + k, deviations.end());
+    const double deviation = deviations[k];
+    const double allowed = 0.035 + 1.5 / std::max(1.0, std::min(a, b));
     if (area_error < 0.03 && deviation < allowed) {
       set_box(e);
       const double ratio = s.size.height / std::max(1e-9, s.size.width);

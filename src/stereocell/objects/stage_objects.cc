@@ -17,7 +17,7 @@ cloud::Plane StageModel::Reference() const {
         "(--stage-distance-mm)");
   }
   cloud::Plane p;
-  p.normal = {0, 0, -1};
+  p.normal = -cv::normalize(down_axis);
   p.offset_mm = stage_distance_mm;
   return p;
 }
@@ -51,6 +51,81 @@ double DenseMedian(const cv::Mat& disparity, const Detection& d) {
   return v[v.size() / 2];
 }
 
+// The disparity that best aligns the left top (and a 3 px ring around it,
+// where its outline meets the table) with the right image: colour SSD over
+// integer shifts within 4 px of the centroid difference, then a parabola
+// through the best three. The outline of a flat top is the same shape in
+// both views, while where a side face joins it can differ; the alignment
+// weighs the whole outline, the centroid lets one differently cut side
+// move it. NaN when the search runs out of the image or finds no minimum.
+double AlignedDisparity(const cv::Mat& left,
+                        const cv::Mat& right,
+                        const Detection& top,
+                        double start) {
+  if (left.empty() || right.empty()) return NAN;
+  constexpr int kSearch = 4, kRing = 3;
+  constexpr double kTruncate = 24;  // grey levels
+  cv::Rect box = cv::boundingRect(top.outline);
+  box.x -= kRing;
+  box.y -= kRing;
+  box.width += 2 * kRing;
+  box.height += 2 * kRing;
+  const int d0 = static_cast<int>(std::lround(start));
+  const cv::Rect image(0, 0, left.cols, left.rows);
+  if ((box & image) != box) return NAN;
+  const cv::Rect moved(
+      box.x - d0 - kSearch, box.y, box.width + 2 * kSearch, box.height);
+  if ((moved & image) != moved) return NAN;
+  cv::Mat mask = cv::Mat::zeros(box.size(), CV_8U);
+  std::vector<std::vector<cv::Point>> c = {top.outline};
+  cv::drawContours(mask,
+                   c,
+                   0,
+                   cv::Scalar(255),
+                   cv::FILLED,
+                   cv::LINE_8,
+                   cv::noArray(),
+                   0,
+                   -box.tl());
+  cv::dilate(mask,
+             mask,
+             cv::getStructuringElement(cv::MORPH_ELLIPSE,
+                                       {2 * kRing + 1, 2 * kRing + 1}));
+  cv::Mat l, r;
+  left(box).convertTo(l, CV_32F);
+  right(moved).convertTo(r, CV_32F);
+  const int ch = l.channels();
+  std::vector<double> ssd(2 * kSearch + 1, 0);
+  for (int k = 0; k <= 2 * kSearch; ++k) {
+    // Shift d = d0 + kSearch - k puts right column x - d at k + x here.
+    double sum = 0;
+    for (int y = 0; y < box.height; ++y) {
+      const float* lp = l.ptr<float>(y);
+      const float* rp = r.ptr<float>(y) + k * ch;
+      const uchar* m = mask.ptr<uchar>(y);
+      for (int x = 0; x < box.width; ++x) {
+        if (!m[x]) continue;
+        for (int q = 0; q < ch; ++q) {
+          // Truncated: where a side face borders the top in one view and
+          // the table in the other, the difference is large at every
+          // shift and must not pull the minimum.
+          const double diff = lp[x * ch + q] - rp[x * ch + q];
+          sum += std::min(diff * diff, kTruncate * kTruncate);
+        }
+      }
+    }
+    ssd[k] = sum;
+  }
+  const int best =
+      static_cast<int>(std::min_element(ssd.begin(), ssd.end()) - ssd.begin());
+  if (best == 0 || best == 2 * kSearch) return NAN;  // at the search's end
+  const double a = ssd[best - 1], b = ssd[best], cc = ssd[best + 1];
+  const double denom = a - 2 * b + cc;
+  const double offset = denom > 0 ? 0.5 * (a - cc) / denom : 0;
+  // Column k corresponds to disparity d0 + kSearch - k.
+  return d0 + kSearch - (best + offset);
+}
+
 double Wrap(double deg, double period) {
   double a = std::fmod(deg, period);
   if (a < 0) a += period;
@@ -64,7 +139,9 @@ StageObjects LocateObjects(const std::vector<Detection>& left,
                            const MatchResult& matches,
                            const StereoRig& rig,
                            const StageModel& stage,
-                           const cv::Mat& disparity) {
+                           const cv::Mat& disparity,
+                           const cv::Mat& left_image,
+                           const cv::Mat& right_image) {
   STEREOCELL_CHECK(rig.has_rectification);
   StageObjects out;
   out.reference = stage.Reference();
@@ -83,17 +160,25 @@ StageObjects LocateObjects(const std::vector<Detection>& left,
     o.right = m.right;
     o.shape = l.shape.shape;
     if (l.shape.shape != r.shape.shape) {
-      // Neighbouring classes: the more confident view decides.
+      // Neighbouring classes: the more confident view decides; "other"
+      // yields to a class.
       o.shape = l.shape.confidence >= r.shape.confidence ? l.shape.shape
                                                          : r.shape.shape;
+      if (l.shape.shape == ShapeClass::kOther) o.shape = r.shape.shape;
+      if (r.shape.shape == ShapeClass::kOther) o.shape = l.shape.shape;
     }
     o.confidence = std::min(l.shape.confidence, r.shape.confidence);
     o.disparity_px = m.disparity_px;
     o.disparity_method = "centroid";
     const double dense = DenseMedian(disparity, l);
+    const double aligned =
+        AlignedDisparity(left_image, right_image, l, m.disparity_px);
     if (std::isfinite(dense) && std::abs(dense - m.disparity_px) < 1.5) {
       o.disparity_px = dense;
       o.disparity_method = "dense median";
+    } else if (std::isfinite(aligned)) {
+      o.disparity_px = aligned;
+      o.disparity_method = "aligned";
     }
     const cv::Vec4d h =
         q * cv::Vec4d(l.shape.centre.x, l.shape.centre.y, o.disparity_px, 1);
@@ -103,7 +188,9 @@ StageObjects LocateObjects(const std::vector<Detection>& left,
     o.height_mm = out.reference.normal.dot(o.top_centre_camera_mm) +
                   out.reference.offset_mm;
     if (stage.plane && stage.stage_distance_mm > 0) {
-      o.height_from_distance_mm = stage.stage_distance_mm - o.z_mm;
+      o.height_from_distance_mm =
+          stage.stage_distance_mm -
+          cv::normalize(stage.down_axis).dot(o.top_centre_camera_mm);
     }
     const cv::Vec3d top =
         out.table_from_camera_rotation * o.top_centre_camera_mm +

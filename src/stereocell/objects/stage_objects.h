@@ -1,6 +1,7 @@
-// The objects of a stage in 3D from matched tops: disparity (the top
-// centroids' difference, or the median dense disparity inside the top
-// where the matcher measured most of it), Z = f B / d from the rig, and
+// The objects of a stage in 3D from matched tops: disparity (the median
+// dense disparity inside the top where the matcher measured most of it,
+// else the shift that best aligns the top's outline between the views,
+// else the top centroids' difference), Z = f B / d from the rig, and
 // the height above the table: from the fitted table plane when there is
 // one, else stage distance - Z. Positions in the table frame (z up,
 // origin on the table under the left camera centre), sizes in mm.
@@ -20,10 +21,17 @@ namespace stereocell::objects {
 
 // The table under the objects, in the left rectified frame.
 struct StageModel {
-  std::optional<cloud::Plane> plane;  // fitted to a cloud
+  std::optional<cloud::Plane> plane;  // fitted to a cloud, or given
   double stage_distance_mm = 0;       // given (0 = not given)
+  // The left camera's viewing direction in the rectified frame
+  // (rect_left_from_left * z): a stage distance is measured along it, as
+  // with a tape from a camera mounted looking straight down. The rectified
+  // z axis instead would tilt the table by the rectification's rotation
+  // (on the rendered stages: height errors mean 2.06 / max 5.34 mm against
+  // 1.68 / 4.99 mm along the camera's axis).
+  cv::Vec3d down_axis{0, 0, 1};
   // The plane the heights are measured from: the fitted one, else the
-  // plane facing the camera at the stage distance. Throws
+  // plane across down_axis at the stage distance. Throws
   // InvalidConfiguration when there is neither.
   cloud::Plane Reference() const;
 };
@@ -32,7 +40,7 @@ struct StageObject {
   ShapeClass shape = ShapeClass::kOther;
   double confidence = 0;
   double disparity_px = 0;
-  std::string disparity_method;  // "centroid" or "dense median"
+  std::string disparity_method;  // "dense median", "aligned", "centroid"
   double z_mm = 0;               // of the top centre, rectified left frame
   double height_mm = 0;          // above the reference plane
   // Also stage distance - Z when a plane was fitted and a distance given.
@@ -53,13 +61,16 @@ struct StageObjects {
 };
 
 // `disparity` (may be empty): the dense map of the left rectified image,
-// NaN invalid.
+// NaN invalid. The rectified images (may be empty) refine the disparity
+// of tops the dense map does not cover by aligning each top's outline.
 StageObjects LocateObjects(const std::vector<Detection>& left,
                            const std::vector<Detection>& right,
                            const MatchResult& matches,
                            const StereoRig& rectified_rig,
                            const StageModel& stage,
-                           const cv::Mat& disparity = cv::Mat());
+                           const cv::Mat& disparity = cv::Mat(),
+                           const cv::Mat& left_image = cv::Mat(),
+                           const cv::Mat& right_image = cv::Mat());
 
 // objects.json: every object (class, height_mm, centre_mm in the table
 // frame, size_mm, yaw_deg, disparity_px, z_mm, confidence, the left and
