@@ -1,7 +1,8 @@
 stereocell_add_library(
   NAME stereocell_objects
   SRCS assignment.cc detection.cc matching.cc shape.cc stage_objects.cc
-  PUBLIC_LINK_LIBS stereocell_cloud opencv_imgproc nlohmann_json::nlohmann_json)
+       score.cc stage_pipeline.cc
+  PUBLIC_LINK_LIBS stereocell_cloud stereocell_stereo opencv_imgproc nlohmann_json::nlohmann_json)
 
 stereocell_add_test(NAME objects/objects_test SRCS objects_test.cc
                     LINK_LIBS stereocell_objects)

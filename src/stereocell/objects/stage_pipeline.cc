@@ -1,0 +1,158 @@
+#include "stereocell/objects/stage_pipeline.h"
+
+#include "stereocell/cloud/plane_fit.h"
+#include "stereocell/cloud/point_cloud.h"
+#include "stereocell/core/error.h"
+#include "stereocell/core/options.h"
+#include "stereocell/core/progress.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace stereocell::objects {
+
+bool StagePipelineOptions::Check(std::string* error) const {
+  if (!(stage_distance_mm >= 0)) {
+    return ViolatedConstraint(error,
+                              "StagePipelineOptions",
+                              "stage_distance_mm",
+                              stage_distance_mm,
+                              "stage_distance_mm >= 0 (0 = measure it)");
+  }
+  if (!(max_height_mm > 0)) {
+    return ViolatedConstraint(error,
+                              "StagePipelineOptions",
+                              "max_height_mm",
+                              max_height_mm,
+                              "max_height_mm > 0");
+  }
+  if (!dense && !(stage_distance_mm > 0)) {
+    return ViolatedConstraint(error,
+                              "StagePipelineOptions",
+                              "dense",
+                              dense,
+                              "without dense matching the stage distance "
+                              "must be given");
+  }
+  return detect.Check(error);
+}
+
+StagePipelineResult FindStageObjects(const cv::Mat& left_image,
+                                     const cv::Mat& right_image,
+                                     const StereoRig& rig,
+                                     const StagePipelineOptions& o,
+                                     const std::string& name) {
+  CheckOptionsOrThrow(o);
+  STEREOCELL_CHECK(rig.has_rectification);
+  StagePipelineResult r;
+  const double fb = rig.rectification.f_px() * rig.rectification.baseline_mm();
+  const double doffs = rig.rectification.doffs_px();
+  // The disparities of the stage: from the table (a little beyond) up to
+  // max_height_mm above it, or, without a stage distance, 250 mm to 3 m.
+  const double z_far =
+      o.stage_distance_mm > 0 ? o.stage_distance_mm + 50 : 3000;
+  const double z_near =
+      o.stage_distance_mm > 0
+          ? std::max(50.0, o.stage_distance_mm - o.max_height_mm)
+          : 250;
+  r.min_disparity_px = std::max(0.0, fb / z_far - doffs);
+  r.max_disparity_px = std::min(fb / z_near - doffs, 0.6 * left_image.cols);
+  if (!(r.max_disparity_px > r.min_disparity_px + 1)) {
+    char text[320];
+    std::snprintf(text,
+                  sizeof text,
+                  "a stage %.0f to %.0f mm from the cameras has no disparity "
+                  "inside '%s' for this rig (f B = %.0f mm px, doffs = %.1f "
+                  "px); check the stage distance and the largest height",
+                  z_near,
+                  z_far,
+                  name.c_str(),
+                  fb,
+                  doffs);
+    throw InvalidConfiguration(text);
+  }
+  r.stage.stage_distance_mm = o.stage_distance_mm;
+  r.stage.down_axis =
+      rig.rectification.rect_left_from_left * cv::Vec3d(0, 0, 1);
+  cv::Mat height;
+  if (o.dense) {
+    stereo::MatcherSpec spec = o.matcher;
+    if (!o.fixed_range) {
+      spec.range.min_disparity =
+          static_cast<int>(std::floor(r.min_disparity_px));
+      spec.range.num_disparities = std::max(
+          16,
+          static_cast<int>(
+              std::ceil((r.max_disparity_px - spec.range.min_disparity) / 16)) *
+              16);
+    }
+    auto matcher = stereo::MakeMatcher(spec);
+    Progress progress("matching (" + spec.name + ")", 1, o.quiet);
+    cv::Mat confidence;
+    r.disparity = matcher->Compute(left_image, right_image, &confidence);
+    r.disparity.setTo(NAN, confidence == 0);
+    progress.Done();
+    const cloud::OrganizedCloud cloud = cloud::Reproject(
+        r.disparity, rig.rectification.disparity_to_depth, cv::Mat());
+    const PointSet points = cloud::Flatten(cloud);
+    if (points.size() > 1000) {
+      try {
+        const cloud::Plane plane = cloud::FitTablePlane(points, {});
+        // The table, not an object's top: it holds a tenth of the image
+        // and little lies behind it.
+        std::size_t behind = 0;
+        for (const auto& p : points.points) {
+          behind += plane.SignedDistance(p) < -20;
+        }
+        if (plane.inliers >= left_image.total() / 10 &&
+            behind < plane.inliers / 50) {
+          r.stage.plane = plane;
+        }
+      } catch (const NotConverged&) {
+      }
+    }
+    // A plain table gives the matcher nothing to measure it by.
+    if (!r.stage.plane && !(o.stage_distance_mm > 0)) {
+      throw InvalidInput(
+          "'" + name +
+          "': the table plane could not be measured (too few matched "
+          "points on it); give its distance with --stage-distance-mm");
+    }
+    if (r.stage.plane) {
+      height.create(r.disparity.size(), CV_32F);
+      for (int y = 0; y < height.rows; ++y) {
+        for (int x = 0; x < height.cols; ++x) {
+          const cv::Vec3f p = cloud.points.at<cv::Vec3f>(y, x);
+          height.at<float>(y, x) =
+              std::isfinite(p[2])
+                  ? static_cast<float>(r.stage.plane->SignedDistance(
+                        cv::Point3f(p[0], p[1], p[2])))
+                  : NAN;
+        }
+      }
+    }
+  }
+  // Heights in both views (the right one warped from the left by the
+  // disparity), so that a height-cut top is cut alike in both.
+  const cv::Mat height_right =
+      height.empty() ? cv::Mat() : WarpToRight(height, r.disparity);
+  r.left = DetectObjects(
+      left_image, o.detect, height, o.debug ? &r.debug_left : nullptr);
+  r.right = DetectObjects(
+      right_image, o.detect, height_right, o.debug ? &r.debug_right : nullptr);
+  MatchOptions match;
+  match.min_disparity_px = r.min_disparity_px - 2;
+  match.max_disparity_px = r.max_disparity_px + 2;
+  r.matches = MatchObjects(r.left, r.right, match);
+  r.objects = LocateObjects(r.left,
+                            r.right,
+                            r.matches,
+                            rig,
+                            r.stage,
+                            r.disparity,
+                            left_image,
+                            right_image);
+  return r;
+}
+
+}  // namespace stereocell::objects
