@@ -10,6 +10,9 @@
 #include "stereocell/io/pfm.h"
 #include "stereocell/io/point_cloud_file.h"
 #include "stereocell/io/rig_yaml.h"
+#include "stereocell/objects/detection.h"
+#include "stereocell/objects/score.h"
+#include "stereocell/objects/stage_pipeline.h"
 #include "stereocell/rectify/rectification.h"
 #include "stereocell/stereo/matcher.h"
 #include "stereocell/synth/render.h"
@@ -78,6 +81,9 @@ void RunDemo(const DemoArgs& args) {
                            "disparity.png",
                            "disparity_truth.pfm",
                            "disparity_truth.png",
+                           "objects.json",
+                           "objects_left.png",
+                           "objects_right.png",
                            "cloud.ply",
                            "summary.json"}) {
     add(name);
@@ -209,6 +215,41 @@ void RunDemo(const DemoArgs& args) {
   pfm("disparity_truth.pfm", gt.disparity);
   image("disparity_truth.png", stereo::ColourizeDisparity(gt.disparity, max_d));
 
+  // 7. The objects on the stage (the table measured from the cloud), and
+  // their score against the truth.
+  objects::StagePipelineOptions object_options;
+  object_options.quiet = args.common.quiet;
+  const objects::StagePipelineResult found = objects::FindStageObjects(
+      rect.left, rect.right, estimated, object_options, "stage/left.png");
+  const nlohmann::json objects_json = objects::StageObjectsJson(
+      found.objects, found.left, found.right, estimated, found.stage);
+  WriteJson(&outputs, dir + "/objects.json", objects_json);
+  std::vector<std::string> left_labels(found.left.size()),
+      right_labels(found.right.size());
+  for (std::size_t k = 0; k < found.objects.objects.size(); ++k) {
+    const auto& o = found.objects.objects[k];
+    char text[96];
+    std::snprintf(text,
+                  sizeof text,
+                  "%zu %s %.0f mm",
+                  k,
+                  objects::ShapeClassName(o.shape).c_str(),
+                  o.height_mm);
+    left_labels[o.left] = text;
+    right_labels[o.right] = text;
+  }
+  image("objects_left.png",
+        objects::DrawDetections(rect.left, found.left, left_labels));
+  image("objects_right.png",
+        objects::DrawDetections(rect.right, found.right, right_labels));
+  const nlohmann::json object_score =
+      objects::ScoreObjects(synth::StageTruthJson(stage, truth),
+                            objects_json,
+                            25.0,
+                            "stage/truth.json",
+                            "objects.json");
+  const double t_objects = Seconds(start);
+
   const double focal_error_pct =
       100 * (estimated.left.fx() / truth.rig.left.fx() - 1);
   const double baseline_error_pct =
@@ -238,10 +279,21 @@ void RunDemo(const DemoArgs& args) {
         {"evaluated_px", score.evaluated}}},
       {"depth", {{"median_abs_error_mm", depth_median}}},
       {"cloud", {{"points", cloud_points}, {"frame", points.frame}}},
+      {"objects",
+       {{"recall", object_score.at("recall")},
+        {"precision", object_score.at("precision")},
+        {"class_accuracy", object_score.at("class_accuracy")},
+        {"mean_height_error_mm", object_score.at("mean_height_error_mm")},
+        {"max_height_error_mm", object_score.at("max_height_error_mm")},
+        {"mean_centre_error_mm", object_score.at("mean_centre_error_mm")},
+        {"found", object_score.at("found_objects")},
+        {"truth", object_score.at("truth_objects")},
+        {"stage_distance_mm", found.objects.reference.offset_mm}}},
       {"timing_s",
        {{"boards", t_boards},
         {"calibration", t_calib - t_boards},
         {"stage_and_disparity", t_disparity - t_calib},
+        {"objects", t_objects - t_disparity},
         {"total", total_s}}},
       {"artifacts",
        {{"rig", dir + "/rig.yaml"},
@@ -254,7 +306,10 @@ void RunDemo(const DemoArgs& args) {
         {"disparity", dir + "/disparity.pfm"},
         {"disparity_png", dir + "/disparity.png"},
         {"disparity_truth", dir + "/disparity_truth.pfm"},
-        {"cloud", dir + "/cloud.ply"}}}};
+        {"cloud", dir + "/cloud.ply"},
+        {"objects", dir + "/objects.json"},
+        {"objects_left", dir + "/objects_left.png"},
+        {"objects_right", dir + "/objects_right.png"}}}};
   WriteJson(&outputs, dir + "/summary.json", summary);
   if (!args.common.json_path.empty()) {
     WriteJson(&outputs, args.common.json_path, summary);
@@ -275,6 +330,8 @@ void RunDemo(const DemoArgs& args) {
       "%.1f %% coverage)\n"
       "  depth (cloud)        median |error| %.2f mm      at ~%.0f mm\n"
       "  cloud                %zu points (rect_left, mm)\n"
+      "  objects              %d of %d found, %d classes right, "
+      "height error mean %.2f / max %.2f mm\n"
       "  time                 %.1f s\n",
       args.seed,
       calib_summary.rms_px,
@@ -292,6 +349,13 @@ void RunDemo(const DemoArgs& args) {
       depth_median,
       truth.table_from_left_translation_mm[2],
       cloud_points,
+      object_score.at("matched").get<int>(),
+      object_score.at("truth_objects").get<int>(),
+      static_cast<int>(
+          std::lround(object_score.at("class_accuracy").get<double>() *
+                      object_score.at("matched").get<int>())),
+      object_score.at("mean_height_error_mm").get<double>(),
+      object_score.at("max_height_error_mm").get<double>(),
       total_s);
   Say(args.common, table);
 }

@@ -30,6 +30,15 @@ TEST(CliDemo, RunsTheMainJobAndMeetsItsFigures) {
   EXPECT_LT(d["bad2_pct"].get<double>(), 5.0);
   EXPECT_GT(d["coverage_pct"].get<double>(), 80.0);
   EXPECT_LT(summary["depth"]["median_abs_error_mm"].get<double>(), 5.0);
+  // The stage's objects against its truth (seed 1: 5 of 5, every class
+  // right, heights within 0.71 mm on average and 1.07 mm at most).
+  const auto& o = summary["objects"];
+  EXPECT_GE(o["recall"].get<double>(), 0.99);
+  EXPECT_GE(o["precision"].get<double>(), 0.99);
+  EXPECT_GE(o["class_accuracy"].get<double>(), 0.99);
+  EXPECT_LT(o["mean_height_error_mm"].get<double>(), 2.0);
+  EXPECT_LT(o["max_height_error_mm"].get<double>(), 5.0);
+  EXPECT_LT(o["mean_centre_error_mm"].get<double>(), 3.0);
   for (const auto& [name, path] : summary["artifacts"].items()) {
     EXPECT_TRUE(fs::exists(path.get<std::string>())) << name;
   }

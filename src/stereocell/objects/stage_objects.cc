@@ -170,10 +170,15 @@ StageObjects LocateObjects(const std::vector<Detection>& left,
     o.confidence = std::min(l.shape.confidence, r.shape.confidence);
     o.disparity_px = m.disparity_px;
     o.disparity_method = "centroid";
+    // The matcher's own measurements inside the top when they cover it
+    // (a ragged top outline can move the centroids by pixels, not the
+    // median), else the outline alignment, else the centroids.
     const double dense = DenseMedian(disparity, l);
     const double aligned =
-        AlignedDisparity(left_image, right_image, l, m.disparity_px);
-    if (std::isfinite(dense) && std::abs(dense - m.disparity_px) < 1.5) {
+        std::isfinite(dense)
+            ? NAN
+            : AlignedDisparity(left_image, right_image, l, m.disparity_px);
+    if (std::isfinite(dense) && std::abs(dense - m.disparity_px) < 8) {
       o.disparity_px = dense;
       o.disparity_method = "dense median";
     } else if (std::isfinite(aligned)) {
