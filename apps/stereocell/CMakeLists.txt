@@ -9,11 +9,12 @@ add_executable(stereocell
   cmd_disparity.cc
   cmd_objects.cc
   cmd_rectify.cc
+  cmd_scene.cc
   cmd_synth.cc
   stereo_input.cc)
 target_include_directories(stereocell PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(stereocell PRIVATE stereocell_rectify stereocell_synth stereocell_stereo
-                      stereocell_eval stereocell_cloud stereocell_objects CLI11::CLI11)
+                      stereocell_eval stereocell_cloud stereocell_objects stereocell_scene CLI11::CLI11)
 stereocell_set_warnings(stereocell)
 # The CLI lives at build/stereocell.
 set_target_properties(stereocell PROPERTIES

@@ -7,6 +7,7 @@
 #include "stereocell/core/progress.h"
 #include "stereocell/eval/disparity_metrics.h"
 #include "stereocell/io/image_io.h"
+#include "stereocell/io/mesh_file.h"
 #include "stereocell/io/pfm.h"
 #include "stereocell/io/point_cloud_file.h"
 #include "stereocell/io/rig_yaml.h"
@@ -14,6 +15,7 @@
 #include "stereocell/objects/score.h"
 #include "stereocell/objects/stage_pipeline.h"
 #include "stereocell/rectify/rectification.h"
+#include "stereocell/scene/stage_model.h"
 #include "stereocell/stereo/matcher.h"
 #include "stereocell/synth/render.h"
 #include "stereocell/synth/stage.h"
@@ -84,6 +86,8 @@ void RunDemo(const DemoArgs& args) {
                            "objects.json",
                            "objects_left.png",
                            "objects_right.png",
+                           "stage.ply",
+                           "pick.json",
                            "cloud.ply",
                            "summary.json"}) {
     add(name);
@@ -248,6 +252,17 @@ void RunDemo(const DemoArgs& args) {
                             25.0,
                             "stage/truth.json",
                             "objects.json");
+  // 8. The stage model: solids for MeshLab and the robot's pick list.
+  const scene::StageScene stage_model =
+      scene::SceneFromObjectsJson(objects_json, "objects.json");
+  const TriangleMesh stage_mesh = scene::StageMesh(stage_model);
+  outputs.Write(dir + "/stage.ply",
+                [&](const std::string& t) { io::WriteMeshPly(t, stage_mesh); });
+  WriteJson(&outputs,
+            dir + "/pick.json",
+            {{"frame", "table"},
+             {"units", "mm"},
+             {"picks", scene::PickList(stage_model, cv::Matx44d::eye())}});
   const double t_objects = Seconds(start);
 
   const double focal_error_pct =
@@ -309,7 +324,9 @@ void RunDemo(const DemoArgs& args) {
         {"cloud", dir + "/cloud.ply"},
         {"objects", dir + "/objects.json"},
         {"objects_left", dir + "/objects_left.png"},
-        {"objects_right", dir + "/objects_right.png"}}}};
+        {"objects_right", dir + "/objects_right.png"},
+        {"stage_model", dir + "/stage.ply"},
+        {"pick_list", dir + "/pick.json"}}}};
   WriteJson(&outputs, dir + "/summary.json", summary);
   if (!args.common.json_path.empty()) {
     WriteJson(&outputs, args.common.json_path, summary);

@@ -12,6 +12,7 @@
 #include "apps/stereocell/cmd_clean.h"
 #include "apps/stereocell/cmd_cloud.h"
 #include "apps/stereocell/cmd_objects.h"
+#include "apps/stereocell/cmd_scene.h"
 #include "apps/stereocell/cmd_demo.h"
 #include "apps/stereocell/cmd_disparity.h"
 #include "apps/stereocell/cmd_rectify.h"
@@ -71,6 +72,7 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupClean(&app);
   stereocell::cli::SetupObjects(&app);
   stereocell::cli::SetupEval(&app);
+  stereocell::cli::SetupScene(&app);
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

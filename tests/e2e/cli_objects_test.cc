@@ -68,6 +68,49 @@ TEST(CliObjects, LowTextureStageObjectsAndTheirHeights) {
   EXPECT_LE(e.at("mean_height_error_mm").get<double>(), 3.0);
   EXPECT_LE(e.at("max_height_error_mm").get<double>(), 5.0);
   EXPECT_LE(e.at("mean_centre_error_mm").get<double>(), 1.5);
+
+  // The stage model from those objects, picks in a robot frame 1 m away.
+  std::ofstream(dir / "robot.txt") << "1 0 0 1000\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
+  const auto scene = testing::RunCli({"scene",
+                                      dir / "objects.json",
+                                      "-o",
+                                      dir / "scene",
+                                      "--robot-from-table",
+                                      dir / "robot.txt",
+                                      "--quiet"});
+  ASSERT_EQ(scene.exit_code, 0) << scene.err;
+  const nlohmann::json found =
+      nlohmann::json::parse(std::ifstream(dir / "objects.json"));
+  const nlohmann::json picks =
+      nlohmann::json::parse(std::ifstream(dir / "scene/pick.json"));
+  ASSERT_EQ(picks.at("picks").size(), found.at("objects").size());
+  for (std::size_t k = 0; k < picks.at("picks").size(); ++k) {
+    const auto& pick = picks["picks"][k];
+    const auto& object = found["objects"][k];
+    EXPECT_NEAR(pick["top_centre_mm"][0].get<double>(),
+                object["centre_mm"][0].get<double>() + 1000,
+                1e-6);
+    EXPECT_NEAR(pick["top_centre_mm"][2].get<double>(),
+                object["height_mm"].get<double>(),
+                1e-6);
+    EXPECT_GT(pick["opening_mm"].get<double>(), pick["width_mm"].get<double>());
+  }
+  for (const char* f : {"scene/scene.json",
+                        "scene/stage.ply",
+                        "scene/stage.xyz",
+                        "scene/stage_top.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  }
+  // A transform that is no rigid motion: one line, nothing written.
+  std::ofstream(dir / "bad.txt") << "2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n";
+  testing::ExpectRejected(
+      "scene",
+      {{{dir / "objects.json", "--robot-from-table", dir / "bad.txt"},
+        3,
+        "bad.txt"},
+       {{dir / "e.json"}, 3, "e.json"}},
+      {"-o", dir / "scene2", "--quiet"},
+      {dir / "scene2/pick.json", dir / "scene2/stage.ply"});
 }
 
 // The textured stage without a stage distance: the table plane comes from

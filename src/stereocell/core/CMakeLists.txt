@@ -1,7 +1,7 @@
 stereocell_add_library(
   NAME stereocell_core
   SRCS error.cc log.cc parallel.cc process_memory.cc progress.cc
-       stereo_rig.cc
+       stereo_rig.cc triangle_mesh.cc
   PUBLIC_LINK_LIBS opencv_core spdlog::spdlog Threads::Threads)
 
 stereocell_add_test(NAME core/error_test SRCS error_test.cc

@@ -201,6 +201,14 @@ StageObjects LocateObjects(const std::vector<Detection>& left,
         out.table_from_camera_rotation * o.top_centre_camera_mm +
         out.table_from_camera_translation_mm;
     o.centre_table_mm = {top[0], top[1], top[2] / 2};
+    for (const cv::Point2d& v : l.shape.vertices) {
+      const cv::Vec4d hv = q * cv::Vec4d(v.x, v.y, o.disparity_px, 1);
+      const cv::Vec3d camera(hv[0] / hv[3], hv[1] / hv[3], hv[2] / hv[3]);
+      o.top_vertices_table_mm.push_back(out.table_from_camera_rotation *
+                                            camera +
+                                        out.table_from_camera_translation_mm);
+    }
+    o.colour_rgb = cv::Vec3b(l.colour[2], l.colour[1], l.colour[0]);
     // Pixels to mm at the top's depth, averaged over the two views.
     const double mm = o.z_mm / f;
     const cv::Size2d px((l.shape.size.width + r.shape.size.width) / 2,
@@ -282,8 +290,14 @@ nlohmann::json StageObjectsJson(const StageObjects& r,
         {"disparity_method", o.disparity_method},
         {"z_mm", o.z_mm},
         {"confidence", o.confidence},
+        {"colour_rgb", {o.colour_rgb[0], o.colour_rgb[1], o.colour_rgb[2]}},
         {"left", PixelGeometry(left[o.left])},
         {"right", PixelGeometry(right[o.right])}};
+    nlohmann::json corners = nlohmann::json::array();
+    for (const cv::Vec3d& v : o.top_vertices_table_mm) {
+      corners.push_back({v[0], v[1], v[2]});
+    }
+    j["top_vertices_mm"] = corners;
     if (o.height_from_distance_mm) {
       j["height_from_stage_distance_mm"] = *o.height_from_distance_mm;
     }

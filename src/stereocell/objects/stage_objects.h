@@ -48,6 +48,10 @@ struct StageObject {
   cv::Vec3d top_centre_camera_mm;  // rectified left frame
   cv::Vec3d centre_table_mm;       // footprint centre at half height
   std::vector<double> size_mm;     // diameter | side | width, length
+  // The top's corners in the table frame (at the top's height), for
+  // polygons; empty for round tops.
+  std::vector<cv::Vec3d> top_vertices_table_mm;
+  cv::Vec3b colour_rgb;  // of the top in the left image
   double yaw_deg = 0;              // table frame, about z
   int left = -1, right = -1;       // detection indices
 };

@@ -1,0 +1,72 @@
+// The 3D model of the stage that a robot controller uses, built from the
+// objects found on it (objects.json of `stereocell objects`): each object
+// a solid standing on the table (a prism over its top's corners: box,
+// triangular prism; a cylinder, circular or elliptic, for a round top;
+// its height), the table a slab under them; the model as a mesh (MeshLab),
+// as surface points (the .xyz of the top-down stereo paper), as a pick
+// list (top centre, approach along the table normal, yaw, gripper
+// opening), in the table frame or a robot's.
+#pragma once
+
+#include "stereocell/core/point_set.h"
+#include "stereocell/core/triangle_mesh.h"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include <string>
+#include <vector>
+
+namespace stereocell::scene {
+
+struct SceneObject {
+  std::string cls;        // circle, ellipse, square, ...
+  cv::Point2d centre_mm;  // table frame
+  double height_mm = 0;
+  std::vector<double> size_mm;  // as in objects.json
+  double yaw_deg = 0;
+  std::vector<cv::Point2d> corners_mm;  // of the top (polygons)
+  cv::Vec3b colour_rgb{180, 180, 180};
+  double confidence = 0;
+};
+
+struct StageScene {
+  std::vector<SceneObject> objects;
+  nlohmann::json table_plane;  // as objects.json gives it
+  double stage_distance_mm = 0;
+  nlohmann::json frames;  // as objects.json gives them
+};
+
+// Reads what `stereocell objects` wrote; throws InvalidInput naming
+// `name` when a field is missing or wrong.
+StageScene SceneFromObjectsJson(const nlohmann::json& objects,
+                                const std::string& name);
+
+// One object as a closed solid from z = 0 to its height (table frame).
+TriangleMesh SolidOf(const SceneObject& object, int round_segments = 48);
+
+// The table slab (10 mm thick, top 0.1 mm under z = 0, the objects'
+// extent plus a margin) and every solid.
+TriangleMesh StageMesh(const StageScene& scene, double margin_mm = 60);
+
+// Points on the solids' and the table's visible surfaces (tops and sides;
+// the table's top) every `spacing_mm`, coloured.
+PointSet StagePoints(const StageScene& scene, double spacing_mm = 2);
+
+// A 4x4 rigid transform from a text or JSON file of 16 numbers (row by
+// row); throws InvalidInput naming the file unless the last row is
+// 0 0 0 1 and the rotation orthonormal.
+cv::Matx44d ReadRigidTransform(const std::string& path);
+
+// Per object: the top centre, the approach direction (down the table
+// normal), the yaw, the object's width across the grip and the gripper
+// opening (width + 2 * clearance_mm), all through robot_from_table.
+nlohmann::json PickList(const StageScene& scene,
+                        const cv::Matx44d& robot_from_table,
+                        double clearance_mm = 10);
+
+// A top-down picture of the model (table frame, x right, y up), the
+// objects coloured, labelled with class and height.
+cv::Mat TopViewPicture(const StageScene& scene, double px_per_mm = 1.5);
+
+}  // namespace stereocell::scene
