@@ -234,8 +234,8 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
                    cv::HOUGH_GRADIENT,
                    1.5,
                    std::max(8.0, std::sqrt(min_area)),
-                   o.canny_high,
-                   30,
+                   static_cast<double>(o.canny_high),
+                   30.0,
                    static_cast<int>(std::sqrt(min_area / CV_PI)),
                    std::max(work.cols, work.rows) / 4);
   std::vector<Detection> out;

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 namespace stereocell::objects {
 
@@ -101,7 +102,7 @@ double AlignedDisparity(const cv::Mat& left,
     double sum = 0;
     for (int y = 0; y < box.height; ++y) {
       const float* lp = l.ptr<float>(y);
-      const float* rp = r.ptr<float>(y) + k * ch;
+      const float* rp = r.ptr<float>(y) + static_cast<std::ptrdiff_t>(k) * ch;
       const uchar* m = mask.ptr<uchar>(y);
       for (int x = 0; x < box.width; ++x) {
         if (!m[x]) continue;
@@ -214,10 +215,8 @@ StageObjects LocateObjects(const std::vector<Detection>& left,
     const cv::Size2d px((l.shape.size.width + r.shape.size.width) / 2,
                         (l.shape.size.height + r.shape.size.height) / 2);
     switch (o.shape) {
-      case ShapeClass::kCircle:
-        o.size_mm = {(px.width + px.height) / 2 * mm};
-        break;
-      case ShapeClass::kSquare:
+      case ShapeClass::kCircle:  // diameter
+      case ShapeClass::kSquare:  // side
         o.size_mm = {(px.width + px.height) / 2 * mm};
         break;
       case ShapeClass::kTriangle: {

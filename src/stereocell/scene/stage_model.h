@@ -30,6 +30,7 @@ struct SceneObject {
   double confidence = 0;
 };
 
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json members.
 struct StageScene {
   std::vector<SceneObject> objects;
   nlohmann::json table_plane;  // as objects.json gives it
