@@ -12,4 +12,4 @@ stereocell_add_test(NAME e2e/cli_cloud_test SRCS cli_cloud_test.cc
 stereocell_add_test(NAME e2e/cli_clean_test SRCS cli_clean_test.cc
                     LINK_LIBS stereocell_io)
 stereocell_add_test(NAME e2e/cli_objects_test SRCS cli_objects_test.cc
-                    LINK_LIBS stereocell_io)
+                    LINK_LIBS stereocell_io opencv_imgproc opencv_calib3d)

@@ -1,8 +1,13 @@
 // `stereocell objects` and `stereocell eval objects` end to end on a
 // rendered low-texture stage (flat colours: dense matching finds little,
 // the shape cue carries the method), and bad input.
+#include "stereocell/io/rig_yaml.h"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
@@ -164,6 +169,80 @@ TEST(CliObjects, TexturedStageMeasuresItsOwnTable) {
   EXPECT_LE(e.at("mean_height_error_mm").get<double>(), 1.5);
   EXPECT_LE(e.at("max_height_error_mm").get<double>(), 3.0);
   EXPECT_LE(e.at("mean_centre_error_mm").get<double>(), 1.5);
+}
+
+// Real images: the top-down rig's pair 08, where the printed board lies
+// raised above the white floor. The board is found as one object and its
+// distance from the cameras agrees with the board's pose from its own
+// corners (solvePnP on the rectified left image, no stereo in it).
+// Measured: 266.55 mm against 266.5 mm; 35.4 mm above the floor 301.6 mm
+// away (the floor distance is the board's in pair 01, where it lies flat).
+TEST(CliObjects, RealTopDownRigRaisedBoardAtItsDistance) {
+  STEREOCELL_REQUIRE_DATA(data, "topdown-box-rig");
+  testing::TempDir dir;
+  ASSERT_EQ(testing::RunCli({"calibrate",
+                             "--left",
+                             data + "/left*.png",
+                             "--right",
+                             data + "/right*.png",
+                             "--board",
+                             "8x5",
+                             "--square-mm",
+                             "15",
+                             "-o",
+                             dir / "rig.yaml",
+                             "--quiet"})
+                .exit_code,
+            0);
+  const std::string left = data + "/left08.png", right = data + "/right08.png";
+  ASSERT_EQ(testing::RunCli({"rectify",
+                             left,
+                             right,
+                             "--rig",
+                             dir / "rig.yaml",
+                             "-o",
+                             dir / "rect",
+                             "--quiet"})
+                .exit_code,
+            0);
+  const StereoRig rig = io::ReadRigYaml(dir / "rig.yaml");
+  const cv::Mat rect =
+      cv::imread(dir / "rect/left_rect.png", cv::IMREAD_GRAYSCALE);
+  std::vector<cv::Point2f> corners;
+  ASSERT_TRUE(cv::findChessboardCorners(rect, cv::Size(8, 5), corners));
+  cv::cornerSubPix(rect,
+                   corners,
+                   cv::Size(11, 11),
+                   cv::Size(-1, -1),
+                   cv::TermCriteria(3, 30, 0.01));
+  std::vector<cv::Point3f> board;
+  for (int y = 0; y < 5; ++y) {
+    for (int x = 0; x < 8; ++x) board.emplace_back(15.0f * x, 15.0f * y, 0.0f);
+  }
+  const cv::Matx33d k = rig.rectification.projection_left.get_minor<3, 3>(0, 0);
+  cv::Vec3d rvec, tvec;
+  ASSERT_TRUE(cv::solvePnP(board, corners, k, cv::noArray(), rvec, tvec));
+  cv::Matx33d r;
+  cv::Rodrigues(rvec, r);
+  const cv::Vec3d centre = r * cv::Vec3d(52.5, 30, 0) + tvec;  // inner middle
+
+  const auto run = testing::RunCli({"objects",
+                                    left,
+                                    right,
+                                    "--rig",
+                                    dir / "rig.yaml",
+                                    "--stage-distance-mm",
+                                    "301.6",
+                                    "-o",
+                                    dir / "objects.json",
+                                    "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json o =
+      nlohmann::json::parse(std::ifstream(dir / "objects.json"));
+  ASSERT_EQ(o.at("objects").size(), 1u);
+  const auto& object = o["objects"][0];
+  EXPECT_NEAR(object["z_mm"].get<double>(), centre[2], 2.0);
+  EXPECT_NEAR(object["height_mm"].get<double>(), 301.6 - centre[2], 2.5);
 }
 
 TEST(CliObjects, BadInputGivesOneLineAndNoOutput) {

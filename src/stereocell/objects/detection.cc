@@ -146,7 +146,13 @@ void SplitBrighterPart(const cv::Mat& blob,
   if (n_hi == 0 || n_lo == 0) return;
   hi /= n_hi;
   lo /= n_lo;
-  if (hi - lo < o.top_contrast && hi < 1.25 * lo) return;
+  // Clearly apart: by top_contrast levels, or by a quarter and half of
+  // them (a dark top's sides are darker still, by few levels; a black
+  // top's anti-aliased rim alone is a quarter brighter, but by less).
+  if (hi - lo < o.top_contrast &&
+      !(hi >= 1.25 * lo && hi - lo >= 0.5 * o.top_contrast)) {
+    return;
+  }
   for (int y = 0; y < blob.rows; ++y) {
     for (int x = 0; x < blob.cols; ++x) {
       if (lab.at<cv::Vec3f>(y, x)[0] < t) top->at<uchar>(y, x) = 0;
@@ -284,6 +290,11 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
     std::vector<cv::Point> outline;
 
     cv::Mat filled = LargestFilled(top, &outline);
+    // A split that leaves less than a quarter of the blob took the top
+    // apart (a patterned or dark top, edges everywhere): the whole blob.
+    if (cv::countNonZero(filled) < stats.at<int>(b, cv::CC_STAT_AREA) / 4) {
+      filled = LargestFilled(blob, &outline);
+    }
     if (outline.size() < 5 || cv::contourArea(outline) < min_area) continue;
     // Close again what the edge cut opened, then the final outline.
     cv::dilate(filled, filled, k3);

@@ -26,7 +26,7 @@ cloud::Plane StageModel::Reference() const {
 namespace {
 
 // The median of the measured disparities inside the top (eroded), when
-// they cover at least half of it; NaN otherwise.
+// they cover at least 30 % of it; NaN otherwise.
 double DenseMedian(const cv::Mat& disparity, const Detection& d) {
   if (disparity.empty()) return NAN;
   cv::Mat mask = cv::Mat::zeros(disparity.size(), CV_8U);
@@ -45,7 +45,7 @@ double DenseMedian(const cv::Mat& disparity, const Detection& d) {
       if (std::isfinite(value)) v.push_back(value);
     }
   }
-  if (inside == 0 || 2 * v.size() < static_cast<std::size_t>(inside)) {
+  if (inside == 0 || 10 * v.size() < 3 * static_cast<std::size_t>(inside)) {
     return NAN;
   }
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
@@ -54,7 +54,7 @@ double DenseMedian(const cv::Mat& disparity, const Detection& d) {
 
 // The disparity that best aligns the left top (and a 3 px ring around it,
 // where its outline meets the table) with the right image: colour SSD over
-// integer shifts within 4 px of the centroid difference, then a parabola
+// integer shifts within 12 px of the centroid difference, then a parabola
 // through the best three. The outline of a flat top is the same shape in
 // both views, while where a side face joins it can differ; the alignment
 // weighs the whole outline, the centroid lets one differently cut side
@@ -64,7 +64,7 @@ double AlignedDisparity(const cv::Mat& left,
                         const Detection& top,
                         double start) {
   if (left.empty() || right.empty()) return NAN;
-  constexpr int kSearch = 4, kRing = 3;
+  constexpr int kSearch = 12, kRing = 3;
   constexpr double kTruncate = 24;  // grey levels
   cv::Rect box = cv::boundingRect(top.outline);
   box.x -= kRing;
