@@ -74,6 +74,60 @@ TEST(CliObjects, LowTextureStageObjectsAndTheirHeights) {
   EXPECT_LE(e.at("max_height_error_mm").get<double>(), 5.0);
   EXPECT_LE(e.at("mean_centre_error_mm").get<double>(), 1.5);
 
+  // The same stage with the table plane given (the true one, as a user
+  // would give one measured before): the heights no longer carry the
+  // distance-only model's tilt. Measured: mean 0.90 mm, max 1.29 mm
+  // (2.06 / 3.49 mm from the distance alone).
+  {
+    const nlohmann::json truth =
+        nlohmann::json::parse(std::ifstream(dir / "truth.json"));
+    const nlohmann::json found =
+        nlohmann::json::parse(std::ifstream(dir / "objects.json"));
+    const auto& r1 = found["frames"]["rect_left_from_left"];
+    const auto& n = truth["table_plane_in_left"]["normal"];
+    nlohmann::json normal = nlohmann::json::array();
+    for (int i = 0; i < 3; ++i) {
+      double v = 0;
+      for (int k = 0; k < 3; ++k) {
+        v += r1[i][k].get<double>() * n[k].get<double>();
+      }
+      normal.push_back(v);
+    }
+    const double offset =
+        -truth["table_plane_in_left"]["offset_mm"].get<double>();
+    std::ofstream(dir / "plane.json") << nlohmann::json{
+        {"table_plane",
+         {{"normal", normal},
+          {"offset_mm", offset}}}}.dump();
+    ASSERT_EQ(testing::RunCli({"objects",
+                               dir / "left.png",
+                               dir / "right.png",
+                               "--rig",
+                               dir / "rig.yaml",
+                               "--table-plane",
+                               dir / "plane.json",
+                               "-o",
+                               dir / "planed.json",
+                               "--quiet"})
+                  .exit_code,
+              0);
+    ASSERT_EQ(testing::RunCli({"eval",
+                               "objects",
+                               dir / "planed.json",
+                               "--truth",
+                               dir / "truth.json",
+                               "--json",
+                               dir / "e_plane.json",
+                               "--quiet"})
+                  .exit_code,
+              0);
+    const nlohmann::json ep =
+        nlohmann::json::parse(std::ifstream(dir / "e_plane.json"));
+    EXPECT_GE(ep.at("recall").get<double>(), 0.99);
+    EXPECT_LE(ep.at("mean_height_error_mm").get<double>(), 1.5);
+    EXPECT_LE(ep.at("max_height_error_mm").get<double>(), 2.5);
+  }
+
   // The stage model from those objects, picks in a robot frame 1 m away.
   std::ofstream(dir / "robot.txt") << "1 0 0 1000\n0 1 0 0\n0 0 1 0\n0 0 0 1\n";
   const auto scene = testing::RunCli({"scene",

@@ -318,7 +318,10 @@ nlohmann::json StageObjectsJson(const StageObjects& r,
       {"objects", objects},
       {"unmatched", unmatched},
       {"stage_distance_mm", r.reference.offset_mm},
-      {"stage_distance_source", stage.plane ? "fitted table plane" : "given"},
+      {"stage_distance_source",
+       !stage.plane        ? "given"
+       : stage.plane_given ? "given table plane"
+                           : "fitted table plane"},
       {"units", "mm"},
       {"frames",
        {{"centre_mm",

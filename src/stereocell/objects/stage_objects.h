@@ -22,6 +22,7 @@ namespace stereocell::objects {
 // The table under the objects, in the left rectified frame.
 struct StageModel {
   std::optional<cloud::Plane> plane;  // fitted to a cloud, or given
+  bool plane_given = false;           // by the user, not fitted
   double stage_distance_mm = 0;       // given (0 = not given)
   // The left camera's viewing direction in the rectified frame
   // (rect_left_from_left * z): a stage distance is measured along it, as
@@ -51,9 +52,9 @@ struct StageObject {
   // The top's corners in the table frame (at the top's height), for
   // polygons; empty for round tops.
   std::vector<cv::Vec3d> top_vertices_table_mm;
-  cv::Vec3b colour_rgb;  // of the top in the left image
-  double yaw_deg = 0;              // table frame, about z
-  int left = -1, right = -1;       // detection indices
+  cv::Vec3b colour_rgb;       // of the top in the left image
+  double yaw_deg = 0;         // table frame, about z
+  int left = -1, right = -1;  // detection indices
 };
 
 struct StageObjects {

@@ -26,13 +26,13 @@ bool StagePipelineOptions::Check(std::string* error) const {
                               max_height_mm,
                               "max_height_mm > 0");
   }
-  if (!dense && !(stage_distance_mm > 0)) {
+  if (!dense && !(stage_distance_mm > 0) && !table_plane) {
     return ViolatedConstraint(error,
                               "StagePipelineOptions",
                               "dense",
                               dense,
                               "without dense matching the stage distance "
-                              "must be given");
+                              "or the table plane must be given");
   }
   return detect.Check(error);
 }
@@ -72,6 +72,10 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
     throw InvalidConfiguration(text);
   }
   r.stage.stage_distance_mm = o.stage_distance_mm;
+  if (o.table_plane && !o.dense) {
+    r.stage.plane = o.table_plane;
+    r.stage.plane_given = true;
+  }
   r.stage.down_axis =
       rig.rectification.rect_left_from_left * cv::Vec3d(0, 0, 1);
   cv::Mat height;
@@ -95,7 +99,10 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
     const cloud::OrganizedCloud cloud = cloud::Reproject(
         r.disparity, rig.rectification.disparity_to_depth, cv::Mat());
     const PointSet points = cloud::Flatten(cloud);
-    if (points.size() > 1000) {
+    if (o.table_plane) {
+      r.stage.plane = o.table_plane;
+      r.stage.plane_given = true;
+    } else if (points.size() > 1000) {
       try {
         const cloud::Plane plane = cloud::FitTablePlane(points, {});
         // The table, not an object's top: it holds a tenth of the image
@@ -118,7 +125,11 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
           "': the table plane could not be measured (too few matched "
           "points on it); give its distance with --stage-distance-mm");
     }
-    if (r.stage.plane) {
+    // Heights as a foreground cue only where the matcher measured the
+    // table itself (a fitted plane): on a plain table its few points sit
+    // on the objects' edges, and the cue fattened the tops (class
+    // accuracy 1.0 -> 0.8 on a flat-colour stage with the plane given).
+    if (r.stage.plane && !r.stage.plane_given) {
       height.create(r.disparity.size(), CV_32F);
       for (int y = 0; y < height.rows; ++y) {
         for (int x = 0; x < height.cols; ++x) {

@@ -17,9 +17,12 @@ namespace stereocell::objects {
 
 struct StagePipelineOptions {
   double stage_distance_mm = 0;  // 0: measure the table plane
-  double max_height_mm = 300;    // tallest object, for the range
-  bool dense = true;             // false: shape cue only (needs a distance)
-  stereo::MatcherSpec matcher;   // its range is replaced unless fixed_range
+  // The table plane measured before (left rectified frame), e.g. from a
+  // board lying on it or `clean --json`: used instead of a fitted one.
+  std::optional<cloud::Plane> table_plane;
+  double max_height_mm = 300;   // tallest object, for the range
+  bool dense = true;            // false: shape cue only (needs a distance)
+  stereo::MatcherSpec matcher;  // its range is replaced unless fixed_range
   bool fixed_range = false;
   DetectOptions detect;
   bool debug = false;  // keep the intermediate pictures
