@@ -11,6 +11,7 @@
 #include "apps/stereocell/cmd_calibrate.h"
 #include "apps/stereocell/cmd_clean.h"
 #include "apps/stereocell/cmd_cloud.h"
+#include "apps/stereocell/cmd_cubes.h"
 #include "apps/stereocell/cmd_objects.h"
 #include "apps/stereocell/cmd_scene.h"
 #include "apps/stereocell/cmd_demo.h"
@@ -73,6 +74,7 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupObjects(&app);
   stereocell::cli::SetupEval(&app);
   stereocell::cli::SetupScene(&app);
+  stereocell::cli::SetupCubes(&app);
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

@@ -13,3 +13,5 @@ stereocell_add_test(NAME e2e/cli_clean_test SRCS cli_clean_test.cc
                     LINK_LIBS stereocell_io)
 stereocell_add_test(NAME e2e/cli_objects_test SRCS cli_objects_test.cc
                     LINK_LIBS stereocell_io opencv_imgproc opencv_calib3d)
+stereocell_add_test(NAME e2e/cli_cubes_test SRCS cli_cubes_test.cc
+                    LINK_LIBS stereocell_io)

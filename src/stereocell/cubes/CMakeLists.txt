@@ -1,0 +1,8 @@
+stereocell_add_library(
+  NAME stereocell_cubes
+  SRCS cube_model.cc
+  PUBLIC_LINK_LIBS stereocell_core opencv_core nlohmann_json::nlohmann_json
+  PRIVATE_LINK_LIBS Open3D::Open3D)
+
+stereocell_add_test(NAME cubes/cube_model_test SRCS cube_model_test.cc
+                    LINK_LIBS stereocell_cubes)
