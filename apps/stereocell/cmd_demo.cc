@@ -11,7 +11,6 @@
 #include "stereocell/io/pfm.h"
 #include "stereocell/io/point_cloud_file.h"
 #include "stereocell/io/rig_yaml.h"
-#include "stereocell/objects/detection.h"
 #include "stereocell/objects/score.h"
 #include "stereocell/objects/stage_pipeline.h"
 #include "stereocell/rectify/rectification.h"
@@ -228,24 +227,10 @@ void RunDemo(const DemoArgs& args) {
   const nlohmann::json objects_json = objects::StageObjectsJson(
       found.objects, found.left, found.right, estimated, found.stage);
   WriteJson(&outputs, dir + "/objects.json", objects_json);
-  std::vector<std::string> left_labels(found.left.size()),
-      right_labels(found.right.size());
-  for (std::size_t k = 0; k < found.objects.objects.size(); ++k) {
-    const auto& o = found.objects.objects[k];
-    char text[96];
-    std::snprintf(text,
-                  sizeof text,
-                  "%zu %s %.0f mm",
-                  k,
-                  objects::ShapeClassName(o.shape).c_str(),
-                  o.height_mm);
-    left_labels[o.left] = text;
-    right_labels[o.right] = text;
-  }
-  image("objects_left.png",
-        objects::DrawDetections(rect.left, found.left, left_labels));
-  image("objects_right.png",
-        objects::DrawDetections(rect.right, found.right, right_labels));
+  const auto [left_overlay, right_overlay] =
+      objects::DrawStageOverlays(rect.left, rect.right, found);
+  image("objects_left.png", left_overlay);
+  image("objects_right.png", right_overlay);
   const nlohmann::json object_score =
       objects::ScoreObjects(synth::StageTruthJson(stage, truth),
                             objects_json,

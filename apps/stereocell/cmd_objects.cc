@@ -1,15 +1,12 @@
 #include "apps/stereocell/cmd_objects.h"
 
 #include "stereocell/cloud/plane_fit.h"
-#include "stereocell/cloud/point_cloud.h"
 #include "stereocell/core/error.h"
-#include "stereocell/core/progress.h"
 #include "stereocell/io/file_util.h"
 #include "stereocell/io/image_io.h"
 #include "stereocell/io/rig_file.h"
 #include "stereocell/objects/assignment.h"
 #include "stereocell/objects/detection.h"
-#include "stereocell/objects/matching.h"
 #include "stereocell/objects/score.h"
 #include "stereocell/objects/stage_objects.h"
 #include "stereocell/objects/stage_pipeline.h"
@@ -113,34 +110,9 @@ void RunObjects(const ObjectsArgs& args) {
   j["left_image"] = args.left;
   j["right_image"] = args.right;
   j["disparity_range_px"] = {run.min_disparity_px, run.max_disparity_px};
-  outputs.Write(args.out, [&](const std::string& temp) {
-    std::ofstream f(temp);
-    f << j.dump(2) << "\n";
-    if (!f) throw IoError("cannot write '" + args.out + "'");
-  });
-  std::vector<std::string> left_labels(left.size()), right_labels(right.size());
-  for (std::size_t i = 0; i < left.size(); ++i) {
-    left_labels[i] = objects::ShapeClassName(left[i].shape.shape) + " ?";
-  }
-  for (std::size_t i = 0; i < right.size(); ++i) {
-    right_labels[i] = objects::ShapeClassName(right[i].shape.shape) + " ?";
-  }
-  for (std::size_t k = 0; k < located.objects.size(); ++k) {
-    const auto& o = located.objects[k];
-    char text[96];
-    std::snprintf(text,
-                  sizeof text,
-                  "%zu %s %.0f mm",
-                  k,
-                  objects::ShapeClassName(o.shape).c_str(),
-                  o.height_mm);
-    left_labels[o.left] = text;
-    right_labels[o.right] = text;
-  }
-  const cv::Mat left_overlay =
-      objects::DrawDetections(pair.left, left, left_labels);
-  const cv::Mat right_overlay =
-      objects::DrawDetections(pair.right, right, right_labels);
+  WriteJson(&outputs, args.out, j);
+  const auto [left_overlay, right_overlay] =
+      objects::DrawStageOverlays(pair.left, pair.right, run);
   outputs.Write(left_png,
                 [&](const std::string& t) { io::WriteImage(t, left_overlay); });
   outputs.Write(right_png, [&](const std::string& t) {

@@ -8,10 +8,10 @@ stereocell_add_test(NAME e2e/cli_bench_test SRCS cli_bench_test.cc
 stereocell_add_test(NAME e2e/cli_disparity_test SRCS cli_disparity_test.cc
                     LINK_LIBS stereocell_io opencv_imgproc)
 stereocell_add_test(NAME e2e/cli_cloud_test SRCS cli_cloud_test.cc
-                    LINK_LIBS stereocell_io opencv_imgproc opencv_calib3d)
+                    LINK_LIBS stereocell_io opencv_imgproc)
 stereocell_add_test(NAME e2e/cli_clean_test SRCS cli_clean_test.cc
                     LINK_LIBS stereocell_io)
 stereocell_add_test(NAME e2e/cli_objects_test SRCS cli_objects_test.cc
-                    LINK_LIBS stereocell_io opencv_imgproc opencv_calib3d)
+                    LINK_LIBS stereocell_io opencv_imgproc)
 stereocell_add_test(NAME e2e/cli_cubes_test SRCS cli_cubes_test.cc
                     LINK_LIBS stereocell_io)

@@ -3,16 +3,15 @@
 // input.
 #include "stereocell/io/pfm.h"
 #include "stereocell/io/point_cloud_file.h"
-#include "stereocell/io/rig_yaml.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <opencv2/calib3d.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
+#include "tests/testing/top_down_rig.h"
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -108,51 +107,14 @@ TEST(CliCloud, MatchesThePairAndKeepsMeasuredPoints) {
 TEST(CliCloud, RealTopDownRigFloorPlaneMatchesTheBoardLyingOnIt) {
   STEREOCELL_REQUIRE_DATA(dir, "topdown-box-rig");
   testing::TempDir out;
-  ASSERT_EQ(testing::RunCli({"calibrate",
-                             "--left",
-                             dir + "/left*.png",
-                             "--right",
-                             dir + "/right*.png",
-                             "--board",
-                             "8x5",
-                             "--square-mm",
-                             "15",
-                             "-o",
-                             out / "rig.yaml",
-                             "--quiet"})
-                .exit_code,
-            0);
+  testing::BoardPose pose;
+  std::string error;
+  ASSERT_TRUE(testing::TopDownBoardPose(dir, out.path(), "01", &pose, &error))
+      << error;
   const std::string left = dir + "/left01.png", right = dir + "/right01.png";
-  ASSERT_EQ(testing::RunCli({"rectify",
-                             left,
-                             right,
-                             "--rig",
-                             out / "rig.yaml",
-                             "-o",
-                             out / "rect",
-                             "--quiet"})
-                .exit_code,
-            0);
   // The board's plane in the rectified left frame.
-  const StereoRig rig = io::ReadRigYaml(out / "rig.yaml");
-  const cv::Mat rect =
-      cv::imread(out / "rect/left_rect.png", cv::IMREAD_GRAYSCALE);
-  std::vector<cv::Point2f> corners;
-  ASSERT_TRUE(cv::findChessboardCorners(rect, cv::Size(8, 5), corners));
-  cv::cornerSubPix(rect,
-                   corners,
-                   cv::Size(11, 11),
-                   cv::Size(-1, -1),
-                   cv::TermCriteria(3, 30, 0.01));
-  std::vector<cv::Point3f> board;
-  for (int y = 0; y < 5; ++y) {
-    for (int x = 0; x < 8; ++x) board.emplace_back(15.0f * x, 15.0f * y, 0.0f);
-  }
-  const cv::Matx33d k = rig.rectification.projection_left.get_minor<3, 3>(0, 0);
-  cv::Vec3d rvec, tvec;
-  ASSERT_TRUE(cv::solvePnP(board, corners, k, cv::noArray(), rvec, tvec));
-  cv::Matx33d r;
-  cv::Rodrigues(rvec, r);
+  const cv::Matx33d& r = pose.rotation;
+  const cv::Vec3d& tvec = pose.translation_mm;
   cv::Vec3d board_normal(r(0, 2), r(1, 2), r(2, 2));
   double board_distance = board_normal.dot(tvec);
   if (board_distance < 0) {

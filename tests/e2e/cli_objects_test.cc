@@ -1,16 +1,13 @@
 // `stereocell objects` and `stereocell eval objects` end to end on a
 // rendered low-texture stage (flat colours: dense matching finds little,
 // the shape cue carries the method), and bad input.
-#include "stereocell/io/rig_yaml.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
+#include "tests/testing/top_down_rig.h"
 #include <filesystem>
 #include <fstream>
 
@@ -234,51 +231,13 @@ TEST(CliObjects, TexturedStageMeasuresItsOwnTable) {
 TEST(CliObjects, RealTopDownRigRaisedBoardAtItsDistance) {
   STEREOCELL_REQUIRE_DATA(data, "topdown-box-rig");
   testing::TempDir dir;
-  ASSERT_EQ(testing::RunCli({"calibrate",
-                             "--left",
-                             data + "/left*.png",
-                             "--right",
-                             data + "/right*.png",
-                             "--board",
-                             "8x5",
-                             "--square-mm",
-                             "15",
-                             "-o",
-                             dir / "rig.yaml",
-                             "--quiet"})
-                .exit_code,
-            0);
+  testing::BoardPose pose;
+  std::string error;
+  ASSERT_TRUE(testing::TopDownBoardPose(data, dir.path(), "08", &pose, &error))
+      << error;
   const std::string left = data + "/left08.png", right = data + "/right08.png";
-  ASSERT_EQ(testing::RunCli({"rectify",
-                             left,
-                             right,
-                             "--rig",
-                             dir / "rig.yaml",
-                             "-o",
-                             dir / "rect",
-                             "--quiet"})
-                .exit_code,
-            0);
-  const StereoRig rig = io::ReadRigYaml(dir / "rig.yaml");
-  const cv::Mat rect =
-      cv::imread(dir / "rect/left_rect.png", cv::IMREAD_GRAYSCALE);
-  std::vector<cv::Point2f> corners;
-  ASSERT_TRUE(cv::findChessboardCorners(rect, cv::Size(8, 5), corners));
-  cv::cornerSubPix(rect,
-                   corners,
-                   cv::Size(11, 11),
-                   cv::Size(-1, -1),
-                   cv::TermCriteria(3, 30, 0.01));
-  std::vector<cv::Point3f> board;
-  for (int y = 0; y < 5; ++y) {
-    for (int x = 0; x < 8; ++x) board.emplace_back(15.0f * x, 15.0f * y, 0.0f);
-  }
-  const cv::Matx33d k = rig.rectification.projection_left.get_minor<3, 3>(0, 0);
-  cv::Vec3d rvec, tvec;
-  ASSERT_TRUE(cv::solvePnP(board, corners, k, cv::noArray(), rvec, tvec));
-  cv::Matx33d r;
-  cv::Rodrigues(rvec, r);
-  const cv::Vec3d centre = r * cv::Vec3d(52.5, 30, 0) + tvec;  // inner middle
+  const cv::Vec3d centre =  // the middle of the inner corners
+      pose.rotation * cv::Vec3d(52.5, 30, 0) + pose.translation_mm;
 
   const auto run = testing::RunCli({"objects",
                                     left,

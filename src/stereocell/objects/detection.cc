@@ -258,37 +258,13 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
       continue;
     }
     const cv::Mat blob = labels(roi) == b;
-    // 3. The top. Where the matcher measured most of the blob: the
-    // highest part (the top is flat, the sides run down to the table).
-    std::vector<float> heights;
-    if (!height.empty()) {
-      for (int y = 0; y < roi.height; ++y) {
-        for (int x = 0; x < roi.width; ++x) {
-          const float h = height.at<float>(roi.y + y, roi.x + x);
-          if (blob.at<uchar>(y, x) && std::isfinite(h)) heights.push_back(h);
-        }
-      }
-    }
+    // 3. The top: the brighter part, when it stands out. (Cutting it by
+    // height instead, where the matcher covered the blob, gave worse
+    // shapes: the matcher fattens edges. Measured on the 10 textured
+    // stages: class accuracy 0.69 against 0.94.)
     cv::Mat top = blob.clone();
-    if (o.top_from_heights &&
-        2 * heights.size() >
-            static_cast<std::size_t>(stats.at<int>(b, cv::CC_STAT_AREA))) {
-      const std::size_t k = heights.size() * 9 / 10;
-      std::nth_element(heights.begin(), heights.begin() + k, heights.end());
-      const float level = heights[k] - o.top_band_mm;
-      for (int y = 0; y < roi.height; ++y) {
-        for (int x = 0; x < roi.width; ++x) {
-          const float h = height.at<float>(roi.y + y, roi.x + x);
-          if (std::isfinite(h) && h < level) top.at<uchar>(y, x) = 0;
-        }
-      }
-      cv::morphologyEx(top, top, cv::MORPH_OPEN, k5);
-      cv::morphologyEx(top, top, cv::MORPH_CLOSE, k5);
-    } else {
-      SplitBrighterPart(blob, lab(roi), edges(roi), o, &top);
-    }
+    SplitBrighterPart(blob, lab(roi), edges(roi), o, &top);
     std::vector<cv::Point> outline;
-
     cv::Mat filled = LargestFilled(top, &outline);
     // A split that leaves less than a quarter of the blob took the top
     // apart (a patterned or dark top, edges everywhere): the whole blob.

@@ -10,8 +10,7 @@
 //    (the dominant colour; lightness counts half, so table texture and
 //    shading stay table) or, given heights, higher than min_height_mm.
 // 3. Each foreground blob is one object: its top plus the sides the camera
-//    sees. Where heights cover most of the blob, the top is its highest
-//    part; otherwise the brighter part under overhead light: an Otsu
+//    sees. The top is the brighter part under overhead light: an Otsu
 //    split of the blob's lightness when the two parts differ clearly,
 //    cut along Canny edges. Largest piece, holes filled.
 // 4. The top's outline (at full resolution) is classified (shape.h);
@@ -36,11 +35,6 @@ struct DetectOptions {
   double min_area_share = 0.0008;     // smallest top, share of the image
   double top_contrast = 12;           // lightness levels between top and sides
   double min_height_mm = 8;           // height cue threshold
-  // The top as the highest part of a blob where heights cover it (else,
-  // and by default, the brighter part). Off by default: only the left
-  // image has heights, and the two views must cut their tops alike.
-  bool top_from_heights = false;
-  double top_band_mm = 6;  // a top: within this of the blob's top
   int canny_low = 30, canny_high = 90;
   ShapeOptions shape;
   bool Check(std::string* error) const;

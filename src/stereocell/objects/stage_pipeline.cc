@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 namespace stereocell::objects {
 
@@ -143,8 +144,8 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
       }
     }
   }
-  // Heights in both views (the right one warped from the left by the
-  // disparity), so that a height-cut top is cut alike in both.
+  // Heights as a foreground cue in both views (the right one warped from
+  // the left by the disparity), so that both see the same blobs.
   const cv::Mat height_right =
       height.empty() ? cv::Mat() : WarpToRight(height, r.disparity);
   r.left = DetectObjects(
@@ -164,6 +165,32 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
                             left_image,
                             right_image);
   return r;
+}
+
+std::pair<cv::Mat, cv::Mat> DrawStageOverlays(const cv::Mat& left_image,
+                                              const cv::Mat& right_image,
+                                              const StagePipelineResult& r) {
+  std::vector<std::string> left(r.left.size()), right(r.right.size());
+  for (std::size_t i = 0; i < r.left.size(); ++i) {
+    left[i] = ShapeClassName(r.left[i].shape.shape) + " ?";
+  }
+  for (std::size_t i = 0; i < r.right.size(); ++i) {
+    right[i] = ShapeClassName(r.right[i].shape.shape) + " ?";
+  }
+  for (std::size_t k = 0; k < r.objects.objects.size(); ++k) {
+    const StageObject& o = r.objects.objects[k];
+    char text[96];
+    std::snprintf(text,
+                  sizeof text,
+                  "%zu %s %.0f mm",
+                  k,
+                  ShapeClassName(o.shape).c_str(),
+                  o.height_mm);
+    left[o.left] = text;
+    right[o.right] = text;
+  }
+  return {DrawDetections(left_image, r.left, left),
+          DrawDetections(right_image, r.right, right)};
 }
 
 }  // namespace stereocell::objects

@@ -12,6 +12,7 @@
 #include "stereocell/stereo/matcher.h"
 
 #include <optional>
+#include <utility>
 
 namespace stereocell::objects {
 
@@ -49,5 +50,11 @@ StagePipelineResult FindStageObjects(const cv::Mat& left,
                                      const StereoRig& rig,
                                      const StagePipelineOptions& options,
                                      const std::string& name);
+
+// The overlays of both images: every top outlined, a matched one labelled
+// "index class height mm", an unmatched one "class ?".
+std::pair<cv::Mat, cv::Mat> DrawStageOverlays(const cv::Mat& left_image,
+                                              const cv::Mat& right_image,
+                                              const StagePipelineResult& r);
 
 }  // namespace stereocell::objects
