@@ -26,9 +26,7 @@ namespace {
 struct ObjectsArgs {
   std::string left, right, rig;
   bool rectified = false;
-  double stage_distance_mm = 0;
-  double max_height_mm = 300;
-  std::string table_plane;  // JSON with the plane
+  StageFlags stage;
   bool no_dense = false;
   MatcherFlags matcher;
   std::string out = "objects.json";
@@ -36,41 +34,13 @@ struct ObjectsArgs {
   CommonFlags common;
 };
 
-// The table plane from a JSON file: `table_plane` {normal, offset_mm} as
-// `stereocell clean --json` (with --frame camera) and objects.json write
-// it, or those two keys at the top level; left rectified frame.
-cloud::Plane ReadTablePlane(const std::string& path) {
-  try {
-    const nlohmann::json j = nlohmann::json::parse(io::ReadFile(path));
-    const nlohmann::json& p =
-        j.contains("table_plane") ? j.at("table_plane") : j;
-    cloud::Plane plane;
-    for (int k = 0; k < 3; ++k) {
-      plane.normal[k] = p.at("normal").at(k).get<double>();
-    }
-    plane.offset_mm = p.at("offset_mm").get<double>();
-    const double n = cv::norm(plane.normal);
-    if (!(std::abs(n - 1) < 1e-3) || !(plane.offset_mm > 0) ||
-        !(std::abs(plane.normal[2]) > 0.5)) {
-      throw InvalidInput("'" + path +
-                         "': the table plane needs a unit normal facing "
-                         "the cameras and a positive offset_mm");
-    }
-    return plane;
-  } catch (const nlohmann::json::exception& e) {
-    throw InvalidInput("'" + path + "': no table plane (" + e.what() + ")");
-  }
-}
-
 void RunObjects(const ObjectsArgs& args) {
   ApplyCommonFlags(args.common);
-  if (args.stage_distance_mm < 0 || !(args.max_height_mm > 0)) {
-    throw InvalidConfiguration(
-        "--stage-distance-mm must be >= 0 and --max-height-mm > 0");
-  }
   std::vector<std::string> inputs = {args.left, args.right, args.rig};
   if (!args.matcher.config.empty()) inputs.push_back(args.matcher.config);
-  if (!args.table_plane.empty()) inputs.push_back(args.table_plane);
+  if (!args.stage.table_plane.empty()) {
+    inputs.push_back(args.stage.table_plane);
+  }
   io::OutputSet outputs(inputs);
   const std::string left_png = WithExtension(args.out, "_left.png");
   const std::string right_png = WithExtension(args.out, "_right.png");
@@ -84,15 +54,7 @@ void RunObjects(const ObjectsArgs& args) {
   const StereoPair pair =
       ReadStereoPair(args.left, args.right, args.rig, args.rectified);
   objects::StagePipelineOptions options;
-  options.stage_distance_mm = args.stage_distance_mm;
-  if (!args.table_plane.empty()) {
-    options.table_plane = ReadTablePlane(args.table_plane);
-    if (!(options.stage_distance_mm > 0)) {
-      // The range of disparities follows from the plane's distance.
-      options.stage_distance_mm = options.table_plane->offset_mm;
-    }
-  }
-  options.max_height_mm = args.max_height_mm;
+  ApplyStageFlags(args.stage, &options);
   options.dense = !args.no_dense;
   options.matcher = ResolveMatcherSpec(args.matcher);
   options.fixed_range = args.matcher.num_option != nullptr &&
@@ -213,20 +175,7 @@ void SetupObjects(CLI::App* app) {
       ->required();
   cmd->add_flag(
       "--rectified", args->rectified, "The images are already rectified");
-  cmd->add_option("--stage-distance-mm",
-                  args->stage_distance_mm,
-                  "Distance from the cameras to the table (default: from the "
-                  "table plane fitted to the dense cloud)");
-  cmd->add_option("--table-plane",
-                  args->table_plane,
-                  "The table plane measured before (JSON: table_plane "
-                  "{normal, offset_mm} in the left rectified frame, as "
-                  "'stereocell clean --frame camera --json' writes it)");
-  cmd->add_option("--max-height-mm",
-                  args->max_height_mm,
-                  "Tallest object expected (sets the disparity range with "
-                  "the stage distance)")
-      ->capture_default_str();
+  AddStageFlags(cmd, &args->stage);
   cmd->add_flag("--no-dense",
                 args->no_dense,
                 "Shape cue only: no dense matching, no table plane "

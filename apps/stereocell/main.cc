@@ -12,11 +12,12 @@
 #include "apps/stereocell/cmd_clean.h"
 #include "apps/stereocell/cmd_cloud.h"
 #include "apps/stereocell/cmd_cubes.h"
-#include "apps/stereocell/cmd_objects.h"
-#include "apps/stereocell/cmd_scene.h"
 #include "apps/stereocell/cmd_demo.h"
 #include "apps/stereocell/cmd_disparity.h"
+#include "apps/stereocell/cmd_objects.h"
 #include "apps/stereocell/cmd_rectify.h"
+#include "apps/stereocell/cmd_run.h"
+#include "apps/stereocell/cmd_scene.h"
 #include "apps/stereocell/cmd_synth.h"
 #include <cstdio>
 #include <string>
@@ -75,6 +76,8 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupEval(&app);
   stereocell::cli::SetupScene(&app);
   stereocell::cli::SetupCubes(&app);
+  stereocell::cli::SetupAssemble(&app);
+  stereocell::cli::SetupRun(&app);
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

@@ -1,11 +1,15 @@
 #include "apps/stereocell/stereo_input.h"
 
 #include "stereocell/core/error.h"
+#include "stereocell/io/file_util.h"
 #include "stereocell/io/image_io.h"
 #include "stereocell/io/rig_file.h"
 #include "stereocell/rectify/rectification.h"
 
+#include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include <cmath>
 
 namespace stereocell::cli {
 
@@ -98,13 +102,64 @@ StereoPair ReadStereoPair(const std::string& left_path,
   return pair;
 }
 
-std::string WithExtension(const std::string& path, const std::string& ext) {
-  const std::size_t slash = path.find_last_of('/');
-  const std::size_t dot = path.find_last_of('.');
-  if (dot == std::string::npos || (slash != std::string::npos && dot < slash)) {
-    return path + ext;
+// The table plane from a JSON file: `table_plane` {normal, offset_mm} as
+// `stereocell clean --json` (with --frame camera) and objects.json write
+// it, or those two keys at the top level; left rectified frame.
+cloud::Plane ReadTablePlane(const std::string& path) {
+  try {
+    const nlohmann::json j = nlohmann::json::parse(io::ReadFile(path));
+    const nlohmann::json& p =
+        j.contains("table_plane") ? j.at("table_plane") : j;
+    cloud::Plane plane;
+    for (int k = 0; k < 3; ++k) {
+      plane.normal[k] = p.at("normal").at(k).get<double>();
+    }
+    plane.offset_mm = p.at("offset_mm").get<double>();
+    const double n = cv::norm(plane.normal);
+    if (!(std::abs(n - 1) < 1e-3) || !(plane.offset_mm > 0) ||
+        !(std::abs(plane.normal[2]) > 0.5)) {
+      throw InvalidInput("'" + path +
+                         "': the table plane needs a unit normal facing "
+                         "the cameras and a positive offset_mm");
+    }
+    return plane;
+  } catch (const nlohmann::json::exception& e) {
+    throw InvalidInput("'" + path + "': no table plane (" + e.what() + ")");
   }
-  return path.substr(0, dot) + ext;
+}
+
+void AddStageFlags(CLI::App* cmd, StageFlags* flags) {
+  cmd->add_option("--stage-distance-mm",
+                  flags->stage_distance_mm,
+                  "Distance from the cameras to the table (default: from the "
+                  "table plane fitted to the dense cloud)");
+  cmd->add_option("--table-plane",
+                  flags->table_plane,
+                  "The table plane measured before (JSON: table_plane "
+                  "{normal, offset_mm} in the left rectified frame, as "
+                  "'stereocell clean --frame camera --json' writes it)");
+  cmd->add_option("--max-height-mm",
+                  flags->max_height_mm,
+                  "Tallest object expected (sets the disparity range with "
+                  "the stage distance)")
+      ->capture_default_str();
+}
+
+void ApplyStageFlags(const StageFlags& flags,
+                     objects::StagePipelineOptions* options) {
+  if (flags.stage_distance_mm < 0 || !(flags.max_height_mm > 0)) {
+    throw InvalidConfiguration(
+        "--stage-distance-mm must be >= 0 and --max-height-mm > 0");
+  }
+  options->stage_distance_mm = flags.stage_distance_mm;
+  if (!flags.table_plane.empty()) {
+    options->table_plane = ReadTablePlane(flags.table_plane);
+    if (!(options->stage_distance_mm > 0)) {
+      // The range of disparities follows from the plane's distance.
+      options->stage_distance_mm = options->table_plane->offset_mm;
+    }
+  }
+  options->max_height_mm = flags.max_height_mm;
 }
 
 }  // namespace stereocell::cli

@@ -2,7 +2,10 @@
 // config file), reading a pair, and rectifying it with a rig.
 #pragma once
 
+#include "stereocell/cloud/plane_fit.h"
 #include "stereocell/core/stereo_rig.h"
+#include "stereocell/objects/stage_pipeline.h"
+#include "stereocell/pipeline/artifacts.h"
 #include "stereocell/stereo/matcher.h"
 
 #include <CLI/CLI.hpp>
@@ -48,7 +51,24 @@ StereoPair ReadStereoPair(const std::string& left_path,
                           const std::string& rig_path,
                           bool already_rectified);
 
-// `path` with its extension replaced by (or, without one, followed by) ext.
-std::string WithExtension(const std::string& path, const std::string& ext);
+// The table plane from a JSON file: `table_plane` {normal, offset_mm} as
+// `stereocell clean --json` (with --frame camera) and objects.json write
+// it, or those two keys at the top level; left rectified frame.
+cloud::Plane ReadTablePlane(const std::string& path);
+
+// --stage-distance-mm, --table-plane and --max-height-mm, shared by the
+// objects and run commands.
+struct StageFlags {
+  double stage_distance_mm = 0;
+  double max_height_mm = 300;
+  std::string table_plane;  // JSON with the plane
+};
+void AddStageFlags(CLI::App* command, StageFlags* flags);
+// Checks the flags and sets them (the plane read from its file) in
+// `options`.
+void ApplyStageFlags(const StageFlags& flags,
+                     objects::StagePipelineOptions* options);
+
+using pipeline::WithExtension;
 
 }  // namespace stereocell::cli

@@ -47,6 +47,66 @@ namespace {
 
 using Cell = std::tuple<int, int, int>;
 
+// The points that stand above the table by `z_min` or more: the table's
+// own points (its noise reaches a few mm) make no cube and would only
+// dilute the fidelity figures.
+std::vector<cv::Point3f> PointsAbove(const PointSet& cloud, double z_min) {
+  std::vector<cv::Point3f> points;
+  for (const auto& p : cloud.points) {
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+        p.z > z_min) {
+      points.push_back(p);
+    }
+  }
+  return points;
+}
+
+// Fills the empty cells of the model's box that no 6-connected path of
+// empty cells joins to the box's outside (the table, below k = 0, is not
+// a way out).
+int FillInterior(CubeModel* m) {
+  const cv::Vec3i n = m->dims + cv::Vec3i(2, 2, 1);  // a free rim, not below
+  const auto at = [&](int i, int j, int k) {
+    return (static_cast<std::size_t>(k) * (n[1]) + (j + 1)) * (n[0]) + (i + 1);
+  };
+  std::vector<char> state(static_cast<std::size_t>(n[0]) * n[1] * n[2], 0);
+  for (const auto& c : m->cubes) state[at(c[0], c[1], c[2])] = 1;
+  std::vector<cv::Vec3i> stack{{-1, -1, n[2] - 1}};
+  state[at(-1, -1, n[2] - 1)] = 2;
+  const cv::Vec3i steps[6] = {
+      {1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+  while (!stack.empty()) {
+    const cv::Vec3i p = stack.back();
+    stack.pop_back();
+    for (const auto& d : steps) {
+      const cv::Vec3i q = p + d;
+      if (q[0] < -1 || q[1] < -1 || q[2] < 0 || q[0] > n[0] - 2 ||
+          q[1] > n[1] - 2 || q[2] > n[2] - 1) {
+        continue;
+      }
+      char& s = state[at(q[0], q[1], q[2])];
+      if (s != 0) continue;
+      s = 2;
+      stack.push_back(q);
+    }
+  }
+  int filled = 0;
+  for (int k = 0; k < m->dims[2]; ++k) {
+    for (int j = 0; j < m->dims[1]; ++j) {
+      for (int i = 0; i < m->dims[0]; ++i) {
+        if (state[at(i, j, k)] == 0) {
+          m->cubes.emplace_back(i, j, k);
+          ++filled;
+        }
+      }
+    }
+  }
+  std::sort(m->cubes.begin(), m->cubes.end(), [](auto& a, auto& b) {
+    return std::tie(a[2], a[1], a[0]) < std::tie(b[2], b[1], b[0]);
+  });
+  return filled;
+}
+
 CubeModel Voxelize(const std::vector<cv::Point3f>& points,
                    double s,
                    const CubeModelOptions& o) {
@@ -102,16 +162,7 @@ CubeModel BuildCubeModel(const PointSet& cloud,
                          const CubeModelOptions& o,
                          CubeSummary* summary) {
   CheckOptionsOrThrow(o);
-  // The points that stand above the table by half a cube or more: the
-  // table's own points (its noise reaches a few mm) make no cube and
-  // would only dilute the fidelity figures.
-  std::vector<cv::Point3f> points;
-  for (const auto& p : cloud.points) {
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
-        p.z > 0.5 * o.cube_mm) {
-      points.push_back(p);
-    }
-  }
+  const std::vector<cv::Point3f> points = PointsAbove(cloud, 0.5 * o.cube_mm);
   if (points.empty()) {
     throw InvalidInput(
         "no point stands half a cube above the table: is the cloud in the "
@@ -125,39 +176,54 @@ CubeModel BuildCubeModel(const PointSet& cloud,
     ++coarsenings;
     m = Voxelize(points, s, o);
   }
+  int interior = 0;
+  if (o.mode == CubeMode::kOccupancy && o.fill_interior) {
+    interior = FillInterior(&m);
+  }
   if (summary != nullptr) {
     summary->requested_cube_mm = o.cube_mm;
     summary->coarsenings = coarsenings;
-    summary->points = points.size();
-    std::set<Cell> occupied;
-    for (const auto& c : m.cubes) occupied.insert({c[0], c[1], c[2]});
-    std::size_t inside = 0;
-    for (const auto& p : points) {
-      inside += occupied.count(
-          {static_cast<int>(std::floor((p.x - m.origin_mm[0]) / s)),
-           static_cast<int>(std::floor((p.y - m.origin_mm[1]) / s)),
-           static_cast<int>(std::floor(p.z / s))});
-    }
-    summary->points_inside_share =
-        static_cast<double>(inside) / static_cast<double>(points.size());
-    // Symmetric Chamfer distance between the cube centres and the points.
-    open3d::geometry::PointCloud pc, cc;
-    for (const auto& p : points) pc.points_.emplace_back(p.x, p.y, p.z);
-    for (const auto& c : m.cubes) {
-      const cv::Point3d q = m.Centre(c);
-      cc.points_.emplace_back(q.x, q.y, q.z);
-    }
-    if (!cc.points_.empty()) {
-      const auto a = pc.ComputePointCloudDistance(cc);
-      const auto b = cc.ComputePointCloudDistance(pc);
-      double sa = 0, sb = 0;
-      for (double d : a) sa += d;
-      for (double d : b) sb += d;
-      summary->chamfer_mm = 0.5 * (sa / static_cast<double>(a.size()) +
-                                   sb / static_cast<double>(b.size()));
-    }
+    summary->interior_cubes = interior;
+    const CubeFidelity f = MeasureFidelity(m, cloud);
+    summary->points = f.points;
+    summary->points_inside_share = f.points_inside_share;
+    summary->chamfer_mm = f.chamfer_mm;
   }
   return m;
+}
+
+CubeFidelity MeasureFidelity(const CubeModel& m, const PointSet& cloud) {
+  CubeFidelity f;
+  const std::vector<cv::Point3f> points = PointsAbove(cloud, 0.5 * m.cube_mm);
+  f.points = points.size();
+  if (points.empty() || m.cubes.empty()) return f;
+  const double s = m.cube_mm;
+  std::set<Cell> occupied;
+  for (const auto& c : m.cubes) occupied.insert({c[0], c[1], c[2]});
+  std::size_t inside = 0;
+  for (const auto& p : points) {
+    inside += occupied.count(
+        {static_cast<int>(std::floor((p.x - m.origin_mm[0]) / s)),
+         static_cast<int>(std::floor((p.y - m.origin_mm[1]) / s)),
+         static_cast<int>(std::floor(p.z / s))});
+  }
+  f.points_inside_share =
+      static_cast<double>(inside) / static_cast<double>(points.size());
+  // Symmetric Chamfer distance between the cube centres and the points.
+  open3d::geometry::PointCloud pc, cc;
+  for (const auto& p : points) pc.points_.emplace_back(p.x, p.y, p.z);
+  for (const auto& c : m.cubes) {
+    const cv::Point3d q = m.Centre(c);
+    cc.points_.emplace_back(q.x, q.y, q.z);
+  }
+  const auto a = pc.ComputePointCloudDistance(cc);
+  const auto b = cc.ComputePointCloudDistance(pc);
+  double sa = 0, sb = 0;
+  for (double d : a) sa += d;
+  for (double d : b) sb += d;
+  f.chamfer_mm = 0.5 * (sa / static_cast<double>(a.size()) +
+                        sb / static_cast<double>(b.size()));
+  return f;
 }
 
 nlohmann::json CubeModelJson(const CubeModel& m) {

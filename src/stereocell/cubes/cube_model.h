@@ -24,6 +24,9 @@ struct CubeModelOptions {
   int min_points = 1;     // points a cell (occupancy) or a column needs
   int max_cubes = 0;      // 0 = no limit; else the cube size grows until met
   double coarsen = 1.25;  // the factor of each growth
+  // Occupancy mode: fills the cells that surfaces close in (that no path
+  // of empty cells joins to the outside; the table closes the bottom).
+  bool fill_interior = false;
   bool Check(std::string* error) const;
 };
 
@@ -39,6 +42,7 @@ struct CubeModel {
 struct CubeSummary {
   double requested_cube_mm = 0;  // before coarsening
   int coarsenings = 0;
+  int interior_cubes = 0;          // added by fill_interior
   std::size_t points = 0;          // above the table, used
   double points_inside_share = 0;  // of those, inside a cube
   double chamfer_mm = 0;           // cube centres <-> points, symmetric mean
@@ -48,6 +52,16 @@ struct CubeSummary {
 CubeModel BuildCubeModel(const PointSet& table_cloud,
                          const CubeModelOptions& options,
                          CubeSummary* summary = nullptr);
+
+struct CubeFidelity {
+  std::size_t points = 0;          // above the table by half a cube or more
+  double points_inside_share = 0;  // of those, inside a cube
+  double chamfer_mm = 0;           // cube centres <-> points, symmetric mean
+};
+
+// How well `model` covers the points of `table_cloud` it was made from.
+CubeFidelity MeasureFidelity(const CubeModel& model,
+                             const PointSet& table_cloud);
 
 // cubes.json: {"cube_mm", "origin_mm", "dims", "cubes": [[i, j, k], ...]}.
 nlohmann::json CubeModelJson(const CubeModel& model);

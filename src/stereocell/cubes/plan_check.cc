@@ -1,5 +1,11 @@
 #include "stereocell/cubes/plan_check.h"
 
+// GCC 12 warns falsely on chains of std::string operator+ here (GCC bug
+// 105651, -Wrestrict inside char_traits).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+
 #include <algorithm>
 #include <cstdint>
 #include <deque>

@@ -3,6 +3,7 @@
 #include "stereocell/core/error.h"
 
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 
@@ -41,6 +42,34 @@ void WriteMeshPly(const std::string& path, const TriangleMesh& mesh) {
     put(idx, sizeof idx);
   }
   out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+  if (!out) throw IoError("cannot write '" + path + "'");
+}
+
+void WriteMeshObj(const std::string& path, const TriangleMesh& mesh) {
+  STEREOCELL_CHECK(mesh.colours.empty() ||
+                   mesh.colours.size() == mesh.vertices.size());
+  std::ofstream out(path);
+  if (!out) throw IoError("cannot write '" + path + "'");
+  out << "# stereocell mesh, mm, frame " << mesh.frame << "\n";
+  char line[128];
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const cv::Point3f& v = mesh.vertices[i];
+    const cv::Vec3b c =
+        mesh.colours.empty() ? cv::Vec3b(200, 200, 200) : mesh.colours[i];
+    std::snprintf(line,
+                  sizeof line,
+                  "v %.3f %.3f %.3f %.4f %.4f %.4f\n",
+                  v.x,
+                  v.y,
+                  v.z,
+                  c[0] / 255.0,
+                  c[1] / 255.0,
+                  c[2] / 255.0);
+    out << line;
+  }
+  for (const cv::Vec3i& f : mesh.faces) {
+    out << "f " << f[0] + 1 << ' ' << f[1] + 1 << ' ' << f[2] + 1 << '\n';
+  }
   if (!out) throw IoError("cannot write '" + path + "'");
 }
 

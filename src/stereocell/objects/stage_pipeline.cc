@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 
 namespace stereocell::objects {
 
@@ -38,14 +39,11 @@ bool StagePipelineOptions::Check(std::string* error) const {
   return detect.Check(error);
 }
 
-StagePipelineResult FindStageObjects(const cv::Mat& left_image,
-                                     const cv::Mat& right_image,
-                                     const StereoRig& rig,
-                                     const StagePipelineOptions& o,
-                                     const std::string& name) {
-  CheckOptionsOrThrow(o);
+std::pair<double, double> StageDisparityRange(const StereoRig& rig,
+                                              const StagePipelineOptions& o,
+                                              int image_width,
+                                              const std::string& name) {
   STEREOCELL_CHECK(rig.has_rectification);
-  StagePipelineResult r;
   const double fb = rig.rectification.f_px() * rig.rectification.baseline_mm();
   const double doffs = rig.rectification.doffs_px();
   // The disparities of the stage: from the table (a little beyond) up to
@@ -56,9 +54,9 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
       o.stage_distance_mm > 0
           ? std::max(50.0, o.stage_distance_mm - o.max_height_mm)
           : 250;
-  r.min_disparity_px = std::max(0.0, fb / z_far - doffs);
-  r.max_disparity_px = std::min(fb / z_near - doffs, 0.6 * left_image.cols);
-  if (!(r.max_disparity_px > r.min_disparity_px + 1)) {
+  const double lo = std::max(0.0, fb / z_far - doffs);
+  const double hi = std::min(fb / z_near - doffs, 0.6 * image_width);
+  if (!(hi > lo + 1)) {
     char text[320];
     std::snprintf(text,
                   sizeof text,
@@ -72,6 +70,32 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
                   doffs);
     throw InvalidConfiguration(text);
   }
+  return {lo, hi};
+}
+
+stereo::MatcherSpec StageMatcherSpec(const StagePipelineOptions& o,
+                                     std::pair<double, double> range) {
+  stereo::MatcherSpec spec = o.matcher;
+  if (!o.fixed_range) {
+    spec.range.min_disparity = static_cast<int>(std::floor(range.first));
+    spec.range.num_disparities = std::max(
+        16,
+        static_cast<int>(
+            std::ceil((range.second - spec.range.min_disparity) / 16)) *
+            16);
+  }
+  return spec;
+}
+
+StagePipelineResult FindStageObjects(const cv::Mat& left_image,
+                                     const cv::Mat& right_image,
+                                     const StereoRig& rig,
+                                     const StagePipelineOptions& o,
+                                     const std::string& name) {
+  CheckOptionsOrThrow(o);
+  StagePipelineResult r;
+  std::tie(r.min_disparity_px, r.max_disparity_px) =
+      StageDisparityRange(rig, o, left_image.cols, name);
   r.stage.stage_distance_mm = o.stage_distance_mm;
   if (o.table_plane && !o.dense) {
     r.stage.plane = o.table_plane;
@@ -81,22 +105,20 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
       rig.rectification.rect_left_from_left * cv::Vec3d(0, 0, 1);
   cv::Mat height;
   if (o.dense) {
-    stereo::MatcherSpec spec = o.matcher;
-    if (!o.fixed_range) {
-      spec.range.min_disparity =
-          static_cast<int>(std::floor(r.min_disparity_px));
-      spec.range.num_disparities = std::max(
-          16,
-          static_cast<int>(
-              std::ceil((r.max_disparity_px - spec.range.min_disparity) / 16)) *
-              16);
+    if (!o.disparity.empty()) {
+      STEREOCELL_CHECK(o.disparity.size() == left_image.size() &&
+                       o.disparity.type() == CV_32F);
+      r.disparity = o.disparity;
+    } else {
+      const stereo::MatcherSpec spec =
+          StageMatcherSpec(o, {r.min_disparity_px, r.max_disparity_px});
+      auto matcher = stereo::MakeMatcher(spec);
+      Progress progress("matching (" + spec.name + ")", 1, o.quiet);
+      cv::Mat confidence;
+      r.disparity = matcher->Compute(left_image, right_image, &confidence);
+      r.disparity.setTo(NAN, confidence == 0);
+      progress.Done();
     }
-    auto matcher = stereo::MakeMatcher(spec);
-    Progress progress("matching (" + spec.name + ")", 1, o.quiet);
-    cv::Mat confidence;
-    r.disparity = matcher->Compute(left_image, right_image, &confidence);
-    r.disparity.setTo(NAN, confidence == 0);
-    progress.Done();
     const cloud::OrganizedCloud cloud = cloud::Reproject(
         r.disparity, rig.rectification.disparity_to_depth, cv::Mat());
     const PointSet points = cloud::Flatten(cloud);

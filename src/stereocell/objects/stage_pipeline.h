@@ -26,6 +26,9 @@ struct StagePipelineOptions {
   stereo::MatcherSpec matcher;  // its range is replaced unless fixed_range
   bool fixed_range = false;
   DetectOptions detect;
+  // The dense disparity, already computed over StageDisparityRange with
+  // StageMatcherSpec (CV_32F, NaN where unmeasured); empty: matched here.
+  cv::Mat disparity;
   bool debug = false;  // keep the intermediate pictures
   bool quiet = true;   // no progress on stderr
   bool Check(std::string* error) const;
@@ -40,6 +43,18 @@ struct StagePipelineResult {
   double min_disparity_px = 0, max_disparity_px = 0;
   DebugImages debug_left, debug_right;
 };
+
+// The disparities a stage can produce for `rig` (rectified): from a
+// little beyond the table to max_height_mm above it, or 250 mm to 3 m
+// without a distance. Throws InvalidConfiguration (naming `name`) when
+// they miss the image.
+std::pair<double, double> StageDisparityRange(const StereoRig& rig,
+                                              const StagePipelineOptions& o,
+                                              int image_width,
+                                              const std::string& name);
+// The matcher over that range (unless o.fixed_range).
+stereo::MatcherSpec StageMatcherSpec(const StagePipelineOptions& o,
+                                     std::pair<double, double> range);
 
 // `left`, `right`: the rectified pair; `rig` rectified. Throws
 // InvalidConfiguration when the stage's disparities miss the image, and
