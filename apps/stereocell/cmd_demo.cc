@@ -13,6 +13,7 @@
 #include "stereocell/io/rig_yaml.h"
 #include "stereocell/objects/score.h"
 #include "stereocell/objects/stage_pipeline.h"
+#include "stereocell/pipeline/chain.h"
 #include "stereocell/rectify/rectification.h"
 #include "stereocell/scene/stage_model.h"
 #include "stereocell/stereo/matcher.h"
@@ -78,16 +79,9 @@ void RunDemo(const DemoArgs& args) {
                            "stage/truth.json",
                            "rectified/left_rect.png",
                            "rectified/right_rect.png",
-                           "disparity.pfm",
-                           "disparity.png",
                            "disparity_truth.pfm",
                            "disparity_truth.png",
-                           "objects.json",
-                           "objects_left.png",
-                           "objects_right.png",
-                           "stage.ply",
-                           "pick.json",
-                           "cloud.ply",
+                           "run.json",
                            "summary.json"}) {
     add(name);
   }
@@ -167,17 +161,27 @@ void RunDemo(const DemoArgs& args) {
   image("rectified/left_rect.png", rect.left);
   image("rectified/right_rect.png", rect.right);
 
-  // 4. Disparity over the range the stage can produce: from the table to
-  // 200 mm above it.
-  const double f = estimated.rectification.f_px();
-  const double b = estimated.rectification.baseline_mm();
-  const double nearest_mm = truth.table_from_left_translation_mm[2] - 200.0;
-  stereo::MatcherSpec matcher;  // our SGM with its defaults
-  matcher.range.num_disparities =
-      16 * static_cast<int>(std::ceil(f * b / nearest_mm / 16.0));
-  const cv::Mat disparity =
-      stereo::MakeMatcher(matcher)->Compute(rect.left, rect.right);
-  const double t_disparity = Seconds(start);
+  // 4. The whole chain on the rectified stage: disparity, cloud, clean,
+  // objects (the table measured from the cloud), scene, cubes, assembly.
+  // The stage distance is given as a user knows it, roughly (the rig's
+  // height over the table), which sets the disparity range: from the
+  // table to 200 mm above it.
+  pipeline::ChainOptions chain;
+  chain.rectified = true;
+  chain.objects.stage_distance_mm = truth.table_from_left_translation_mm[2];
+  chain.objects.max_height_mm = 200;
+  chain.quiet = args.common.quiet;
+  const pipeline::ChainResult run = pipeline::RunChain(rect.left,
+                                                       rect.right,
+                                                       estimated,
+                                                       chain,
+                                                       dir,
+                                                       &outputs,
+                                                       dir + "/stage/left.png");
+  nlohmann::json run_json = run.RunJson();
+  WriteJson(&outputs, dir + "/run.json", run_json);
+  const cv::Mat& disparity = run.disparity;
+  const double t_chain = Seconds(start);
 
   // 5. Against the truth, in the estimated rectified frame.
   const synth::RectifiedTruth gt =
@@ -185,13 +189,15 @@ void RunDemo(const DemoArgs& args) {
   const cv::Mat visible = gt.visibility == 255;
   const eval::DisparityScore score =
       eval::ScoreDisparity(disparity, gt.disparity, visible, 2.0);
-  // 6. The metric cloud (left rectified frame, mm) and its depth error.
+  // 6. The depth error of the metric cloud (left rectified frame, mm).
   const cloud::OrganizedCloud points = cloud::Reproject(
       disparity, estimated.rectification.disparity_to_depth, rect.left);
   std::vector<double> depth_errors;
+  std::size_t cloud_points = 0;
   for (int y = 0; y < disparity.rows; ++y) {
     for (int x = 0; x < disparity.cols; ++x) {
       const float z = points.points.at<cv::Vec3f>(y, x)[2];
+      cloud_points += std::isfinite(z) ? 1 : 0;
       const float z_true = gt.depth.at<float>(y, x);
       if (!std::isfinite(z) || !std::isfinite(z_true) ||
           !visible.at<uchar>(y, x)) {
@@ -200,11 +206,6 @@ void RunDemo(const DemoArgs& args) {
       depth_errors.push_back(std::abs(z - z_true));
     }
   }
-  std::size_t cloud_points = 0;
-  outputs.Write(dir + "/cloud.ply", [&](const std::string& t) {
-    cloud_points = io::WritePointSet(
-        t, cloud::Flatten(points), io::CloudFormat::kPlyBinary);
-  });
   double depth_median = NAN;
   if (!depth_errors.empty()) {
     auto mid =
@@ -212,43 +213,27 @@ void RunDemo(const DemoArgs& args) {
     std::nth_element(depth_errors.begin(), mid, depth_errors.end());
     depth_median = *mid;
   }
-  const double max_d = matcher.range.num_disparities;
-  pfm("disparity.pfm", disparity);
-  image("disparity.png", stereo::ColourizeDisparity(disparity, max_d));
+  const nlohmann::json& disparity_summary = run.stages[1].summary;
+  const double max_d = disparity_summary.at("min_disparity").get<int>() +
+                       disparity_summary.at("num_disparities").get<int>();
   pfm("disparity_truth.pfm", gt.disparity);
   image("disparity_truth.png", stereo::ColourizeDisparity(gt.disparity, max_d));
 
-  // 7. The objects on the stage (the table measured from the cloud), and
-  // their score against the truth.
-  objects::StagePipelineOptions object_options;
-  object_options.quiet = args.common.quiet;
-  const objects::StagePipelineResult found = objects::FindStageObjects(
-      rect.left, rect.right, estimated, object_options, "stage/left.png");
-  const nlohmann::json objects_json = objects::StageObjectsJson(
-      found.objects, found.left, found.right, estimated, found.stage);
-  WriteJson(&outputs, dir + "/objects.json", objects_json);
-  const auto [left_overlay, right_overlay] =
-      objects::DrawStageOverlays(rect.left, rect.right, found);
-  image("objects_left.png", left_overlay);
-  image("objects_right.png", right_overlay);
+  // 7. The objects against the truth.
+  if (run.objects.is_null()) {
+    throw NotConverged("demo: the objects stage found nothing: " +
+                       run.stages[4].note);
+  }
+  const nlohmann::json& objects_json = run.objects;
   const nlohmann::json object_score =
       objects::ScoreObjects(synth::StageTruthJson(stage, truth),
                             objects_json,
                             25.0,
                             "stage/truth.json",
                             "objects.json");
-  // 8. The stage model: solids for MeshLab and the robot's pick list.
-  const scene::StageScene stage_model =
-      scene::SceneFromObjectsJson(objects_json, "objects.json");
-  const TriangleMesh stage_mesh = scene::StageMesh(stage_model);
-  outputs.Write(dir + "/stage.ply",
-                [&](const std::string& t) { io::WriteMeshPly(t, stage_mesh); });
-  WriteJson(&outputs,
-            dir + "/pick.json",
-            {{"frame", "table"},
-             {"units", "mm"},
-             {"picks", scene::PickList(stage_model, cv::Matx44d::eye())}});
   const double t_objects = Seconds(start);
+  const nlohmann::json cubes_summary = run.stages[6].summary;
+  const nlohmann::json plan_summary = run.stages[7].summary;
 
   const double focal_error_pct =
       100 * (estimated.left.fx() / truth.rig.left.fx() - 1);
@@ -270,8 +255,9 @@ void RunDemo(const DemoArgs& args) {
         {"true_baseline_mm", truth.rig.baseline_mm()},
         {"baseline_mm", estimated.baseline_mm()}}},
       {"disparity",
-       {{"matcher", matcher.name},
-        {"num_disparities", matcher.range.num_disparities},
+       {{"matcher", disparity_summary.at("matcher")},
+        {"min_disparity", disparity_summary.at("min_disparity")},
+        {"num_disparities", disparity_summary.at("num_disparities")},
         {"bad2_pct", score.bad_pct},
         {"bad2_valid_pct", score.bad_valid_pct},
         {"coverage_pct", score.coverage_pct},
@@ -279,6 +265,8 @@ void RunDemo(const DemoArgs& args) {
         {"evaluated_px", score.evaluated}}},
       {"depth", {{"median_abs_error_mm", depth_median}}},
       {"cloud", {{"points", cloud_points}, {"frame", points.frame}}},
+      {"cubes", cubes_summary},
+      {"assembly", plan_summary},
       {"objects",
        {{"recall", object_score.at("recall")},
         {"precision", object_score.at("precision")},
@@ -288,12 +276,13 @@ void RunDemo(const DemoArgs& args) {
         {"mean_centre_error_mm", object_score.at("mean_centre_error_mm")},
         {"found", object_score.at("found_objects")},
         {"truth", object_score.at("truth_objects")},
-        {"stage_distance_mm", found.objects.reference.offset_mm}}},
+        {"stage_distance_mm",
+         run.stages[4].summary.value("stage_distance_mm", 0.0)}}},
       {"timing_s",
        {{"boards", t_boards},
         {"calibration", t_calib - t_boards},
-        {"stage_and_disparity", t_disparity - t_calib},
-        {"objects", t_objects - t_disparity},
+        {"chain", t_chain - t_calib},
+        {"scoring", t_objects - t_chain},
         {"total", total_s}}},
       {"artifacts",
        {{"rig", dir + "/rig.yaml"},
@@ -311,13 +300,44 @@ void RunDemo(const DemoArgs& args) {
         {"objects_left", dir + "/objects_left.png"},
         {"objects_right", dir + "/objects_right.png"},
         {"stage_model", dir + "/stage.ply"},
-        {"pick_list", dir + "/pick.json"}}}};
+        {"pick_list", dir + "/pick.json"},
+        {"cubes", dir + "/cubes.json"},
+        {"cube_mesh", dir + "/cubes.ply"},
+        {"plan", dir + "/plan.json"},
+        {"run", dir + "/run.json"}}}};
   WriteJson(&outputs, dir + "/summary.json", summary);
   if (!args.common.json_path.empty()) {
     WriteJson(&outputs, args.common.json_path, summary);
   }
   CommitAndReport(&outputs);
 
+  char cubes_text[200] = "", plan_text[200] = "";
+  std::string cubes_line = "none (" + run.stages[6].note + ")";
+  std::string plan_line = "none (" + run.stages[7].note + ")";
+  if (run.cubes) {
+    std::snprintf(cubes_text,
+                  sizeof cubes_text,
+                  "%zu of %.0f mm, %.1f %% of the points inside, Chamfer "
+                  "%.1f mm",
+                  run.cubes->cubes.size(),
+                  run.cubes->cube_mm,
+                  100 * cubes_summary.at("fidelity")
+                            .at("points_inside_share")
+                            .get<double>(),
+                  cubes_summary.at("fidelity").at("chamfer_mm").get<double>());
+    cubes_line = cubes_text;
+  }
+  if (run.plan_stats) {
+    std::snprintf(plan_text,
+                  sizeof plan_text,
+                  "%d of %d placed, %lld moves, %d steps, %d moving at most",
+                  run.plan_stats->placed,
+                  run.plan_stats->total,
+                  run.plan_stats->moves,
+                  run.plan_stats->makespan_steps,
+                  run.plan_stats->max_moving);
+    plan_line = plan_text;
+  }
   char table[2048];
   std::snprintf(
       table,
@@ -334,6 +354,8 @@ void RunDemo(const DemoArgs& args) {
       "  cloud                %zu points (rect_left, mm)\n"
       "  objects              %d of %d found, %d classes right, "
       "height error mean %.2f / max %.2f mm\n"
+      "  cubes                %s\n"
+      "  assembly             %s\n"
       "  time                 %.1f s\n",
       args.seed,
       calib_summary.rms_px,
@@ -358,6 +380,8 @@ void RunDemo(const DemoArgs& args) {
                       object_score.at("matched").get<int>())),
       object_score.at("mean_height_error_mm").get<double>(),
       object_score.at("max_height_error_mm").get<double>(),
+      cubes_line.c_str(),
+      plan_line.c_str(),
       total_s);
   Say(args.common, table);
 }

@@ -1,9 +1,14 @@
-// `stereocell cubes` end to end: a cloud in the table frame to cubes.json
-// and cubes.xyz, the cube limit, and bad input.
+// `stereocell cubes` and `stereocell assemble` end to end: a cloud in the
+// table frame to cubes.json, .xyz and the mesh, the cube limit, the plan,
+// and bad input.
+#include "stereocell/cubes/assembly.h"
+#include "stereocell/cubes/plan_check.h"
+#include "stereocell/io/file_util.h"
 #include "stereocell/io/point_cloud_file.h"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <open3d/io/TriangleMeshIO.h>
 
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
@@ -77,6 +82,69 @@ TEST(CliCubes, BadInputGivesOneLineAndNoOutput) {
        {{dir / "flat.ply", "--cube-mm", "0"}, 2, "cube_mm"}},
       {"-o", dir / "cubes.json", "--quiet"},
       {dir / "cubes.json", dir / "cubes.xyz"});
+}
+
+TEST(CliAssemble, TheBoxIsPlannedAndEveryStepChecked) {
+  testing::TempDir dir;
+  WriteBox(dir / "box.ply", 45);
+  ASSERT_EQ(testing::RunCli(
+                {"cubes", dir / "box.ply", "-o", dir / "cubes.json", "--quiet"})
+                .exit_code,
+            0);
+  // The mesh: every shown face (top 24, sides 2 x 30 + 2 x 20) a square
+  // in a frame, 10 triangles, read back by Open3D from PLY and OBJ.
+  for (const char* mesh : {"cubes.ply", "cubes.obj"}) {
+    open3d::geometry::TriangleMesh m;
+    ASSERT_TRUE(open3d::io::ReadTriangleMesh(dir / mesh, m)) << mesh;
+    EXPECT_EQ(m.triangles_.size(), 124u * 10u) << mesh;
+    EXPECT_NEAR(m.GetSurfaceArea(), 124 * 100.0, 1e-3) << mesh;
+    EXPECT_TRUE(m.HasVertexColors()) << mesh;
+  }
+  const auto run = testing::RunCli({"assemble",
+                                    dir / "cubes.json",
+                                    "-o",
+                                    dir / "plan.json",
+                                    "--check",
+                                    "--release-interval",
+                                    "2",
+                                    "--json",
+                                    dir / "stats.json",
+                                    "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json stats =
+      nlohmann::json::parse(io::ReadFile(dir / "stats.json"));
+  EXPECT_EQ(stats.at("placed"), 120);
+  EXPECT_EQ(stats.at("total"), 120);
+  EXPECT_TRUE(std::filesystem::exists(dir / "plan.png"));
+  const auto model = cubes::CubeModelFromJson(
+      nlohmann::json::parse(io::ReadFile(dir / "cubes.json")), "cubes.json");
+  const auto plan = cubes::AssemblyPlanFromJson(
+      nlohmann::json::parse(io::ReadFile(dir / "plan.json")), "plan.json");
+  cubes::AssemblyOptions rules;
+  rules.release_interval = 2;
+  EXPECT_EQ(cubes::CheckAssemblyPlan(model, plan, rules), "");
+  EXPECT_EQ(plan.trips.size(), 120u);
+}
+
+TEST(CliAssemble, BadInputGivesOneLineAndNoOutput) {
+  testing::TempDir dir;
+  std::ofstream(dir / "floating.json")
+      << R"({"cube_mm": 10, "origin_mm": [0, 0, 0], "dims": [1, 1, 4],)"
+      << R"( "cubes": [[0, 0, 0], [0, 0, 3]]})";
+  std::ofstream(dir / "one.json")
+      << R"({"cube_mm": 10, "origin_mm": [0, 0, 0], "dims": [1, 1, 1],)"
+      << R"( "cubes": [[0, 0, 0]]})";
+  std::ofstream(dir / "junk.json") << "{not json";
+  testing::ExpectRejected(
+      "assemble",
+      {{{dir / "floating.json"}, 3, "floating.json"},
+       {{dir / "junk.json"}, 3, "junk.json"},
+       {{dir / "missing.json"}, 3, "missing.json"},
+       {{dir / "one.json", "--entry", "0,0"}, 3, "entry"},
+       {{dir / "one.json", "--entry", "north"}, 2, "--entry"},
+       {{dir / "one.json", "--release-interval", "0"}, 2, "release_interval"}},
+      {"-o", dir / "plan.json", "--quiet"},
+      {dir / "plan.json", dir / "plan.png"});
 }
 
 }  // namespace

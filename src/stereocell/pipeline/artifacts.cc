@@ -66,6 +66,7 @@ void WriteCubeFiles(io::OutputSet* outputs,
                     const std::string& json_path,
                     const cubes::CubeModel& model,
                     const nlohmann::json& j) {
+  if (outputs == nullptr) return;
   const auto paths = CubeFilePaths(json_path);
   for (const auto& p : paths) outputs->Add(p);
   WriteJsonFile(outputs, paths[0], j, -1);
@@ -90,6 +91,7 @@ void WritePlanFiles(io::OutputSet* outputs,
                     const std::string& json_path,
                     const cubes::CubeModel& model,
                     const cubes::AssemblyPlan& plan) {
+  if (outputs == nullptr) return;
   const auto paths = PlanFilePaths(json_path);
   for (const auto& p : paths) outputs->Add(p);
   WriteJsonFile(outputs, paths[0], cubes::AssemblyPlanJson(model, plan), -1);
@@ -134,18 +136,20 @@ SceneCounts WriteSceneFiles(io::OutputSet* outputs,
                             bool in_robot,
                             double spacing_mm,
                             double clearance_mm) {
-  const auto paths = SceneFilePaths(dir);
-  for (const auto& p : paths) outputs->Add(p);
   const scene::StageScene stage =
       scene::SceneFromObjectsJson(objects, objects_name);
   const TriangleMesh mesh = scene::StageMesh(stage);
+  const PointSet points = scene::StagePoints(stage, spacing_mm);
+  const nlohmann::json picks = scene::PickList(stage, robot, clearance_mm);
+  const SceneCounts counts{
+      stage.objects.size(), mesh.faces.size(), points.size()};
+  if (outputs == nullptr) return counts;
+  for (const auto& p : SceneFilePaths(dir)) outputs->Add(p);
   outputs->Write(dir + "/stage.ply",
                  [&](const std::string& t) { io::WriteMeshPly(t, mesh); });
-  const PointSet points = scene::StagePoints(stage, spacing_mm);
   outputs->Write(dir + "/stage.xyz", [&](const std::string& t) {
     io::WritePointSet(t, points, io::CloudFormat::kXyz);
   });
-  const nlohmann::json picks = scene::PickList(stage, robot, clearance_mm);
   nlohmann::json robot_json = nlohmann::json::array();
   for (int r = 0; r < 4; ++r) {
     robot_json.push_back({robot(r, 0), robot(r, 1), robot(r, 2), robot(r, 3)});
@@ -176,7 +180,7 @@ SceneCounts WriteSceneFiles(io::OutputSet* outputs,
         {"picks", dir + "/pick.json"},
         {"top_view", dir + "/stage_top.png"}}}};
   WriteJsonFile(outputs, dir + "/scene.json", scene_json);
-  return {stage.objects.size(), mesh.faces.size(), points.size()};
+  return counts;
 }
 
 }  // namespace stereocell::pipeline

@@ -33,7 +33,8 @@ nlohmann::json CubesJson(const cubes::CubeModel& model,
 
 // The cube files next to `json_path` (x.json): x.json, x.xyz (centres),
 // x.ply and x.obj (the framed mesh), x.png (a picture). Registers them in
-// `outputs` and returns their paths.
+// `outputs` (nothing is written when it is null; the same for the plan
+// and scene files).
 std::vector<std::string> CubeFilePaths(const std::string& json_path);
 void WriteCubeFiles(io::OutputSet* outputs,
                     const std::string& json_path,

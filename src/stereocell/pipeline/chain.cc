@@ -17,6 +17,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <optional>
 
 namespace stereocell::pipeline {
@@ -62,18 +63,24 @@ struct Files {
   io::OutputSet* outputs;
   const std::string& dir;
   StageReport* report;
-  std::string Add(const std::string& name) {
+  // Registers and writes dir/name (nothing without outputs).
+  void Write(const std::string& name,
+             const std::function<void(const std::string&)>& write) {
+    if (outputs == nullptr) return;
     const std::string path = dir + "/" + name;
     outputs->Add(path);
     report->outputs.push_back(path);
-    return path;
+    outputs->Write(path, write);
   }
   void Image(const std::string& name, const cv::Mat& m) {
-    const std::string path = Add(name);
-    outputs->Write(path, [&](const std::string& t) { io::WriteImage(t, m); });
+    Write(name, [&](const std::string& t) { io::WriteImage(t, m); });
   }
   void Json(const std::string& name, const nlohmann::json& j) {
-    WriteJsonFile(outputs, Add(name), j);
+    if (outputs == nullptr) return;
+    const std::string path = dir + "/" + name;
+    outputs->Add(path);
+    report->outputs.push_back(path);
+    WriteJsonFile(outputs, path, j);
   }
 };
 
@@ -137,15 +144,15 @@ ChainResult RunChain(const cv::Mat& left_in,
     disparity = stereo::MakeMatcher(spec)->Compute(left, right, &confidence);
     disparity.setTo(NAN, confidence == 0);
     r.ms = MsSince(t);
+    result.disparity = disparity;
     const double valid =
         static_cast<double>(cv::countNonZero(disparity == disparity));
     r.summary = {{"matcher", spec.name},
                  {"min_disparity", spec.range.min_disparity},
                  {"num_disparities", spec.range.num_disparities},
                  {"coverage_pct", 100 * valid / disparity.total()}};
-    const std::string pfm = files.Add("disparity.pfm");
-    outputs->Write(pfm,
-                   [&](const std::string& p) { io::WritePfm(p, disparity); });
+    files.Write("disparity.pfm",
+                [&](const std::string& p) { io::WritePfm(p, disparity); });
     files.Image(
         "disparity.png",
         stereo::ColourizeDisparity(
@@ -163,8 +170,7 @@ ChainResult RunChain(const cv::Mat& left_in,
         disparity, rig.rectification.disparity_to_depth, left));
     r.ms = MsSince(t);
     r.summary = {{"points", points.size()}, {"frame", points.frame}};
-    const std::string ply = files.Add("cloud.ply");
-    outputs->Write(ply, [&](const std::string& p) {
+    files.Write("cloud.ply", [&](const std::string& p) {
       io::WritePointSet(p, points, io::CloudFormat::kPlyBinary);
     });
     if (points.points.empty()) {
@@ -246,8 +252,7 @@ ChainResult RunChain(const cv::Mat& left_in,
                {c.table->normal[0], c.table->normal[1], c.table->normal[2]}},
               {"offset_mm", c.table->offset_mm}};
         }
-        const std::string ply = files.Add("clean.ply");
-        outputs->Write(ply, [&](const std::string& p) {
+        files.Write("clean.ply", [&](const std::string& p) {
           io::WritePointSet(p, c.cloud, io::CloudFormat::kPlyBinary);
         });
         if (c.cloud.frame == "table") table_cloud = std::move(c.cloud);
@@ -285,7 +290,8 @@ ChainResult RunChain(const cv::Mat& left_in,
       const auto [lo, ro] = objects::DrawStageOverlays(left, right, found);
       files.Image("objects_left.png", lo);
       files.Image("objects_right.png", ro);
-      objects_json = std::move(j);
+      objects_json = j;
+      result.objects = std::move(j);
     } catch (const InvalidInput& e) {
       r.ms = MsSince(t);
       r.status = "skipped";
@@ -311,7 +317,7 @@ ChainResult RunChain(const cv::Mat& left_in,
                                                  2.0,
                                                  10.0);
       r.ms = MsSince(t);
-      r.outputs = SceneFilePaths(dir);
+      if (outputs != nullptr) r.outputs = SceneFilePaths(dir);
       r.summary = {{"objects", counts.objects},
                    {"mesh_triangles", counts.mesh_triangles},
                    {"points", counts.points}};
@@ -351,7 +357,8 @@ ChainResult RunChain(const cv::Mat& left_in,
                      {"repair", j.at("repair")},
                      {"fidelity", j.at("fidelity")}};
         WriteCubeFiles(outputs, dir + "/cubes.json", m, j);
-        r.outputs = CubeFilePaths(dir + "/cubes.json");
+        if (outputs != nullptr) r.outputs = CubeFilePaths(dir + "/cubes.json");
+        result.cubes = m;
         model = std::move(m);
       } catch (const InvalidInput& e) {
         r.ms = MsSince(t);
@@ -384,7 +391,8 @@ ChainResult RunChain(const cv::Mat& left_in,
                      {"makespan_steps", s.makespan_steps},
                      {"max_moving", s.max_moving}};
         WritePlanFiles(outputs, dir + "/plan.json", *model, plan);
-        r.outputs = PlanFilePaths(dir + "/plan.json");
+        if (outputs != nullptr) r.outputs = PlanFilePaths(dir + "/plan.json");
+        result.plan_stats = s;
       } catch (const Error& e) {
         r.ms = MsSince(t);
         r.status = "empty";

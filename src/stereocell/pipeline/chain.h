@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,11 +54,18 @@ struct StageReport {
 struct ChainResult {
   std::vector<StageReport> stages;
   double total_ms = 0;
+  // What later steps (the demo's scores) need, empty where a stage found
+  // nothing.
+  cv::Mat disparity;       // left rectified, NaN unmeasured
+  nlohmann::json objects;  // objects.json
+  std::optional<cubes::CubeModel> cubes;
+  std::optional<cubes::AssemblyStats> plan_stats;
   nlohmann::json RunJson() const;
 };
 
 // Runs the chain on a pair (`left_name` names it in messages) and writes
-// into `dir` through `outputs`, which the caller commits. Throws only for
+// into `dir` through `outputs`, which the caller commits (null: nothing
+// is written, for the benchmark). Throws only for
 // bad input (an unreadable rig, a range that misses the image) and bad
 // options; a stage that finds nothing is reported instead.
 ChainResult RunChain(const cv::Mat& left,
