@@ -17,3 +17,5 @@ stereocell_add_bench(sgm_bench stereo/sgm_bench.cc)
 stereocell_add_bench(cloud_bench cloud/cloud_bench.cc)
 target_link_libraries(cloud_bench PRIVATE stereocell_cloud stereocell_synth
                       Open3D::Open3D)
+stereocell_add_bench(chain_bench pipeline/chain_bench.cc)
+target_link_libraries(chain_bench PRIVATE stereocell_pipeline stereocell_synth)

@@ -136,30 +136,40 @@ TEST(CliRun, RenderedStageWritesEveryArtifactAndABuildablePlan) {
 TEST(CliRun, MiddleburyWithItsCalibGoesOnWithoutObjects) {
   STEREOCELL_REQUIRE_DATA(data, "middlebury/eval3-trainingQ/Teddy");
   testing::TempDir dir;
-  const auto run = testing::RunCli({"run",
-                                    data + "/im0.png",
-                                    data + "/im1.png",
-                                    "--rig",
-                                    data + "/calib.txt",
-                                    "--rectified",
-                                    "--max-cubes",
-                                    "4000",
-                                    "-o",
-                                    dir / "run",
-                                    "--quiet"});
-  ASSERT_EQ(run.exit_code, 0) << run.err;
-  auto stages = CheckRunJson(dir / "run");
-  EXPECT_EQ(stages["rectify"]["status"], "skipped");
-  // No table faces the camera: the objects stage says so, and the chain
-  // goes on to the cubes of what the largest plane holds.
-  EXPECT_EQ(stages["objects"]["status"], "skipped");
-  EXPECT_NE(stages["objects"]["note"].get<std::string>().find("table plane"),
-            std::string::npos);
-  EXPECT_EQ(stages["scene"]["status"], "skipped");
-  EXPECT_EQ(stages["cubes"]["status"], "ok");
-  EXPECT_LE(stages["cubes"]["summary"]["cubes"].get<int>(), 4000);
-  EXPECT_EQ(stages["assemble"]["status"], "ok");
-  CheckPlan(dir / "run");
+  // Heightmap (the default) and occupancy, whose surfaces overhang: there
+  // the plan needs scaffold.
+  for (const std::string mode : {"heightmap", "occupancy"}) {
+    const std::string out = dir / mode;
+    const auto run = testing::RunCli({"run",
+                                      data + "/im0.png",
+                                      data + "/im1.png",
+                                      "--rig",
+                                      data + "/calib.txt",
+                                      "--rectified",
+                                      "--mode",
+                                      mode,
+                                      "--max-cubes",
+                                      "3000",
+                                      "-o",
+                                      out,
+                                      "--quiet"});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    auto stages = CheckRunJson(out);
+    EXPECT_EQ(stages["rectify"]["status"], "skipped");
+    // No table faces the camera: the objects stage says so, and the chain
+    // goes on to the cubes of what the largest plane holds.
+    EXPECT_EQ(stages["objects"]["status"], "skipped");
+    EXPECT_NE(stages["objects"]["note"].get<std::string>().find("table plane"),
+              std::string::npos);
+    EXPECT_EQ(stages["scene"]["status"], "skipped");
+    EXPECT_EQ(stages["cubes"]["status"], "ok");
+    EXPECT_LE(stages["cubes"]["summary"]["cubes"].get<int>(), 3000);
+    EXPECT_EQ(stages["assemble"]["status"], "ok");
+    if (mode == "occupancy") {
+      EXPECT_GT(stages["assemble"]["summary"]["scaffold"].get<int>(), 0);
+    }
+    CheckPlan(out);
+  }
 }
 
 TEST(CliRun, BadInputGivesOneLineAndNoOutput) {

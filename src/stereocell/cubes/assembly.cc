@@ -6,6 +6,7 @@
 #include "stereocell/cubes/repair.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdint>
 #include <limits>
@@ -375,19 +376,31 @@ void Schedule(CellGrid grid,
     return it == reserved.end() ? -1 : it->second;
   };
   const auto& dirs = FaceDirections();
-  int last_end = -1;
+  // The last step at which a move leans on each cell: a scaffold cube
+  // leaves only after that.
+  std::vector<int> leaned_until(grid.Cells(), -1);
+  int last_end = -1, placements_end = -1, last_removal_start = -1;
   for (std::size_t n = 0; n < trips->size(); ++n) {
     CubeTrip& trip = (*trips)[n];
     const auto& path = trip.path;
     const int len = static_cast<int>(path.size());
-    // What each move leans on, and the cell a corner turn passes.
-    int lower =
-        std::max(static_cast<int>(n) * release_interval, last_end + 2 - len);
-    if (trip.removal) {
-      lower = std::max(lower, last_end + 1);
+    int lower = 0;
+    if (!trip.removal) {
+      lower =
+          std::max(static_cast<int>(n) * release_interval, last_end + 2 - len);
+    } else {
+      // Scaffold leaves once the structure is complete, in the planned
+      // order, one cube every release interval, and never from under a
+      // cube still leaning on it.
+      lower = std::max({placements_end + 1,
+                        last_removal_start + release_interval,
+                        leaned_until[grid.Index(path.front())] + 1});
       grid.Set(path.front(), false);
     }
+    // What each move leans on, and the cell a corner turn passes.
     std::vector<Cell> via(path.size(), Cell(0, 0, -1));
+    std::vector<std::array<Cell, 2>> leans(path.size(),
+                                           {Cell(0, 0, -1), Cell(0, 0, -1)});
     for (int t = 0; t + 1 < len; ++t) {
       const Cell& p = path[t];
       const Cell& q = path[t + 1];
@@ -399,7 +412,12 @@ void Schedule(CellGrid grid,
           if (!grid.Occupied(c)) return;
           latest = std::max(latest, placed_at[grid.Index(c)]);
         }
-        lean = std::min(lean, latest);
+        if (latest < lean) {
+          lean = latest;
+          int k = 0;
+          leans[t] = {Cell(0, 0, -1), Cell(0, 0, -1)};
+          for (const auto& c : cells) leans[t][k++] = c;
+        }
       };
       const Cell d = q - p;
       if (std::abs(d[0]) + std::abs(d[1]) + std::abs(d[2]) == 1) {
@@ -441,6 +459,11 @@ void Schedule(CellGrid grid,
     while (clash(s)) ++s;
     trip.start = s;
     for (int t = 0; t < len; ++t) {
+      for (const auto& c : leans[t]) {
+        if (c[2] < 0) continue;
+        int& until = leaned_until[grid.Index(c)];
+        until = std::max(until, s + t);
+      }
       reserved[key(path[t], s + t)] = static_cast<int>(n);
       if (via[t][2] >= 0) {
         reserved.emplace(key(via[t], s + t), static_cast<int>(n));
@@ -451,6 +474,9 @@ void Schedule(CellGrid grid,
     if (!trip.removal) {
       grid.Set(path.back(), true);
       placed_at[grid.Index(path.back())] = last_end;
+      placements_end = last_end;
+    } else {
+      last_removal_start = s;
     }
   }
 }
