@@ -71,7 +71,7 @@ const PointSet& BlockCity() {
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> u(0, 1);
     const int nx = 12, ny = 8;  // 5 cm blocks
-    std::vector<float> height(nx * ny);
+    std::vector<float> height(static_cast<std::size_t>(nx) * ny);
     for (auto& h : height) h = u(rng) < 0.5f ? 0.0f : 20 + 130 * u(rng);
     auto top = [&](float x, float y) {
       const int i = static_cast<int>(x / 50), j = static_cast<int>(y / 50);

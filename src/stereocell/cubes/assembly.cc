@@ -112,7 +112,8 @@ class Planner {
     parent_[start] = start;
     open.emplace(h(from), 0, start);
     while (!open.empty()) {
-      const auto [f, minus_g, at] = open.top();
+      const int minus_g = std::get<1>(open.top());
+      const std::size_t at = std::get<2>(open.top());
       open.pop();
       if (-minus_g > score_[at]) continue;
       if (at == goal) {
@@ -213,7 +214,7 @@ class Planner {
 // occupied (the table counts below the floor layer).
 bool Insertable(const CellGrid& g, const Cell& c) {
   const auto& dirs = FaceDirections();
-  for (int axis = 0; axis < 3; ++axis) {
+  for (std::size_t axis = 0; axis < 3; ++axis) {
     if (g.Solid(c + dirs[2 * axis]) && g.Solid(c + dirs[2 * axis + 1])) {
       return false;
     }
@@ -427,7 +428,7 @@ void Schedule(CellGrid grid,
         }
       } else {
         for (int m = 0; m < 6; ++m) {
-          const Cell a = dirs[m];
+          const Cell& a = dirs[m];
           if (a.dot(d) != 1) continue;
           const Cell b = d - a;
           if (grid.Occupied(p + a) && !grid.Occupied(p + b)) {

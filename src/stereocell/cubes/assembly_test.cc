@@ -97,6 +97,7 @@ TEST(Repair, SpecksGoBridgesJoinOnTheTableColumnsHoldFloatingCubes) {
 TEST(Repair, SupportPolicyKeepsAHandleOrColumnsItEveryFewCubes) {
   // A column 5 high with an arm of 5 cubes out of its top.
   std::vector<cv::Vec3i> cells;
+  cells.reserve(10);
   for (int k = 0; k < 5; ++k) cells.emplace_back(0, 0, k);
   for (int i = 1; i <= 5; ++i) cells.emplace_back(i, 0, 4);
   RepairOptions o;

@@ -214,7 +214,7 @@ std::string CheckAssemblyPlan(const CubeModel& model,
       }
       if (t.removal) continue;  // back at the entry: it leaves
       const Cell c = t.target;
-      for (int axis = 0; axis < 3; ++axis) {
+      for (std::size_t axis = 0; axis < 3; ++axis) {
         if (s.Solid(c + kUnit[2 * axis]) && s.Solid(c + kUnit[2 * axis + 1])) {
           return at + "cube " + Name(c) +
                  " is inserted between two occupied opposite neighbours";

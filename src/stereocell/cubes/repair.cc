@@ -78,6 +78,7 @@ std::vector<Cell> OffsetsByDistance(double radius) {
     return a.first < b.first;
   });
   std::vector<Cell> out;
+  out.reserve(offsets.size());
   for (const auto& o : offsets) out.push_back(o.second);
   return out;
 }

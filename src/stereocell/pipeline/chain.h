@@ -51,7 +51,7 @@ struct StageReport {
   std::vector<std::string> outputs;
 };
 
-struct ChainResult {
+struct ChainResult {  // NOLINT(bugprone-exception-escape): json members
   std::vector<StageReport> stages;
   double total_ms = 0;
   // What later steps (the demo's scores) need, empty where a stage found
