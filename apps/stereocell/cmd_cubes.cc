@@ -176,17 +176,9 @@ void RunAssemble(AssembleArgs args) {
   pipeline::WritePlanFiles(&outputs, args.out, model, plan);
   const cubes::AssemblyStats& s = plan.stats;
   if (!args.common.json_path.empty()) {
-    WriteJson(&outputs,
-              args.common.json_path,
-              {{"placed", s.placed},
-               {"total", s.total},
-               {"scaffold", s.scaffold},
-               {"scaffold_left", s.scaffold_left},
-               {"moves", s.moves},
-               {"makespan_steps", s.makespan_steps},
-               {"max_moving", s.max_moving},
-               {"plan_s", s.plan_s},
-               {"checked", args.check}});
+    nlohmann::json stats = cubes::AssemblyStatsJson(s);
+    stats["checked"] = args.check;
+    WriteJson(&outputs, args.common.json_path, stats);
   }
   CommitAndReport(&outputs);
   char line[400];

@@ -166,13 +166,7 @@ void SetupObjects(CLI::App* app) {
       "objects",
       "Objects on the stage seen from above: tops classified, matched left "
       "to right, heights and positions -> objects.json + overlays");
-  cmd->add_option("left", args->left, "Left image")->required();
-  cmd->add_option("right", args->right, "Right image")->required();
-  cmd->add_option("--rig",
-                  args->rig,
-                  "Rig: rig.yaml from 'stereocell calibrate' or a Middlebury "
-                  "calib.txt")
-      ->required();
+  AddPairArgs(cmd, &args->left, &args->right, &args->rig);
   cmd->add_flag(
       "--rectified", args->rectified, "The images are already rectified");
   AddStageFlags(cmd, &args->stage);

@@ -111,13 +111,7 @@ void SetupRun(CLI::App* app) {
       "run",
       "The whole chain: rectify, disparity, cloud, clean, objects, scene, "
       "cubes, assemble -> every artifact and run.json in one folder");
-  cmd->add_option("left", args->left, "Left image")->required();
-  cmd->add_option("right", args->right, "Right image")->required();
-  cmd->add_option("--rig",
-                  args->rig,
-                  "Rig: rig.yaml from 'stereocell calibrate' or a Middlebury "
-                  "calib.txt")
-      ->required();
+  AddPairArgs(cmd, &args->left, &args->right, &args->rig);
   cmd->add_option("-o,--out", args->out, "Output folder")
       ->capture_default_str();
   cmd->add_flag(

@@ -51,6 +51,19 @@ stereo::MatcherSpec ResolveMatcherSpec(const MatcherFlags& flags) {
   return spec;
 }
 
+void AddPairArgs(CLI::App* cmd,
+                 std::string* left,
+                 std::string* right,
+                 std::string* rig) {
+  cmd->add_option("left", *left, "Left image")->required();
+  cmd->add_option("right", *right, "Right image")->required();
+  cmd->add_option("--rig",
+                  *rig,
+                  "Rig: rig.yaml from 'stereocell calibrate' or a Middlebury "
+                  "calib.txt")
+      ->required();
+}
+
 StereoPair ReadStereoPair(const std::string& left_path,
                           const std::string& right_path,
                           const std::string& rig_path,

@@ -43,6 +43,13 @@ struct StereoPair {
   double f_px = 0, baseline_mm = 0;  // when a rig was given
 };
 
+// The positional left and right images and the required --rig of the
+// commands that take a pair.
+void AddPairArgs(CLI::App* command,
+                 std::string* left,
+                 std::string* right,
+                 std::string* rig);
+
 // Reads the pair (same size and type, 16-bit scaled to 8, BGRA to BGR);
 // with `rig_path`, rectifies it unless `already_rectified`. `right_path`
 // may be empty: then only the left image is read.

@@ -636,7 +636,6 @@ nlohmann::json AssemblyPlanJson(const CubeModel& model,
     timeline.push_back({t.start, t.End()});
     kinds.push_back(t.scaffold ? "scaffold" : "model");
   }
-  const AssemblyStats& s = plan.stats;
   return {{"cube_mm", model.cube_mm},
           {"origin_mm", {model.origin_mm[0], model.origin_mm[1], 0.0}},
           {"entry", cell(plan.entry)},
@@ -646,15 +645,18 @@ nlohmann::json AssemblyPlanJson(const CubeModel& model,
           {"timeline", timeline},
           {"scaffold", cells(plan.scaffold)},
           {"removals", removals},
-          {"stats",
-           {{"placed", s.placed},
-            {"total", s.total},
-            {"scaffold", s.scaffold},
-            {"scaffold_left", s.scaffold_left},
-            {"moves", s.moves},
-            {"makespan_steps", s.makespan_steps},
-            {"max_moving", s.max_moving},
-            {"plan_s", s.plan_s}}}};
+          {"stats", AssemblyStatsJson(plan.stats)}};
+}
+
+nlohmann::json AssemblyStatsJson(const AssemblyStats& s) {
+  return {{"placed", s.placed},
+          {"total", s.total},
+          {"scaffold", s.scaffold},
+          {"scaffold_left", s.scaffold_left},
+          {"moves", s.moves},
+          {"makespan_steps", s.makespan_steps},
+          {"max_moving", s.max_moving},
+          {"plan_s", s.plan_s}};
 }
 
 AssemblyPlan AssemblyPlanFromJson(const nlohmann::json& j,

@@ -85,6 +85,10 @@ struct AssemblyPlan {
 AssemblyPlan PlanAssembly(const CubeModel& model,
                           const AssemblyOptions& options);
 
+// The stats as JSON (placed, total, scaffold, scaffold_left, moves,
+// makespan_steps, max_moving, plan_s).
+nlohmann::json AssemblyStatsJson(const AssemblyStats& stats);
+
 // plan.json: entry, order ([i, j, k] in placement order), paths (one per
 // placement), timeline ([start, end] per placement), scaffold (cells),
 // removals ({cell, path, start, end}) and stats.

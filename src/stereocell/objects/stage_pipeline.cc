@@ -4,6 +4,7 @@
 #include "stereocell/cloud/point_cloud.h"
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
+#include "stereocell/core/parallel.h"
 #include "stereocell/core/progress.h"
 
 #include <algorithm>
@@ -170,10 +171,19 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
   // the left by the disparity), so that both see the same blobs.
   const cv::Mat height_right =
       height.empty() ? cv::Mat() : WarpToRight(height, r.disparity);
-  r.left = DetectObjects(
-      left_image, o.detect, height, o.debug ? &r.debug_left : nullptr);
-  r.right = DetectObjects(
-      right_image, o.detect, height_right, o.debug ? &r.debug_right : nullptr);
+  // The two views are detected at once, one a thread: the detection (its
+  // meanshift mostly) runs on one core, and this halves the step on two.
+  ParallelFor(2, [&](std::size_t side) {
+    if (side == 0) {
+      r.left = DetectObjects(
+          left_image, o.detect, height, o.debug ? &r.debug_left : nullptr);
+    } else {
+      r.right = DetectObjects(right_image,
+                              o.detect,
+                              height_right,
+                              o.debug ? &r.debug_right : nullptr);
+    }
+  });
   MatchOptions match;
   match.min_disparity_px = r.min_disparity_px - 2;
   match.max_disparity_px = r.max_disparity_px + 2;

@@ -383,13 +383,7 @@ ChainResult RunChain(const cv::Mat& left_in,
         const cubes::AssemblyPlan plan = cubes::PlanAssembly(*model, a);
         r.ms = MsSince(t);
         const cubes::AssemblyStats& s = plan.stats;
-        r.summary = {{"placed", s.placed},
-                     {"total", s.total},
-                     {"scaffold", s.scaffold},
-                     {"scaffold_left", s.scaffold_left},
-                     {"moves", s.moves},
-                     {"makespan_steps", s.makespan_steps},
-                     {"max_moving", s.max_moving}};
+        r.summary = cubes::AssemblyStatsJson(s);
         WritePlanFiles(outputs, dir + "/plan.json", *model, plan);
         if (outputs != nullptr) r.outputs = PlanFilePaths(dir + "/plan.json");
         result.plan_stats = s;
