@@ -69,6 +69,42 @@ TEST(CubeModel, OccupancyKeepsTheSurfacesOnly) {
   EXPECT_FALSE(cells.count({1, 1, 1}));
 }
 
+// The surfaces of a 50 x 50 x 50 mm box every 1 mm: its lid and walls,
+// or without the lid, an open cup.
+PointSet BoxShell(bool lid) {
+  PointSet c;
+  c.frame = "table";
+  for (int a = 0; a < 50; ++a) {
+    for (int b = 0; b < 50; ++b) {
+      const float u = a + 0.5f, v = b + 0.5f;
+      if (lid) c.points.emplace_back(u, v, 49.5f);
+      c.points.emplace_back(0.5f, u, v);
+      c.points.emplace_back(49.5f, u, v);
+      c.points.emplace_back(u, 0.5f, v);
+      c.points.emplace_back(u, 49.5f, v);
+    }
+  }
+  return c;
+}
+
+TEST(CubeModel, OccupancyFillsTheInsideOfAClosedShellOnly) {
+  CubeModelOptions o;
+  o.mode = CubeMode::kOccupancy;
+  o.fill_interior = true;
+  CubeSummary summary;
+  // Closed (the table is its floor): the 3 x 3 x 4 cells inside fill.
+  const CubeModel closed = BuildCubeModel(BoxShell(true), o, &summary);
+  EXPECT_EQ(summary.interior_cubes, 3 * 3 * 4);
+  EXPECT_EQ(closed.cubes.size(), 5u * 5u * 5u);
+  // Open at the top: nothing is closed in.
+  const CubeModel cup = BuildCubeModel(BoxShell(false), o, &summary);
+  EXPECT_EQ(summary.interior_cubes, 0);
+  o.fill_interior = false;
+  const CubeModel shell = BuildCubeModel(BoxShell(true), o, &summary);
+  EXPECT_EQ(shell.cubes.size(), 5u * 5u * 5u - 3u * 3u * 4u);
+  EXPECT_EQ(cup.cubes.size(), 5u * 5u * 5u - 3u * 3u * 4u - 3u * 3u);
+}
+
 TEST(CubeModel, MaxCubesCoarsensInsteadOfDropping) {
   CubeModelOptions o;
   o.cube_mm = 5;
