@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-opencv python3-numpy
   clang-format
+  chromium xvfb xdotool
 )
 
 missing=()

@@ -77,8 +77,6 @@ void RunDemo(const DemoArgs& args) {
                            "stage/left.png",
                            "stage/right.png",
                            "stage/truth.json",
-                           "rectified/left_rect.png",
-                           "rectified/right_rect.png",
                            "disparity_truth.pfm",
                            "disparity_truth.png",
                            "run.json",
@@ -158,8 +156,6 @@ void RunDemo(const DemoArgs& args) {
       &outputs, dir + "/stage/truth.json", synth::StageTruthJson(stage, truth));
   const auto maps = rectify::BuildRectifyMaps(estimated);
   const auto rect = rectify::RectifyPair(maps, stage_left, stage_right);
-  image("rectified/left_rect.png", rect.left);
-  image("rectified/right_rect.png", rect.right);
 
   // 4. The whole chain on the rectified stage: disparity, cloud, clean,
   // objects (the table measured from the cloud), scene, cubes, assembly.

@@ -17,6 +17,7 @@
 #include "apps/stereocell/cmd_objects.h"
 #include "apps/stereocell/cmd_rectify.h"
 #include "apps/stereocell/cmd_run.h"
+#include "apps/stereocell/cmd_serve.h"
 #include "apps/stereocell/cmd_scene.h"
 #include "apps/stereocell/cmd_synth.h"
 #include <cstdio>
@@ -78,6 +79,7 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupCubes(&app);
   stereocell::cli::SetupAssemble(&app);
   stereocell::cli::SetupRun(&app);
+  stereocell::cli::SetupServe(&app);
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

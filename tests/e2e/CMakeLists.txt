@@ -17,3 +17,5 @@ stereocell_add_test(NAME e2e/cli_cubes_test SRCS cli_cubes_test.cc
                     LINK_LIBS stereocell_io stereocell_cubes Open3D::Open3D)
 stereocell_add_test(NAME e2e/cli_run_test SRCS cli_run_test.cc
                     LINK_LIBS stereocell_io stereocell_cubes)
+stereocell_add_test(NAME e2e/cli_serve_test SRCS cli_serve_test.cc
+                    LINK_LIBS stereocell_io PkgConfig::HTTPLIB opencv_imgcodecs)

@@ -116,6 +116,9 @@ ChainResult RunChain(const cv::Mat& left_in,
     if (o.rectified) {
       r.status = "skipped";
       r.note = "the pair is rectified already";
+      // Kept in the folder all the same: the viewer matches them again.
+      files.Image("rectified/left_rect.png", left);
+      files.Image("rectified/right_rect.png", right);
     } else {
       rectify::CheckPairSize(rig.image_size, left, right, left_name, left_name);
       const rectify::RectifiedPair rect = rectify::RectifyPair(

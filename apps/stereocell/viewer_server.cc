@@ -1,0 +1,224 @@
+#include "apps/stereocell/viewer_server.h"
+
+#include "stereocell/core/error.h"
+#include "stereocell/io/file_util.h"
+#include "stereocell/io/image_io.h"
+#include "stereocell/stereo/disparity.h"
+#include "stereocell/stereo/matcher.h"
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <filesystem>
+#include <fstream>
+
+namespace stereocell::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr std::size_t kMaxBody = 64 * 1024;
+
+void Fail(httplib::Response& res, int status, const std::string& message) {
+  res.status = status;
+  res.set_content(nlohmann::json{{"error", message}}.dump(),
+                  "application/json");
+}
+
+std::string ContentType(const std::string& path) {
+  const std::string ext = fs::path(path).extension().string();
+  if (ext == ".json") return "application/json";
+  if (ext == ".png") return "image/png";
+  if (ext == ".ply" || ext == ".pfm") return "application/octet-stream";
+  if (ext == ".yaml" || ext == ".xyz" || ext == ".obj" || ext == ".txt") {
+    return "text/plain";
+  }
+  return "application/octet-stream";
+}
+
+// `relative` inside `root`, or empty when it names anything outside it
+// (absolute, "..", a link out).
+std::string Inside(const std::string& root, const std::string& relative) {
+  if (relative.empty() || relative[0] == '/' ||
+      relative.find('\0') != std::string::npos) {
+    return "";
+  }
+  for (const auto& part : fs::path(relative)) {
+    if (part == "..") return "";
+  }
+  std::error_code ec;
+  const fs::path base = fs::canonical(root, ec);
+  if (ec) return "";
+  const fs::path full = fs::weakly_canonical(base / relative, ec);
+  if (ec) return "";
+  const auto rel = full.lexically_relative(base);
+  if (rel.empty() || *rel.begin() == "..") return "";
+  return full.string();
+}
+
+}  // namespace
+
+ViewerServer::ViewerServer(std::string run_dir, std::string web_root)
+    : run_dir_(std::move(run_dir)), web_root_(std::move(web_root)) {
+  Routes();
+}
+
+int ViewerServer::Bind(int port) {
+  const int bound = port == 0
+                        ? server_.bind_to_any_port("127.0.0.1")
+                        : (server_.bind_to_port("127.0.0.1", port) ? port : -1);
+  if (bound <= 0) {
+    throw IoError("cannot listen on 127.0.0.1:" + std::to_string(port) +
+                  " (in use?)");
+  }
+  return bound;
+}
+
+void ViewerServer::Listen() { server_.listen_after_bind(); }
+
+void ViewerServer::Stop() { server_.stop(); }
+
+void ViewerServer::Routes() {
+  server_.set_payload_max_length(kMaxBody);
+  server_.set_exception_handler([](const httplib::Request&,
+                                   httplib::Response& res,
+                                   std::exception_ptr e) {
+    std::string what = "internal error";
+    try {
+      std::rethrow_exception(e);
+    } catch (const std::exception& x) {
+      what = x.what();
+    } catch (...) {
+    }
+    Fail(res, 500, what);
+  });
+  // An oversized body never reaches a handler: httplib answers 413; the
+  // error handler gives it our JSON body.
+  server_.set_error_handler(
+      [](const httplib::Request&, httplib::Response& res) {
+        if (res.body.empty()) {
+          const std::string m = res.status == 413 ? "the request body is over "
+                                                    "64 KiB"
+                                : res.status == 404 ? "no such page"
+                                                    : "bad request";
+          Fail(res, res.status, m);
+        }
+      });
+  server_.set_mount_point("/", web_root_);
+
+  server_.Get(
+      "/api/run", [this](const httplib::Request&, httplib::Response& res) {
+        nlohmann::json j;
+        j["dir"] = run_dir_;
+        const fs::path run = fs::path(run_dir_) / "run.json";
+        j["run"] = nullptr;
+        if (fs::exists(run)) {
+          try {
+            j["run"] = nlohmann::json::parse(io::ReadFile(run.string()));
+          } catch (const std::exception&) {
+            j["run"] = nullptr;
+          }
+        }
+        nlohmann::json files = nlohmann::json::array();
+        std::error_code ec;
+        for (auto it = fs::recursive_directory_iterator(run_dir_, ec);
+             !ec && it != fs::recursive_directory_iterator();
+             it.increment(ec)) {
+          if (it->is_regular_file()) {
+            files.push_back(fs::relative(it->path(), run_dir_).string());
+          }
+        }
+        j["files"] = files;
+        stereo::MatcherSpec spec;
+        j["matcher"] = stereo::MatcherSpecToJson(spec);
+        j["matcher"]["settings"] = stereo::MatcherSettings(spec);
+        res.set_content(j.dump(), "application/json");
+      });
+
+  server_.Get(
+      R"(/api/files/(.+))",
+      [this](const httplib::Request& req, httplib::Response& res) {
+        const std::string path = Inside(run_dir_, req.matches[1]);
+        if (path.empty()) {
+          Fail(res,
+               403,
+               "'" + req.matches[1].str() + "' is outside the run folder");
+          return;
+        }
+        if (!fs::is_regular_file(path)) {
+          Fail(res,
+               404,
+               "no file '" + req.matches[1].str() + "' in the run folder");
+          return;
+        }
+        res.set_content(io::ReadFile(path), ContentType(path));
+      });
+
+  server_.Post(
+      "/api/disparity",
+      [this](const httplib::Request& req, httplib::Response& res) {
+        nlohmann::json body;
+        try {
+          body = nlohmann::json::parse(req.body);
+        } catch (const nlohmann::json::exception& e) {
+          Fail(res, 400, std::string("the body is not JSON: ") + e.what());
+          return;
+        }
+        if (!body.is_object()) {
+          Fail(res, 400, "the body must be a JSON object");
+          return;
+        }
+        stereo::MatcherSpec spec;
+        try {
+          spec = stereo::MatcherSpecFromJson(body, "the request");
+          if (spec.range.num_disparities < 1 ||
+              spec.range.num_disparities > 512) {
+            Fail(res, 422, "num_disparities must be 1 to 512");
+            return;
+          }
+          if (spec.range.min_disparity < -256 ||
+              spec.range.min_disparity > 512) {
+            Fail(res, 422, "min_disparity must be -256 to 512");
+            return;
+          }
+          stereo::MakeMatcher(spec);  // checks every setting
+        } catch (const Error& e) {
+          Fail(res, 422, e.what());
+          return;
+        }
+        std::lock_guard<std::mutex> lock(matcher_mutex_);
+        if (left_.empty()) {
+          const std::string l = Inside(run_dir_, "rectified/left_rect.png");
+          const std::string r = Inside(run_dir_, "rectified/right_rect.png");
+          if (l.empty() || r.empty() || !fs::exists(l) || !fs::exists(r)) {
+            Fail(res,
+                 404,
+                 "the run folder has no rectified/left_rect.png and "
+                 "right_rect.png to match");
+            return;
+          }
+          left_ = io::ReadImage(l, io::ImageMode::kUnchanged);
+          right_ = io::ReadImage(r, io::ImageMode::kUnchanged);
+        }
+        if (spec.range.min_disparity + spec.range.num_disparities >=
+            left_.cols) {
+          Fail(res, 422, "the disparity range is wider than the image");
+          return;
+        }
+        cv::Mat confidence;
+        cv::Mat d =
+            stereo::MakeMatcher(spec)->Compute(left_, right_, &confidence);
+        d.setTo(NAN, confidence == 0);
+        const double shown =
+            spec.range.min_disparity + spec.range.num_disparities;
+        std::vector<uchar> png;
+        cv::imencode(".png", stereo::ColourizeDisparity(d, shown), png);
+        const double valid = cv::countNonZero(d == d);
+        res.set_header(
+            "X-Coverage-Pct",
+            std::to_string(100.0 * valid / static_cast<double>(d.total())));
+        res.set_content(std::string(png.begin(), png.end()), "image/png");
+      });
+}
+
+}  // namespace stereocell::cli

@@ -1,0 +1,50 @@
+// The local viewer's server: one page (web/) and a small JSON API over a
+// run folder (what `stereocell run` or `stereocell demo` wrote), bound to
+// 127.0.0.1 only.
+//
+//   GET  /                      the page; its scripts and the vendored
+//                               three.js under /vendor/
+//   GET  /api/run               run.json, the files of the folder, the
+//                               matcher's settings and their ranges
+//   GET  /api/files/<path>      a file of the run folder (no way out of it)
+//   POST /api/disparity         {"matcher", "min_disparity",
+//                               "num_disparities", "settings": {...}}:
+//                               the disparity of the run's rectified pair
+//                               recomputed, as a colour PNG
+//
+// Bad requests get a 4xx and {"error": "..."}: malformed JSON (400), a
+// value out of range or an unknown setting (422), a path outside the run
+// folder (403), a body over 64 KiB (413); the server keeps serving.
+#pragma once
+
+#include <httplib.h>
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <mutex>
+#include <string>
+
+namespace stereocell::cli {
+
+class ViewerServer {
+ public:
+  // `run_dir`: the folder to serve; `web_root`: the page's files.
+  ViewerServer(std::string run_dir, std::string web_root);
+  // Binds 127.0.0.1:port (0: a free port); returns the port, or throws
+  // IoError.
+  int Bind(int port);
+  // Serves until Stop() (from another thread or a signal handler).
+  void Listen();
+  void Stop();
+
+ private:
+  void Routes();
+  std::string run_dir_;
+  std::string web_root_;
+  httplib::Server server_;
+  std::mutex matcher_mutex_;  // one recomputation at a time
+  cv::Mat left_, right_;      // the rectified pair, read on first use
+  double max_shown_disparity_ = 0;
+};
+
+}  // namespace stereocell::cli

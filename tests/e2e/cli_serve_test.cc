@@ -1,0 +1,199 @@
+// `stereocell serve` end to end: the API's answers to good and bad
+// requests (it keeps serving), and the page in Debian's chromium through
+// playwright-core against a demo run.
+#include "stereocell/io/file_util.h"
+
+#include <gtest/gtest.h>
+#include <httplib.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "tests/testing/cli_runner.h"
+#include "tests/testing/testing.h"
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sys/wait.h>
+#include <unistd.h>
+
+namespace stereocell {
+namespace {
+
+// `stereocell serve DIR --port 0` as a child process, stopped by SIGTERM.
+class Server {
+ public:
+  explicit Server(const std::string& dir) {
+    int out[2];
+    if (pipe(out) != 0) return;
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(out[1], STDOUT_FILENO);
+      close(out[0]);
+      close(out[1]);
+      const std::string cli = testing::CliPath();
+      execl(cli.c_str(),
+            cli.c_str(),
+            "serve",
+            dir.c_str(),
+            "--port",
+            "0",
+            static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    close(out[1]);
+    std::string line;
+    char c = 0;
+    while (read(out[0], &c, 1) == 1 && c != '\n') line += c;
+    close(out[0]);
+    std::smatch m;
+    if (std::regex_search(line, m, std::regex(R"(127\.0\.0\.1:(\d+))"))) {
+      port_ = std::stoi(m[1]);
+    }
+  }
+  ~Server() {
+    if (pid_ > 0) {
+      kill(pid_, SIGTERM);
+      int status = 0;
+      waitpid(pid_, &status, 0);
+    }
+  }
+  int port() const { return port_; }
+
+ private:
+  pid_t pid_ = -1;
+  int port_ = 0;
+};
+
+std::string ErrorOf(const httplib::Result& r) {
+  return nlohmann::json::parse(r->body).at("error").get<std::string>();
+}
+
+TEST(CliServe, TheApiRejectsBadRequestsAndKeepsServing) {
+  testing::TempDir dir;
+  ASSERT_EQ(testing::RunCli({"synth",
+                             "stage",
+                             "-o",
+                             dir / "stage",
+                             "--width",
+                             "320",
+                             "--height",
+                             "240",
+                             "--objects",
+                             "2",
+                             "--quiet"})
+                .exit_code,
+            0);
+  ASSERT_EQ(testing::RunCli({"run",
+                             dir / "stage/left.png",
+                             dir / "stage/right.png",
+                             "--rig",
+                             dir / "stage/rig.yaml",
+                             "-o",
+                             dir / "run",
+                             "--quiet"})
+                .exit_code,
+            0);
+  Server server(dir / "run");
+  ASSERT_GT(server.port(), 0);
+  httplib::Client client("127.0.0.1", server.port());
+  client.set_read_timeout(60);
+
+  auto run = client.Get("/api/run");
+  ASSERT_TRUE(run);
+  EXPECT_EQ(run->status, 200);
+  const nlohmann::json info = nlohmann::json::parse(run->body);
+  EXPECT_EQ(info.at("run").at("stages").size(), 8u);
+  auto objects = client.Get("/api/files/objects.json");
+  ASSERT_TRUE(objects);
+  EXPECT_EQ(objects->status, 200);
+  EXPECT_EQ(nlohmann::json::parse(objects->body),
+            nlohmann::json::parse(io::ReadFile(dir / "run/objects.json")));
+  EXPECT_EQ(client.Get("/api/files/no-such.json")->status, 404);
+
+  // Out of the run folder, plain or encoded.
+  for (const char* path : {"/api/files/../stage/rig.yaml",
+                           "/api/files/%2e%2e/stage/rig.yaml",
+                           "/api/files/..%2F..%2Fetc%2Fpasswd",
+                           "/api/files/%2Fetc%2Fpasswd"}) {
+    auto r = client.Get(path);
+    ASSERT_TRUE(r) << path;
+    EXPECT_EQ(r->status, 403) << path;
+    EXPECT_NE(ErrorOf(r).find("outside the run folder"), std::string::npos);
+  }
+  struct Bad {
+    std::string body;
+    int status;
+    std::string says;
+  };
+  const std::vector<Bad> bad = {
+      {"{not json", 400, "not JSON"},
+      {"[1, 2]", 400, "JSON object"},
+      {R"({"num_disparities": 100000})", 422, "num_disparities"},
+      {R"({"min_disparity": -9999})", 422, "min_disparity"},
+      {R"({"settings": {"p9": 1}})", 422, "p9"},
+      {R"({"settings": {"uniqueness": 7}})", 422, "uniqueness"},
+      {R"({"matcher": "nonsense"})", 422, "nonsense"},
+      {R"({"num_disparities": 320})", 422, "wider than the image"},
+      {std::string(100 * 1024, ' '), 413, "64 KiB"},
+  };
+  for (const Bad& b : bad) {
+    auto r = client.Post("/api/disparity", b.body, "application/json");
+    ASSERT_TRUE(r) << b.says;
+    EXPECT_EQ(r->status, b.status) << b.says << ": " << r->body;
+    EXPECT_NE(r->body.find(b.says), std::string::npos) << r->body;
+  }
+  // Still serving; a good request recomputes the disparity.
+  EXPECT_EQ(client.Get("/api/run")->status, 200);
+  auto good = client.Post("/api/disparity",
+                          R"({"num_disparities": 64, "settings": {"p2": 90}})",
+                          "application/json");
+  ASSERT_TRUE(good);
+  ASSERT_EQ(good->status, 200) << good->body;
+  EXPECT_EQ(good->get_header_value("Content-Type"), "image/png");
+  const std::vector<uchar> png(good->body.begin(), good->body.end());
+  const cv::Mat picture = cv::imdecode(png, cv::IMREAD_COLOR);
+  EXPECT_EQ(picture.cols, 320);
+  EXPECT_EQ(picture.rows, 240);
+  EXPECT_GT(std::stod(good->get_header_value("X-Coverage-Pct")), 50);
+}
+
+TEST(CliServe, BadFolderGivesOneLine) {
+  testing::TempDir dir;
+  testing::ExpectRejected(
+      "serve", {{{dir / "missing"}, 3, "missing"}}, {"--quiet"}, {});
+}
+
+TEST(CliServe, TheBrowserShowsTheDemoRun) {
+  const std::string web = testing::SourceDir() + "/web";
+  if (!std::filesystem::exists("/usr/bin/chromium") ||
+      !std::filesystem::exists(web + "/node_modules/playwright-core")) {
+    GTEST_SKIP() << "needs /usr/bin/chromium and playwright-core in "
+                    "web/node_modules (make deps)";
+  }
+  testing::TempDir dir;
+  ASSERT_EQ(
+      testing::RunCli({"demo", "-o", dir / "demo", "--views", "6", "--quiet"})
+          .exit_code,
+      0);
+  const auto browser = testing::RunProgram("node",
+                                           {web + "/tests/viewer.mjs",
+                                            testing::CliPath(),
+                                            dir / "demo",
+                                            dir / "viewer.png"});
+  ASSERT_EQ(browser.exit_code, 0) << browser.out << browser.err;
+  const nlohmann::json r = nlohmann::json::parse(browser.out);
+  EXPECT_TRUE(r.at("errors").empty()) << r.dump();
+  // The 3D view draws the table (1400 x 560 px canvas).
+  EXPECT_GT(r.at("non_background_px").get<int>(), 20000) << r.dump();
+  const nlohmann::json objects =
+      nlohmann::json::parse(io::ReadFile(dir / "demo/objects.json"));
+  EXPECT_EQ(r.at("objects_listed").get<std::size_t>(),
+            objects.at("objects").size());
+  EXPECT_GE(r.at("objects_listed").get<int>(), 1);
+  EXPECT_TRUE(r.at("disparity_changed").get<bool>()) << r.dump();
+  EXPECT_TRUE(std::filesystem::exists(dir / "viewer.png"));
+}
+
+}  // namespace
+}  // namespace stereocell
