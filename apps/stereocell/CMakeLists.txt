@@ -3,6 +3,8 @@ add_executable(stereocell
   cli_common.cc
   cmd_bench.cc
   cmd_calibrate.cc
+  cmd_capture.cc
+  cmd_tune.cc
   cmd_clean.cc
   cmd_cubes.cc
   cmd_run.cc
@@ -19,7 +21,7 @@ add_executable(stereocell
 target_include_directories(stereocell PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(stereocell PRIVATE stereocell_rectify stereocell_synth stereocell_stereo
                       stereocell_eval stereocell_cloud stereocell_objects stereocell_scene stereocell_cubes stereocell_pipeline CLI11::CLI11)
-target_link_libraries(stereocell PRIVATE PkgConfig::HTTPLIB)
+target_link_libraries(stereocell PRIVATE PkgConfig::HTTPLIB opencv_highgui)
 target_compile_definitions(stereocell PRIVATE
   STEREOCELL_WEB_ROOT="${PROJECT_BINARY_DIR}/web")
 stereocell_set_warnings(stereocell)

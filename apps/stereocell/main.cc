@@ -9,6 +9,7 @@
 
 #include "apps/stereocell/cmd_bench.h"
 #include "apps/stereocell/cmd_calibrate.h"
+#include "apps/stereocell/cmd_capture.h"
 #include "apps/stereocell/cmd_clean.h"
 #include "apps/stereocell/cmd_cloud.h"
 #include "apps/stereocell/cmd_cubes.h"
@@ -17,9 +18,10 @@
 #include "apps/stereocell/cmd_objects.h"
 #include "apps/stereocell/cmd_rectify.h"
 #include "apps/stereocell/cmd_run.h"
-#include "apps/stereocell/cmd_serve.h"
 #include "apps/stereocell/cmd_scene.h"
+#include "apps/stereocell/cmd_serve.h"
 #include "apps/stereocell/cmd_synth.h"
+#include "apps/stereocell/cmd_tune.h"
 #include <cstdio>
 #include <string>
 
@@ -80,6 +82,8 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupAssemble(&app);
   stereocell::cli::SetupRun(&app);
   stereocell::cli::SetupServe(&app);
+  stereocell::cli::SetupCapture(&app);
+  stereocell::cli::SetupTune(&app);
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

@@ -19,3 +19,6 @@ stereocell_add_test(NAME e2e/cli_run_test SRCS cli_run_test.cc
                     LINK_LIBS stereocell_io stereocell_cubes)
 stereocell_add_test(NAME e2e/cli_serve_test SRCS cli_serve_test.cc
                     LINK_LIBS stereocell_io PkgConfig::HTTPLIB opencv_imgcodecs)
+stereocell_add_test(NAME e2e/cli_capture_test SRCS cli_capture_test.cc
+                    LINK_LIBS stereocell_io stereocell_stereo opencv_videoio
+                              opencv_calib3d opencv_imgcodecs)
