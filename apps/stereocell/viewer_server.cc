@@ -11,13 +11,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <utility>
 
 namespace stereocell::cli {
 namespace {
 
 namespace fs = std::filesystem;
 
-constexpr std::size_t kMaxBody = 64 * 1024;
+constexpr std::size_t kMaxBody = std::size_t{64} * 1024;
 
 void Fail(httplib::Response& res, int status, const std::string& message) {
   res.status = status;
@@ -85,7 +86,7 @@ void ViewerServer::Routes() {
                                    std::exception_ptr e) {
     std::string what = "internal error";
     try {
-      std::rethrow_exception(e);
+      std::rethrow_exception(std::move(e));
     } catch (const std::exception& x) {
       what = x.what();
     } catch (...) {

@@ -168,17 +168,7 @@ TEST(CliTune, SavesTheSettingsOnAKeyPressUnderXvfb) {
     GTEST_SKIP() << "needs xvfb-run and xdotool (make deps)";
   }
   testing::TempDir dir;
-  ASSERT_EQ(testing::RunCli({"synth",
-                             "stage",
-                             "-o",
-                             dir / "stage",
-                             "--width",
-                             "480",
-                             "--height",
-                             "360",
-                             "--quiet"})
-                .exit_code,
-            0);
+  ASSERT_TRUE(testing::SynthStage(dir / "stage", 480, 360));
   const std::string tune =
       testing::CliPath() + " tune '" + (dir / "stage/left.png") + "' '" +
       (dir / "stage/right.png") + "' --rig '" + (dir / "stage/rig.yaml") +

@@ -174,17 +174,7 @@ TEST(CliRun, MiddleburyWithItsCalibGoesOnWithoutObjects) {
 
 TEST(CliRun, BadInputGivesOneLineAndNoOutput) {
   testing::TempDir dir;
-  ASSERT_EQ(testing::RunCli({"synth",
-                             "stage",
-                             "-o",
-                             dir / "stage",
-                             "--width",
-                             "320",
-                             "--height",
-                             "240",
-                             "--quiet"})
-                .exit_code,
-            0);
+  ASSERT_TRUE(testing::SynthStage(dir / "stage", 320, 240));
   std::ofstream(dir / "junk.yaml") << "not: [a rig\n";
   const std::string l = dir / "stage/left.png", r = dir / "stage/right.png";
   testing::ExpectRejected(

@@ -71,19 +71,7 @@ std::string ErrorOf(const httplib::Result& r) {
 
 TEST(CliServe, TheApiRejectsBadRequestsAndKeepsServing) {
   testing::TempDir dir;
-  ASSERT_EQ(testing::RunCli({"synth",
-                             "stage",
-                             "-o",
-                             dir / "stage",
-                             "--width",
-                             "320",
-                             "--height",
-                             "240",
-                             "--objects",
-                             "2",
-                             "--quiet"})
-                .exit_code,
-            0);
+  ASSERT_TRUE(testing::SynthStage(dir / "stage", 320, 240, 2));
   ASSERT_EQ(testing::RunCli({"run",
                              dir / "stage/left.png",
                              dir / "stage/right.png",

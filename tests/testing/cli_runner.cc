@@ -63,6 +63,21 @@ CliResult RunProgram(const std::string& program,
   return result;
 }
 
+bool SynthStage(const std::string& out, int width, int height, int objects) {
+  return RunCli({"synth",
+                 "stage",
+                 "-o",
+                 out,
+                 "--width",
+                 std::to_string(width),
+                 "--height",
+                 std::to_string(height),
+                 "--objects",
+                 std::to_string(objects),
+                 "--quiet"})
+             .exit_code == 0;
+}
+
 void ExpectRejected(const std::string& command,
                     const std::vector<RejectedRun>& runs,
                     const std::vector<std::string>& extra_args,

@@ -22,6 +22,10 @@ CliResult RunCli(const std::vector<std::string>& args);
 CliResult RunProgram(const std::string& program,
                      const std::vector<std::string>& args);
 
+// `stereocell synth stage -o out --width w --height h --objects n
+// --quiet`: a rendered stage with its rig and truth; true on success.
+bool SynthStage(const std::string& out, int width, int height, int objects = 5);
+
 // One bad invocation: its arguments, the exit code it must give and a text
 // its single error line must contain.
 struct RejectedRun {
