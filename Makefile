@@ -5,13 +5,17 @@
 #   make demo   deps + build + the main job (synthetic rig, known answers)
 #   make tutorial  the calibration tutorial on the real top-down rig
 #   make bench  benchmarks (never part of make test)
+#   make fuzz   libFuzzer targets (clang, ASan + UBSan) in build-fuzz/, each
+#               run FUZZ_SECONDS (60) from the seeds under tests/fuzz/
 #   make format clang-format every C++ file in place
 
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: all build deps test demo tutorial bench format configure clean
+FUZZ_SECONDS ?= 60
+
+.PHONY: all build deps test demo tutorial bench fuzz format configure clean
 
 all: build
 
@@ -41,6 +45,13 @@ tutorial: deps
 bench: deps
 	$(MAKE) build
 	bash scripts/bench.sh $(BUILD_DIR)
+
+fuzz: deps
+	cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DCMAKE_CXX_COMPILER=clang++ -DSTEREOCELL_FUZZ=ON \
+	  -DSTEREOCELL_BUILD_TESTS=OFF -DSTEREOCELL_BUILD_BENCH=OFF
+	cmake --build build-fuzz -j $(JOBS) --target fuzz_all
+	bash scripts/fuzz.sh build-fuzz $(FUZZ_SECONDS)
 
 format:
 	find src apps tests bench -name '*.h' -o -name '*.cc' | xargs clang-format -i

@@ -10,3 +10,4 @@ target_compile_definitions(stereocell_testing PRIVATE
 stereocell_set_warnings(stereocell_testing)
 
 add_subdirectory(e2e)
+add_subdirectory(fuzz)

@@ -9,6 +9,7 @@ add_executable(stereocell
   cmd_cubes.cc
   cmd_run.cc
   cmd_serve.cc
+  viewer_api.cc
   viewer_server.cc
   cmd_cloud.cc
   cmd_demo.cc

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "apps/stereocell/viewer_api.h"
 #include <filesystem>
 #include <fstream>
 #include <utility>
@@ -35,26 +36,6 @@ std::string ContentType(const std::string& path) {
     return "text/plain";
   }
   return "application/octet-stream";
-}
-
-// `relative` inside `root`, or empty when it names anything outside it
-// (absolute, "..", a link out).
-std::string Inside(const std::string& root, const std::string& relative) {
-  if (relative.empty() || relative[0] == '/' ||
-      relative.find('\0') != std::string::npos) {
-    return "";
-  }
-  for (const auto& part : fs::path(relative)) {
-    if (part == "..") return "";
-  }
-  std::error_code ec;
-  const fs::path base = fs::canonical(root, ec);
-  if (ec) return "";
-  const fs::path full = fs::weakly_canonical(base / relative, ec);
-  if (ec) return "";
-  const auto rel = full.lexically_relative(base);
-  if (rel.empty() || *rel.begin() == "..") return "";
-  return full.string();
 }
 
 }  // namespace
@@ -139,7 +120,7 @@ void ViewerServer::Routes() {
   server_.Get(
       R"(/api/files/(.+))",
       [this](const httplib::Request& req, httplib::Response& res) {
-        const std::string path = Inside(run_dir_, req.matches[1]);
+        const std::string path = InsideRunFolder(run_dir_, req.matches[1]);
         if (path.empty()) {
           Fail(res,
                403,
@@ -158,39 +139,19 @@ void ViewerServer::Routes() {
   server_.Post(
       "/api/disparity",
       [this](const httplib::Request& req, httplib::Response& res) {
-        nlohmann::json body;
-        try {
-          body = nlohmann::json::parse(req.body);
-        } catch (const nlohmann::json::exception& e) {
-          Fail(res, 400, std::string("the body is not JSON: ") + e.what());
-          return;
-        }
-        if (!body.is_object()) {
-          Fail(res, 400, "the body must be a JSON object");
-          return;
-        }
         stereo::MatcherSpec spec;
-        try {
-          spec = stereo::MatcherSpecFromJson(body, "the request");
-          if (spec.range.num_disparities < 1 ||
-              spec.range.num_disparities > 512) {
-            Fail(res, 422, "num_disparities must be 1 to 512");
-            return;
-          }
-          if (spec.range.min_disparity < -256 ||
-              spec.range.min_disparity > 512) {
-            Fail(res, 422, "min_disparity must be -256 to 512");
-            return;
-          }
-          stereo::MakeMatcher(spec);  // checks every setting
-        } catch (const Error& e) {
-          Fail(res, 422, e.what());
+        std::string why;
+        const int status = ParseDisparityRequest(req.body, &spec, &why);
+        if (status != 200) {
+          Fail(res, status, why);
           return;
         }
         std::lock_guard<std::mutex> lock(matcher_mutex_);
         if (left_.empty()) {
-          const std::string l = Inside(run_dir_, "rectified/left_rect.png");
-          const std::string r = Inside(run_dir_, "rectified/right_rect.png");
+          const std::string l =
+              InsideRunFolder(run_dir_, "rectified/left_rect.png");
+          const std::string r =
+              InsideRunFolder(run_dir_, "rectified/right_rect.png");
           if (l.empty() || r.empty() || !fs::exists(l) || !fs::exists(r)) {
             Fail(res,
                  404,

@@ -10,11 +10,14 @@
 
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
+#include <atomic>
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <regex>
 #include <sys/wait.h>
+#include <thread>
 #include <unistd.h>
 
 namespace stereocell {
@@ -59,6 +62,7 @@ class Server {
     }
   }
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
 
  private:
   pid_t pid_ = -1;
@@ -144,6 +148,108 @@ TEST(CliServe, TheApiRejectsBadRequestsAndKeepsServing) {
   EXPECT_EQ(picture.cols, 320);
   EXPECT_EQ(picture.rows, 240);
   EXPECT_GT(std::stod(good->get_header_value("X-Coverage-Pct")), 50);
+}
+
+// The resident memory of a process, kB (VmRSS).
+long RssKb(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string key;
+  long value = -1;
+  while (in >> key) {
+    if (key == "VmRSS:") {
+      in >> value;
+      break;
+    }
+  }
+  return value;
+}
+
+TEST(CliServe, SoakOf1000MixedRequestsFrom8Clients) {
+  testing::TempDir dir;
+  ASSERT_TRUE(testing::SynthStage(dir / "stage", 320, 240, 2));
+  ASSERT_EQ(testing::RunCli({"run",
+                             dir / "stage/left.png",
+                             dir / "stage/right.png",
+                             "--rig",
+                             dir / "stage/rig.yaml",
+                             "-o",
+                             dir / "run",
+                             "--quiet"})
+                .exit_code,
+            0);
+  Server server(dir / "run");
+  ASSERT_GT(server.port(), 0);
+  const std::string objects = io::ReadFile(dir / "run/objects.json");
+  std::atomic<int> good_ok{0}, bad_ok{0}, failed{0};
+  // `per_client` requests from each of 8 clients at once, mixed: the run,
+  // a file, a disparity, and a bad path, body and value.
+  auto round = [&](int per_client) {
+    std::vector<std::thread> clients;
+    for (int t = 0; t < 8; ++t) {
+      clients.emplace_back([&, t] {
+        httplib::Client c("127.0.0.1", server.port());
+        c.set_read_timeout(60);
+        for (int i = 0; i < per_client; ++i) {
+          const int kind = (t * per_client + i) % 6;
+          const bool good = kind < 3;
+          const int want = kind < 3    ? 200
+                           : kind == 3 ? 403
+                           : kind == 4 ? 400
+                                       : 422;
+          auto send = [&]() -> httplib::Result {
+            switch (kind) {
+              case 0:
+                return c.Get("/api/run");
+              case 1:
+                return c.Get("/api/files/objects.json");
+              case 2:
+                return c.Post(
+                    "/api/disparity",
+                    R"({"num_disparities": 48, "settings": {"p2": 80}})",
+                    "application/json");
+              case 3:
+                return c.Get("/api/files/%2e%2e/stage/rig.yaml");
+              case 4:
+                return c.Post("/api/disparity", "{oops", "application/json");
+              default:
+                return c.Post("/api/disparity",
+                              R"({"num_disparities": 99999})",
+                              "application/json");
+            }
+          };
+          const httplib::Result r = send();
+          if (!r || r->status != want) {
+            ++failed;
+          } else if (kind == 1 && r->body != objects) {
+            ++failed;
+          } else {
+            ++(good ? good_ok : bad_ok);
+          }
+        }
+      });
+    }
+    for (auto& c : clients) c.join();
+  };
+  // A warm-up round (the server's threads and the matcher's buffers
+  // reach their size), then the soak.
+  round(25);
+  const long rss_before = RssKb(server.pid());
+  good_ok = bad_ok = failed = 0;
+  round(125);
+  EXPECT_EQ(failed.load(), 0);
+  EXPECT_EQ(good_ok.load() + bad_ok.load(), 1000);
+  // Memory stays bounded: 1000 more requests (167 disparities) add at
+  // most 32 MB to what the warm-up left.
+  const long rss_after = RssKb(server.pid());
+  std::printf("server memory: %ld kB after the warm-up, %ld kB after the "
+              "soak\n",
+              rss_before,
+              rss_after);
+  EXPECT_GT(rss_before, 0);
+  EXPECT_LT(rss_after - rss_before, 32 * 1024)
+      << rss_before << " kB -> " << rss_after << " kB";
+  httplib::Client c("127.0.0.1", server.port());
+  EXPECT_EQ(c.Get("/api/run")->status, 200);  // still serving
 }
 
 TEST(CliServe, BadFolderGivesOneLine) {

@@ -1,0 +1,8 @@
+// libFuzzer target: http_request (see fuzz_inputs.h).
+#include "fuzz/fuzz_inputs.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data,
+                                      std::size_t size) {
+  stereocell::fuzz::FuzzInput("http_request", data, size);
+  return 0;
+}
