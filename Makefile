@@ -5,6 +5,7 @@
 #   make demo   deps + build + the main job (synthetic rig, known answers)
 #   make tutorial  the calibration tutorial on the real top-down rig
 #   make bench  benchmarks (never part of make test)
+#   make test-asan  deps + an ASan + UBSan build in build-asan/ + every test
 #   make fuzz   libFuzzer targets (clang, ASan + UBSan) in build-fuzz/, each
 #               run FUZZ_SECONDS (60) from the seeds under tests/fuzz/
 #   make format clang-format every C++ file in place
@@ -15,7 +16,7 @@ CMAKE_FLAGS ?=
 
 FUZZ_SECONDS ?= 60
 
-.PHONY: all build deps test demo tutorial bench fuzz format configure clean
+.PHONY: all build deps test test-asan demo tutorial bench fuzz format configure clean
 
 all: build
 
@@ -45,6 +46,12 @@ tutorial: deps
 bench: deps
 	$(MAKE) build
 	bash scripts/bench.sh $(BUILD_DIR)
+
+test-asan: deps
+	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DSTEREOCELL_ENABLE_ASAN=ON
+	cmake --build build-asan -j $(JOBS)
+	cd build-asan && ASAN_OPTIONS=detect_leaks=0 ctest --output-on-failure -j $(JOBS)
 
 fuzz: deps
 	cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \

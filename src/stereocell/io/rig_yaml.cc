@@ -127,6 +127,12 @@ StereoRig ReadRigYaml(const std::string& path) {
     }
     throw InvalidInput::InFile(
         path, "not a valid rig file (parse error" + where + ": " + e.err + ")");
+  } catch (const std::exception& e) {
+    // OpenCV's parser also lets standard exceptions out (a length_error on
+    // a malformed string, found by fuzz_rig_yaml).
+    throw InvalidInput::InFile(
+        path, std::string("not a valid rig file (cannot parse: ") + e.what() +
+                  ")");
   }
   if (!fs.isOpened()) {
     throw InvalidInput::InFile(path, "not a valid rig file (cannot parse)");
@@ -173,6 +179,11 @@ StereoRig ReadRigYaml(const std::string& path) {
     if (!source.empty() && source.isString()) rig.source = std::string(source);
   } catch (const cv::Exception& e) {
     throw InvalidInput::InFile(path, "not a valid rig file: " + e.err);
+  } catch (const InvalidInput&) {
+    throw;
+  } catch (const std::exception& e) {
+    throw InvalidInput::InFile(path,
+                               std::string("not a valid rig file: ") + e.what());
   }
   std::string error;
   if (!rig.Check(&error)) throw InvalidInput::InFile(path, error);
