@@ -82,8 +82,12 @@ void RunCapture(CaptureArgs args) {
       });
   progress.Done();
   if (s.kept == 0) {
+    std::string from;
+    for (const auto& f : inputs)
+      from += (from.empty() ? "'" : " and '") + f + "'";
+    if (from.empty()) from = "the cameras";
     throw InvalidInput(
-        "no pair kept from " + std::to_string(s.frames) + " frames" +
+        from + ": no pair kept from " + std::to_string(s.frames) + " frames" +
         (args.options.board ? " (the whole " + args.chessboard +
                                   " board never showed in both images)"
                             : ""));

@@ -6,6 +6,7 @@
 #include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cstdlib>
 #include <filesystem>
 
 namespace stereocell::calib {
@@ -44,6 +45,10 @@ bool PairSourceSpec::Check(std::string* error) const {
 
 PairSource::PairSource(const PairSourceSpec& spec) : spec_(spec) {
   CheckOptionsOrThrow(spec);
+  // FFmpeg logs its own decoding errors on stderr ("Invalid PNG signature"
+  // for a file that is no video); the errors here say it once. Read by
+  // OpenCV when its FFmpeg back end starts; a user's setting wins.
+  setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", 0);
   auto open_device = [](cv::VideoCapture* c, int d) {
     if (!c->open(d)) {
       throw IoError("camera device " + std::to_string(d) +
