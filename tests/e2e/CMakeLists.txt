@@ -22,3 +22,5 @@ stereocell_add_test(NAME e2e/cli_serve_test SRCS cli_serve_test.cc
 stereocell_add_test(NAME e2e/cli_capture_test SRCS cli_capture_test.cc
                     LINK_LIBS stereocell_io stereocell_stereo opencv_videoio
                               opencv_calib3d opencv_imgcodecs)
+stereocell_add_test(NAME e2e/cli_bad_input_test SRCS cli_bad_input_test.cc
+                    LINK_LIBS stereocell_io opencv_imgcodecs)
