@@ -182,7 +182,10 @@ PointSet ReadPly(const std::string& path,
       }
       props.push_back(p);
     } else if (key == "end_header") {
-      header_end = static_cast<std::size_t>(header.tellg());
+      // tellg() is -1 when the header line ends the file (no newline,
+      // no body; found by fuzz_point_cloud): the body is empty then.
+      const auto at = header.tellg();
+      header_end = at < 0 ? data.size() : static_cast<std::size_t>(at);
       break;
     }
   }
@@ -484,7 +487,10 @@ PointSet ReadPcd(const std::string& path,
       words >> points;
     } else if (key == "DATA") {
       words >> kind;
-      header_end = static_cast<std::size_t>(header.tellg());
+      // tellg() is -1 when the header line ends the file (no newline,
+      // no body; found by fuzz_point_cloud): the body is empty then.
+      const auto at = header.tellg();
+      header_end = at < 0 ? data.size() : static_cast<std::size_t>(at);
       break;
     }
   }

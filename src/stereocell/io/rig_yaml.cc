@@ -16,6 +16,24 @@ cv::Mat ReadAnyMatrix(const cv::FileStorage& fs,
   if (node.empty() || node.isNone()) {
     throw InvalidInput::InFile(path, "missing key '" + key + "'");
   }
+  // The rig's matrices are small: a header claiming more would make
+  // OpenCV allocate what it claims before it reads the data (a fuzzed rig
+  // of 17 GB, found by fuzz_rig_yaml).
+  const cv::FileNode rows = node["rows"], cols = node["cols"],
+                     data = node["data"];
+  constexpr int kMaxSide = 16;
+  if (!node.isMap() || !rows.isInt() || !cols.isInt() || !data.isSeq() ||
+      static_cast<int>(rows) < 1 || static_cast<int>(cols) < 1 ||
+      static_cast<int>(rows) > kMaxSide || static_cast<int>(cols) > kMaxSide ||
+      data.size() !=
+          static_cast<std::size_t>(static_cast<int>(rows)) *
+              static_cast<std::size_t>(static_cast<int>(cols))) {
+    throw InvalidInput::InFile(path,
+                               "key '" + key +
+                                   "' is not a matrix (rows, cols up to " +
+                                   std::to_string(kMaxSide) +
+                                   " and their rows x cols data)");
+  }
   cv::Mat m;
   try {
     node >> m;
