@@ -249,6 +249,7 @@ std::vector<Removal> Disassemble(Planner* planner,
   std::vector<char> waiting(g.Cells(), 0);
   std::vector<std::size_t> waiting_list;
   auto push = [&](const Cell& c) {
+    if (!g.Inside(c)) return;  // below the floor layer (found by ASan)
     const std::size_t at = g.Index(c);
     if (!wanted[at] || !g.Occupied(c)) return;
     queue.emplace(
