@@ -184,10 +184,6 @@ CubeModel BuildCubeModel(const PointSet& cloud,
     summary->requested_cube_mm = o.cube_mm;
     summary->coarsenings = coarsenings;
     summary->interior_cubes = interior;
-    const CubeFidelity f = MeasureFidelity(m, cloud);
-    summary->points = f.points;
-    summary->points_inside_share = f.points_inside_share;
-    summary->chamfer_mm = f.chamfer_mm;
   }
   return m;
 }

@@ -49,6 +49,7 @@ struct CubeSummary {
 };
 
 // Throws InvalidInput when no point stands half a cube above the table.
+// Its fidelity to the cloud is MeasureFidelity's (after any repair).
 CubeModel BuildCubeModel(const PointSet& table_cloud,
                          const CubeModelOptions& options,
                          CubeSummary* summary = nullptr);

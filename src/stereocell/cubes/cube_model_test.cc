@@ -49,8 +49,9 @@ TEST(CubeModel, HeightmapFillsTheColumnsUnderTheTop) {
   }
   for (const auto& c : m.cubes) EXPECT_LT(c[2], 3);
   EXPECT_EQ(m.dims[2], 3);
-  EXPECT_GT(summary.points_inside_share, 0.9);
-  EXPECT_LT(summary.chamfer_mm, 10.0);
+  const CubeFidelity fidelity = MeasureFidelity(m, BoxOnTable());
+  EXPECT_GT(fidelity.points_inside_share, 0.9);
+  EXPECT_LT(fidelity.chamfer_mm, 10.0);
   EXPECT_EQ(summary.coarsenings, 0);
 }
 
