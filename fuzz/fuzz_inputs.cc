@@ -3,6 +3,7 @@
 #include "stereocell/core/error.h"
 #include "stereocell/cubes/assembly.h"
 #include "stereocell/cubes/cube_model.h"
+#include "stereocell/io/json_file.h"
 #include "stereocell/io/middlebury_calib.h"
 #include "stereocell/io/pfm.h"
 #include "stereocell/io/point_cloud_file.h"
@@ -72,12 +73,7 @@ void FuzzInput(const std::string& target,
     } else if (target == "rig_yaml") {
       io::ReadRigYaml(WriteTemp(".yaml", data, size));
     } else if (target == "json_config") {
-      nlohmann::json j;
-      try {
-        j = nlohmann::json::parse(Text(data, size));
-      } catch (const nlohmann::json::exception&) {
-        return;  // not JSON: the callers report that themselves
-      }
+      const nlohmann::json j = io::ParseJson(Text(data, size), "config.json");
       try {
         stereo::MatcherSettings(stereo::MatcherSpecFromJson(j, "config"));
       } catch (const Error&) {

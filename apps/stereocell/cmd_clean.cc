@@ -66,7 +66,9 @@ void RunClean(CleanArgs args) {
   } catch (const InvalidInput& e) {
     throw InvalidInput::InFile(args.input, e.what());
   } catch (const NotConverged& e) {
-    throw NotConverged("'" + args.input + "': " + e.what());
+    // No table in the cloud (or too few points on it) is the input's
+    // fault here, exit 3; the chain instead falls back to the camera frame.
+    throw InvalidInput::InFile(args.input, e.what());
   }
   std::size_t written = 0;
   outputs.Write(args.out, [&](const std::string& temp) {

@@ -6,6 +6,7 @@
 #include "stereocell/cubes/plan_check.h"
 #include "stereocell/cubes/repair.h"
 #include "stereocell/io/file_util.h"
+#include "stereocell/io/json_file.h"
 #include "stereocell/io/point_cloud_file.h"
 #include "stereocell/pipeline/artifacts.h"
 
@@ -146,12 +147,7 @@ void RunAssemble(AssembleArgs args) {
   if (!o.Check(&error)) throw InvalidConfiguration(error);
   io::OutputSet outputs({args.cubes});
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(io::ReadFile(args.cubes));
-  } catch (const nlohmann::json::exception& e) {
-    throw InvalidInput("'" + args.cubes + "': not JSON (" + e.what() + ")");
-  }
+  const nlohmann::json j = io::ReadJsonFile(args.cubes);
   const cubes::CubeModel model = cubes::CubeModelFromJson(j, args.cubes);
   // The finished model keeps the rule it was repaired with.
   if (!args.max_overhang_given && j.contains("repair") &&

@@ -4,6 +4,7 @@
 #include "stereocell/core/error.h"
 #include "stereocell/io/file_util.h"
 #include "stereocell/io/image_io.h"
+#include "stereocell/io/json_file.h"
 #include "stereocell/io/rig_file.h"
 #include "stereocell/objects/assignment.h"
 #include "stereocell/objects/detection.h"
@@ -122,22 +123,12 @@ struct EvalArgs {
   CommonFlags common;
 };
 
-nlohmann::json ReadJsonFile(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw IoError("'" + path + "': cannot open");
-  try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw InvalidInput("'" + path + "': not JSON (" + e.what() + ")");
-  }
-}
-
 void RunEval(const EvalArgs& args) {
   ApplyCommonFlags(args.common);
   io::OutputSet outputs({args.truth, args.objects});
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
-  const nlohmann::json truth = ReadJsonFile(args.truth);
-  const nlohmann::json found = ReadJsonFile(args.objects);
+  const nlohmann::json truth = io::ReadJsonFile(args.truth);
+  const nlohmann::json found = io::ReadJsonFile(args.objects);
   const nlohmann::json e = objects::ScoreObjects(
       truth, found, args.gate_mm, args.truth, args.objects);
   if (!args.common.json_path.empty()) {

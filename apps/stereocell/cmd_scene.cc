@@ -2,6 +2,7 @@
 
 #include "stereocell/core/error.h"
 #include "stereocell/io/file_util.h"
+#include "stereocell/io/json_file.h"
 #include "stereocell/pipeline/artifacts.h"
 #include "stereocell/scene/stage_model.h"
 
@@ -32,12 +33,7 @@ void RunScene(const SceneArgs& args) {
   io::OutputSet outputs(inputs);
   const std::string dir = args.out;
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
-  nlohmann::json objects;
-  try {
-    objects = nlohmann::json::parse(io::ReadFile(args.objects));
-  } catch (const nlohmann::json::exception& e) {
-    throw InvalidInput("'" + args.objects + "': not JSON (" + e.what() + ")");
-  }
+  const nlohmann::json objects = io::ReadJsonFile(args.objects);
   cv::Matx44d robot = cv::Matx44d::eye();
   const bool in_robot = !args.robot_from_table.empty();
   if (in_robot) robot = scene::ReadRigidTransform(args.robot_from_table);

@@ -3,6 +3,7 @@
 #include "stereocell/core/error.h"
 #include "stereocell/io/file_util.h"
 #include "stereocell/io/image_io.h"
+#include "stereocell/io/json_file.h"
 #include "stereocell/io/rig_file.h"
 #include "stereocell/rectify/rectification.h"
 
@@ -120,7 +121,7 @@ StereoPair ReadStereoPair(const std::string& left_path,
 // it, or those two keys at the top level; left rectified frame.
 cloud::Plane ReadTablePlane(const std::string& path) {
   try {
-    const nlohmann::json j = nlohmann::json::parse(io::ReadFile(path));
+    const nlohmann::json j = io::ReadJsonFile(path);
     const nlohmann::json& p =
         j.contains("table_plane") ? j.at("table_plane") : j;
     cloud::Plane plane;

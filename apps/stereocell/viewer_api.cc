@@ -1,6 +1,7 @@
 #include "apps/stereocell/viewer_api.h"
 
 #include "stereocell/core/error.h"
+#include "stereocell/io/json_file.h"
 
 #include <nlohmann/json.hpp>
 
@@ -33,9 +34,9 @@ int ParseDisparityRequest(const std::string& text,
                           std::string* error) {
   nlohmann::json body;
   try {
-    body = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    *error = std::string("the body is not JSON: ") + e.what();
+    body = io::ParseJson(text, "the body");
+  } catch (const InvalidInput& e) {
+    *error = e.what();
     return 400;
   }
   if (!body.is_object()) {

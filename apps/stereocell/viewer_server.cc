@@ -3,6 +3,7 @@
 #include "stereocell/core/error.h"
 #include "stereocell/io/file_util.h"
 #include "stereocell/io/image_io.h"
+#include "stereocell/io/json_file.h"
 #include "stereocell/stereo/disparity.h"
 #include "stereocell/stereo/matcher.h"
 
@@ -96,7 +97,7 @@ void ViewerServer::Routes() {
         j["run"] = nullptr;
         if (fs::exists(run)) {
           try {
-            j["run"] = nlohmann::json::parse(io::ReadFile(run.string()));
+            j["run"] = io::ReadJsonFile(run.string());
           } catch (const std::exception&) {
             j["run"] = nullptr;
           }

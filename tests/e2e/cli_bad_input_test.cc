@@ -1,10 +1,13 @@
 // Bad input over every command, one table: missing, empty, truncated and
 // corrupt images, clouds, disparity maps, rigs and JSON files; the wrong
 // format under the right extension; pairs of different sizes; 1 x 1 and
-// huge images; NaN coordinates and clouds of one repeated point; no board;
-// a disparity range wider than the image. Each case must give one error
-// line naming the file or the setting, its exit code (3 bad input or I/O,
-// 2 usage), no output left behind; and no input is ever modified.
+// huge images; NaN coordinates, clouds of one repeated point and of a
+// line; no board, a sub-grid of the board, one view, a large noise image;
+// a disparity range wider than the image; YAML and JSON nested 50 000
+// deep. These are the inputs on which OpenCV 4.6 and Open3D 0.16 crash,
+// hang, allocate gigabytes or answer garbage. Each case must give one
+// error line naming the file or the setting, its exit code (3 bad input or
+// I/O, 2 usage), no output left behind; and no input is ever modified.
 #include "stereocell/io/file_util.h"
 
 #include <gtest/gtest.h>
@@ -70,17 +73,7 @@ TEST(CliBadInput, EveryCommandGivesOneLineItsExitCodeAndNoOutput) {
   testing::TempDir dir;
   const std::string in = dir / "in";
   fs::create_directories(in);
-  ASSERT_TRUE(testing::SynthStage(in + "/stage", 320, 240, 2));
-  ASSERT_EQ(testing::RunCli({"run",
-                             in + "/stage/left.png",
-                             in + "/stage/right.png",
-                             "--rig",
-                             in + "/stage/rig.yaml",
-                             "-o",
-                             in + "/run",
-                             "--quiet"})
-                .exit_code,
-            0);
+  ASSERT_TRUE(testing::SynthRun(in + "/stage", in + "/run", 320, 240, 2));
   const std::string l = in + "/stage/left.png", r = in + "/stage/right.png";
   const std::string rig = in + "/stage/rig.yaml";
   for (const char* e :
@@ -112,13 +105,53 @@ TEST(CliBadInput, EveryCommandGivesOneLineItsExitCodeAndNoOutput) {
       "COUNT 1 1 1\nWIDTH 100\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 100\n"
       "DATA ascii\n0 0 0\n1 2 3\n");
   std::string same =
-      "ply\nformat ascii 1.0\nelement vertex 20000\nproperty "
+      "ply\nformat ascii 1.0\nelement vertex 200000\nproperty "
       "float x\nproperty float y\nproperty float z\nend_header\n";
-  for (int i = 0; i < 20000; ++i) same += "1 2 3\n";
+  for (int i = 0; i < 200000; ++i) same += "1 2 3\n";
   Write(in + "/same.ply", same);
   Write(in + "/nan.ply",
         "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty "
         "float y\nproperty float z\nend_header\nnan 0 0\ninf 1 1\n0 0 -inf\n");
+  std::string line =
+      "ply\nformat ascii 1.0\nelement vertex 2000\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n";
+  for (int i = 0; i < 2000; ++i) {
+    line += std::to_string(i * 0.5) + " " + std::to_string(i * 0.25) + " 600\n";
+  }
+  Write(in + "/line.ply", line);
+  // A 9x6 board drawn three times, and noise as large as a camera's image
+  // (OpenCV's classic detector alone ran for minutes on it).
+  ASSERT_EQ(testing::RunCli({"synth",
+                             "boards",
+                             "-o",
+                             in + "/boards",
+                             "--views",
+                             "3",
+                             "--width",
+                             "320",
+                             "--height",
+                             "240",
+                             "--quiet"})
+                .exit_code,
+            0);
+  cv::Mat noise(1500, 2000, CV_8UC1);
+  cv::randu(noise, 0, 256);
+  cv::imwrite(in + "/noise.png", noise);
+  // A JPEG cut short (OpenCV decodes it full size, grey-filled, with only
+  // a warning), and a pair 63 px wide for 64 disparities.
+  std::vector<unsigned char> jpeg;
+  cv::imencode(".jpg", cv::imread(l), jpeg);
+  Write(in + "/trunc.jpg",
+        std::string(jpeg.begin(), jpeg.begin() + jpeg.size() / 3));
+  cv::imwrite(in + "/l63.png", cv::imread(l)(cv::Rect(0, 0, 63, 240)));
+  cv::imwrite(in + "/r63.png", cv::imread(r)(cv::Rect(0, 0, 63, 240)));
+  Write(in + "/even.json",
+        R"({"matcher": "opencv-sgbm", "settings": {"block_size": 4}})");
+  // 50 000 levels of nesting in 100 KB: OpenCV's YAML parser and
+  // nlohmann's printer recurse and crash on it.
+  const std::string deep(50000, '['), undeep(50000, ']');
+  Write(in + "/deep.yaml", "%YAML:1.0\nM1: " + deep + undeep + "\n");
+  Write(in + "/deep.json", "{\"matcher\": " + deep + undeep + "}");
   fs::create_directories(in + "/nodata");
   const std::string fuzzed = testing::SourceDir() +
                              "/tests/fuzz/regressions/rig_yaml/"
@@ -161,6 +194,41 @@ TEST(CliBadInput, EveryCommandGivesOneLineItsExitCodeAndNoOutput) {
        3,
        "empty.yaml"},
       {{"rectify", l, r, "--rig", fuzzed, "-o", out}, 3, "length-error"},
+      {{"rectify", l, r, "--rig", in + "/deep.yaml", "-o", out},
+       3,
+       "deep.yaml': nests 50000 levels deep"},
+      {{"disparity", in + "/trunc.jpg", r, "-o", out + "/d.pfm"},
+       3,
+       "trunc.jpg"},
+      {{"disparity",
+        in + "/l63.png",
+        in + "/r63.png",
+        "--matcher",
+        "opencv-sgbm3way",
+        "--num-disparities",
+        "64",
+        "-o",
+        out + "/d.pfm"},
+       2,
+       "narrower than the image (63 px)"},
+      {{"disparity",
+        l,
+        r,
+        "--matcher-config",
+        in + "/even.json",
+        "-o",
+        out + "/d.pfm"},
+       2,
+       "block_size = 4"},
+      {{"disparity",
+        l,
+        r,
+        "--matcher-config",
+        in + "/deep.json",
+        "-o",
+        out + "/d.pfm"},
+       3,
+       "deep.json': nests"},
       {{"rectify",
         in + "/small.png",
         in + "/small.png",
@@ -234,6 +302,17 @@ TEST(CliBadInput, EveryCommandGivesOneLineItsExitCodeAndNoOutput) {
        3,
        "same.ply"},
       {{"clean", in + "/nan.ply", "-o", out + "/c.ply"}, 3, "nan.ply"},
+      {{"clean",
+        in + "/same.ply",
+        "--radius-points",
+        "5",
+        "-o",
+        out + "/c.ply"},
+       3,
+       "same.ply"},
+      {{"clean", in + "/line.ply", "-o", out + "/c.ply"},
+       3,
+       "line.ply': no plane facing the cameras"},
       {{"cubes", in + "/same.ply", "-o", out + "/c.json"}, 3, "same.ply"},
       {{"cubes", in + "/nan.ply", "-o", out + "/c.json"}, 3, "nan.ply"},
       // Objects, scene, cubes, plans.
@@ -288,6 +367,47 @@ TEST(CliBadInput, EveryCommandGivesOneLineItsExitCodeAndNoOutput) {
         out + "/rig.yaml"},
        3,
        "no 9x6 chessboard"},
+      {{"calibrate",
+        "--left",
+        in + "/noise.png",
+        "--right",
+        in + "/noise.png",
+        "--board",
+        "9x6",
+        "--square-mm",
+        "25",
+        "-o",
+        out + "/rig.yaml"},
+       3,
+       "no 9x6 chessboard"},
+      // A sub-grid of the board is not the board.
+      {{"calibrate",
+        "--left",
+        in + "/boards/left_*.png",
+        "--right",
+        in + "/boards/right_*.png",
+        "--board",
+        "7x4",
+        "--square-mm",
+        "25",
+        "-o",
+        out + "/rig.yaml"},
+       3,
+       "no 7x4 chessboard"},
+      // One view gives a confident, wrong rig: refused.
+      {{"calibrate",
+        "--left",
+        in + "/boards/left_01.png",
+        "--right",
+        in + "/boards/right_01.png",
+        "--board",
+        "9x6",
+        "--square-mm",
+        "25",
+        "-o",
+        out + "/rig.yaml"},
+       3,
+       "at least 3 are needed"},
       {{"capture",
         "--left-video",
         in + "/text.png",

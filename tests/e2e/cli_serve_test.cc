@@ -75,17 +75,7 @@ std::string ErrorOf(const httplib::Result& r) {
 
 TEST(CliServe, TheApiRejectsBadRequestsAndKeepsServing) {
   testing::TempDir dir;
-  ASSERT_TRUE(testing::SynthStage(dir / "stage", 320, 240, 2));
-  ASSERT_EQ(testing::RunCli({"run",
-                             dir / "stage/left.png",
-                             dir / "stage/right.png",
-                             "--rig",
-                             dir / "stage/rig.yaml",
-                             "-o",
-                             dir / "run",
-                             "--quiet"})
-                .exit_code,
-            0);
+  ASSERT_TRUE(testing::SynthRun(dir / "stage", dir / "run", 320, 240, 2));
   Server server(dir / "run");
   ASSERT_GT(server.port(), 0);
   httplib::Client client("127.0.0.1", server.port());
@@ -128,6 +118,12 @@ TEST(CliServe, TheApiRejectsBadRequestsAndKeepsServing) {
       {R"({"matcher": "nonsense"})", 422, "nonsense"},
       {R"({"num_disparities": 320})", 422, "wider than the image"},
       {std::string(100 * 1024, ' '), 413, "64 KiB"},
+      // Nested 20 000 deep: printing it in the error would overflow the
+      // stack of the server's thread.
+      {R"({"settings": )" + std::string(20000, '[') + std::string(20000, ']') +
+           "}",
+       400,
+       "nests 20001 levels deep"},
   };
   for (const Bad& b : bad) {
     auto r = client.Post("/api/disparity", b.body, "application/json");
@@ -166,17 +162,7 @@ long RssKb(pid_t pid) {
 
 TEST(CliServe, SoakOf1000MixedRequestsFrom8Clients) {
   testing::TempDir dir;
-  ASSERT_TRUE(testing::SynthStage(dir / "stage", 320, 240, 2));
-  ASSERT_EQ(testing::RunCli({"run",
-                             dir / "stage/left.png",
-                             dir / "stage/right.png",
-                             "--rig",
-                             dir / "stage/rig.yaml",
-                             "-o",
-                             dir / "run",
-                             "--quiet"})
-                .exit_code,
-            0);
+  ASSERT_TRUE(testing::SynthRun(dir / "stage", dir / "run", 320, 240, 2));
   Server server(dir / "run");
   ASSERT_GT(server.port(), 0);
   const std::string objects = io::ReadFile(dir / "run/objects.json");
@@ -241,10 +227,11 @@ TEST(CliServe, SoakOf1000MixedRequestsFrom8Clients) {
   // Memory stays bounded: 1000 more requests (167 disparities) add at
   // most 32 MB to what the warm-up left.
   const long rss_after = RssKb(server.pid());
-  std::printf("server memory: %ld kB after the warm-up, %ld kB after the "
-              "soak\n",
-              rss_before,
-              rss_after);
+  std::printf(
+      "server memory: %ld kB after the warm-up, %ld kB after the "
+      "soak\n",
+      rss_before,
+      rss_after);
   EXPECT_GT(rss_before, 0);
   EXPECT_LT(rss_after - rss_before, 32 * 1024)
       << rss_before << " kB -> " << rss_after << " kB";

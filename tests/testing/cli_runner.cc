@@ -78,6 +78,23 @@ bool SynthStage(const std::string& out, int width, int height, int objects) {
              .exit_code == 0;
 }
 
+bool SynthRun(const std::string& stage,
+              const std::string& run,
+              int width,
+              int height,
+              int objects) {
+  return SynthStage(stage, width, height, objects) &&
+         RunCli({"run",
+                 stage + "/left.png",
+                 stage + "/right.png",
+                 "--rig",
+                 stage + "/rig.yaml",
+                 "-o",
+                 run,
+                 "--quiet"})
+                 .exit_code == 0;
+}
+
 void ExpectRejected(const std::string& command,
                     const std::vector<RejectedRun>& runs,
                     const std::vector<std::string>& extra_args,

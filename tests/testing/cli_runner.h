@@ -26,6 +26,14 @@ CliResult RunProgram(const std::string& program,
 // --quiet`: a rendered stage with its rig and truth; true on success.
 bool SynthStage(const std::string& out, int width, int height, int objects = 5);
 
+// SynthStage into `stage`, then `stereocell run` on it (its rig) into
+// `run`; true when both succeed.
+bool SynthRun(const std::string& stage,
+              const std::string& run,
+              int width,
+              int height,
+              int objects = 5);
+
 // One bad invocation: its arguments, the exit code it must give and a text
 // its single error line must contain.
 struct RejectedRun {

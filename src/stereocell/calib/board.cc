@@ -102,6 +102,10 @@ std::optional<std::vector<cv::Point2f>> DetectBoard(const cv::Mat& gray,
   std::vector<cv::Point2f> corners;
   bool found = false;
   if (detector == Detector::kClassic) {
+    // The classic detector ran for more than 5 minutes on one 2000 x 1500
+    // noise image (OpenCV 4.6); cv::checkChessboard rejects it in 0.1 s,
+    // and passes all 66 real board images of both rigs in ../shared/data.
+    if (!cv::checkChessboard(gray, board.pattern_size())) return std::nullopt;
     found = cv::findChessboardCorners(
         gray,
         board.pattern_size(),

@@ -376,9 +376,10 @@ StereoRig CalibrateFromObservations(
   for (int round = 0;; ++round) {
     if (static_cast<int>(active.size()) < options.min_pairs) {
       summary->usable = false;
-      summary->message = "only " + std::to_string(active.size()) +
-                         " usable pairs, at least " +
-                         std::to_string(options.min_pairs) + " are needed";
+      summary->message =
+          "only " + std::to_string(active.size()) +
+          (active.size() == 1 ? " usable pair" : " usable pairs") +
+          ", at least " + std::to_string(options.min_pairs) + " are needed";
       summary->pairs_used = static_cast<int>(active.size());
       return {};
     }

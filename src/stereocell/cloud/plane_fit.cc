@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <random>
+#include <sstream>
 #include <vector>
 
 namespace stereocell::cloud {
@@ -241,12 +242,12 @@ Plane FitTablePlane(const PointSet& cloud, const PlaneFitOptions& o) {
         return std::abs(n[2]) >= cos_tilt;  // facing the cameras
       });
   if (!plane) {
-    throw NotConverged("no plane facing the cameras (normal within " +
-                       std::to_string(o.max_tilt_deg) +
-                       " deg of the optical axis) holds " +
-                       std::to_string(o.min_inlier_share * 100) + " % of the " +
-                       std::to_string(cloud.size()) + " points within " +
-                       std::to_string(o.distance_mm) + " mm");
+    std::ostringstream what;  // 30, not 30.000000
+    what << "no plane facing the cameras (normal within " << o.max_tilt_deg
+         << " deg of the optical axis) holds " << o.min_inlier_share * 100
+         << " % of the " << cloud.size() << " points within " << o.distance_mm
+         << " mm";
+    throw NotConverged(what.str());
   }
   return *plane;
 }

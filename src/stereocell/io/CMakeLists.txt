@@ -1,6 +1,7 @@
 stereocell_add_library(
   NAME stereocell_io
-  SRCS file_util.cc image_io.cc mesh_file.cc middlebury_calib.cc pfm.cc
+  SRCS file_util.cc image_io.cc json_file.cc mesh_file.cc middlebury_calib.cc
+       pfm.cc
        point_cloud_file.cc
        rig_file.cc
        rig_yaml.cc

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <cerrno>
 #include <filesystem>
 #include <fstream>
@@ -215,6 +216,86 @@ std::string ReadFile(const std::string& path) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+int NestingDepth(std::string_view text) {
+  // Flow and block nesting (JSON, YAML) and XML elements are counted apart,
+  // so that closers of one kind cannot hide openers of the other.
+  int flow = 0, xml = 0, deepest = 0;
+  char quote = 0;             // the quote of the string we are in, or 0
+  bool item_may_open = true;  // a "- " here would open a block item
+  bool in_tag = false;        // between an XML "<name" and its ">"
+  int line_items = 0;         // "- " items opened on this line
+  auto open = [&](int* depth) {
+    ++*depth;
+    deepest = std::max(deepest, *depth);
+  };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    const char next = i + 1 < text.size() ? text[i + 1] : '\0';
+    if (quote != 0 && c != '\n') {
+      if (c == '\\' && quote == '"') {
+        ++i;
+      } else if (c == quote) {
+        quote = 0;
+      }
+      continue;
+    }
+    quote = 0;  // strings end at the line's end here
+    if (c == '\n') {
+      flow -= line_items;
+      line_items = 0;
+      item_may_open = true;
+      continue;
+    }
+    if (c == '-' && (next == ' ' || next == '\t') && item_may_open) {
+      ++line_items;
+      open(&flow);
+      continue;
+    }
+    item_may_open = c == ' ' || c == '\t' || c == ':';
+    switch (c) {
+      case '"':
+      case '\'':
+        if (!in_tag) quote = c;
+        break;
+      case '[':
+      case '{':
+        open(&flow);
+        break;
+      case ']':
+      case '}':
+        flow = std::max(flow - 1, line_items);
+        break;
+      case '<':
+        if (next == '/') {
+          xml = std::max(xml - 1, 0);
+        } else if (std::isalpha(static_cast<unsigned char>(next))) {
+          in_tag = true;
+          open(&xml);
+        }
+        break;
+      case '/':
+        if (in_tag && next == '>') xml = std::max(xml - 1, 0);
+        break;
+      case '>':
+        in_tag = false;
+        break;
+      default:
+        break;
+    }
+  }
+  return deepest;
+}
+
+void RequireShallow(std::string_view text, const std::string& path) {
+  const int depth = NestingDepth(text);
+  if (depth > kMaxNesting) {
+    throw InvalidInput::InFile(path,
+                               "nests " + std::to_string(depth) +
+                                   " levels deep; at most " +
+                                   std::to_string(kMaxNesting) + " are read");
+  }
 }
 
 }  // namespace stereocell::io

@@ -4,6 +4,7 @@
 
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace stereocell::io {
@@ -65,5 +66,21 @@ class OutputSet {
 
 // Reads a whole file; throws IoError naming the path.
 std::string ReadFile(const std::string& path);
+
+// The deepest nesting in a JSON, YAML or XML text, counted conservatively:
+// brackets and braces outside quoted strings, "- " block items (each
+// counted until the end of its line), and XML elements. The parsers underneath recurse: OpenCV's
+// FileStorage (YAML and XML) and nlohmann's dump overflow the stack at
+// about 50 000 levels, which fit in 100 KB (measured with OpenCV 4.6 and
+// nlohmann 3.11: a segmentation fault, not an exception).
+int NestingDepth(std::string_view text);
+
+// Every file stereocell reads as JSON, YAML or XML nests at most this deep
+// (its own files at most 6).
+inline constexpr int kMaxNesting = 64;
+
+// Throws InvalidInput naming `path` when `text` nests deeper than
+// kMaxNesting.
+void RequireShallow(std::string_view text, const std::string& path);
 
 }  // namespace stereocell::io

@@ -3,10 +3,14 @@
 #include "stereocell/core/error.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "tests/testing/testing.h"
+#include <algorithm>
 #include <filesystem>
+#include <random>
 #include <stdexcept>
+#include <string>
 
 namespace stereocell::io {
 namespace {
@@ -116,6 +120,69 @@ TEST(OutputSet, RefusesInputsDuplicatesAndFolders) {
   // Below a file, not a folder.
   EXPECT_THROW(outputs.Add(dir / "input.png/out.json"), IoError);
   EXPECT_EQ(ReadFile(dir / "input.png"), "x");
+}
+
+// A random JSON value that nests exactly `target` deep below `depth`: a
+// chain of arrays and objects, with leaves and shallower siblings beside.
+nlohmann::json RandomValue(std::mt19937* rng, int depth, int target) {
+  if (depth == target) {
+    switch ((*rng)() % 4) {
+      case 0:
+        return static_cast<int>((*rng)() % 1000) - 500;
+      case 1:  // brackets, quotes, tags and items inside a string
+        return "s[{\"<a>- x'" + std::to_string((*rng)() % 10) + "]}";
+      case 2:
+        return nullptr;
+      default:
+        return 0.5;
+    }
+  }
+  // Siblings of the deep child stop at most two levels down.
+  const int sibling =
+      std::min(target, depth + 1 + static_cast<int>((*rng)() % 2));
+  const bool array = (*rng)() % 2 == 0;
+  nlohmann::json c = array ? nlohmann::json::array() : nlohmann::json::object();
+  for (int k = 0; k < 3; ++k) {
+    // One child carries the depth on; the others stop short of it.
+    nlohmann::json child =
+        k == 1 ? RandomValue(rng, depth + 1, target)
+               : RandomValue(rng, depth + 1, std::max(sibling, depth + 1));
+    if (array) {
+      c.push_back(std::move(child));
+    } else {
+      c["k" + std::to_string(k)] = std::move(child);
+    }
+  }
+  return c;
+}
+
+TEST(NestingDepth, IsTheDepthAJsonValueWasBuiltWith) {
+  std::mt19937 rng(7);
+  for (int target = 0; target <= 100; ++target) {
+    const nlohmann::json value = RandomValue(&rng, 0, target);
+    // Strings in the values hold brackets, quotes, tags and "- ": they must
+    // not count. Printed compact and indented.
+    EXPECT_EQ(NestingDepth(value.dump()), target) << value.dump();
+    EXPECT_EQ(NestingDepth(value.dump(2)), target);
+  }
+}
+
+TEST(NestingDepth, CountsYamlItemsAndXmlApartAndNamesTheFile) {
+  EXPECT_EQ(NestingDepth("a: - - - 1\nb: - 2\n"), 3);
+  EXPECT_EQ(NestingDepth("- a\n- b\n- c\n"), 1);
+  EXPECT_EQ(NestingDepth("x: -1\ny: a - b\n"), 1);  // conservative
+  EXPECT_EQ(NestingDepth("<a><b/><c><d></d></c></a>"), 3);
+  // Closers of one kind do not hide openers of the other.
+  EXPECT_EQ(NestingDepth("[</a>[</a>[</a>["), 4);
+  EXPECT_EQ(NestingDepth("<a>]<b>]<c>]"), 3);
+  try {
+    RequireShallow(std::string(100, '{'), "deep.json");
+    ADD_FAILURE() << "no error";
+  } catch (const InvalidInput& e) {
+    EXPECT_STREQ(e.what(),
+                 "'deep.json': nests 100 levels deep; at most 64 are read");
+  }
+  EXPECT_NO_THROW(RequireShallow(std::string(64, '['), "ok.json"));
 }
 
 }  // namespace

@@ -5,6 +5,9 @@
 
 #include <opencv2/core/persistence.hpp>
 
+#include <cstdint>
+#include <filesystem>
+
 namespace stereocell::io {
 namespace {
 
@@ -25,14 +28,12 @@ cv::Mat ReadAnyMatrix(const cv::FileStorage& fs,
   if (!node.isMap() || !rows.isInt() || !cols.isInt() || !data.isSeq() ||
       static_cast<int>(rows) < 1 || static_cast<int>(cols) < 1 ||
       static_cast<int>(rows) > kMaxSide || static_cast<int>(cols) > kMaxSide ||
-      data.size() !=
-          static_cast<std::size_t>(static_cast<int>(rows)) *
-              static_cast<std::size_t>(static_cast<int>(cols))) {
-    throw InvalidInput::InFile(path,
-                               "key '" + key +
-                                   "' is not a matrix (rows, cols up to " +
-                                   std::to_string(kMaxSide) +
-                                   " and their rows x cols data)");
+      data.size() != static_cast<std::size_t>(static_cast<int>(rows)) *
+                         static_cast<std::size_t>(static_cast<int>(cols))) {
+    throw InvalidInput::InFile(
+        path,
+        "key '" + key + "' is not a matrix (rows, cols up to " +
+            std::to_string(kMaxSide) + " and their rows x cols data)");
   }
   cv::Mat m;
   try {
@@ -127,7 +128,19 @@ cv::Rect ReadRoi(const cv::FileStorage& fs,
 }  // namespace
 
 StereoRig ReadRigYaml(const std::string& path) {
+  // A rig file is a few KB. OpenCV's parser recurses on nesting and
+  // crashes at about 50 000 levels, so the text is checked first; the size
+  // limit also bounds nesting by indentation (quadratic in bytes; 2900
+  // levels in 4 MB parse without harm).
+  constexpr std::uintmax_t kMaxRigBytes = 1 << 20;
   RequireReadableFile(path);
+  if (std::filesystem::file_size(path) > kMaxRigBytes) {
+    throw InvalidInput::InFile(
+        path,
+        "is " + std::to_string(std::filesystem::file_size(path)) +
+            " bytes; a rig file is at most 1 MiB");
+  }
+  RequireShallow(ReadFile(path), path);
   cv::FileStorage fs;
   try {
     fs.open(path, cv::FileStorage::READ | cv::FileStorage::FORMAT_AUTO);
@@ -149,8 +162,8 @@ StereoRig ReadRigYaml(const std::string& path) {
     // OpenCV's parser also lets standard exceptions out (a length_error on
     // a malformed string, found by fuzz_rig_yaml).
     throw InvalidInput::InFile(
-        path, std::string("not a valid rig file (cannot parse: ") + e.what() +
-                  ")");
+        path,
+        std::string("not a valid rig file (cannot parse: ") + e.what() + ")");
   }
   if (!fs.isOpened()) {
     throw InvalidInput::InFile(path, "not a valid rig file (cannot parse)");
@@ -200,8 +213,8 @@ StereoRig ReadRigYaml(const std::string& path) {
   } catch (const InvalidInput&) {
     throw;
   } catch (const std::exception& e) {
-    throw InvalidInput::InFile(path,
-                               std::string("not a valid rig file: ") + e.what());
+    throw InvalidInput::InFile(
+        path, std::string("not a valid rig file: ") + e.what());
   }
   std::string error;
   if (!rig.Check(&error)) throw InvalidInput::InFile(path, error);

@@ -9,6 +9,9 @@
 
 #include "tests/testing/testing.h"
 #include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
 
 namespace stereocell::io {
 namespace {
@@ -137,6 +140,65 @@ TEST(RigYaml, BadFilesAreRejectedNamingFileAndKey) {
   newer.replace(newer.find("version: 1"), 10, "version: 9");
   WriteFileAtomically(dir / "newer.yaml", newer);
   ExpectInvalid(dir / "newer.yaml", "newer than this build reads");
+}
+
+// OpenCV's parser recurses and crashes on deep nesting (at about 50 000
+// levels); every form of it, 100 KB or less, is a clean error, while the
+// rig written as XML and JSON by OpenCV itself still reads.
+TEST(RigYaml, DeepNestingIsAnErrorNotACrash) {
+  testing::TempDir dir;
+  const int n = 50000;
+  auto repeat = [](const std::string& s, int k) {
+    std::string out;
+    for (int i = 0; i < k; ++i) out += s;
+    return out;
+  };
+  const std::vector<std::pair<std::string, std::string>> forms = {
+      {"flow.yaml", "%YAML:1.0\nM1: " + repeat("[", n) + repeat("]", n)},
+      {"spaced.yaml",
+       "%YAML:1.0\nM1: " + repeat("[ ", n) + "1" + repeat("]", n)},
+      {"map.yaml",
+       "%YAML:1.0\nM1: " + repeat("{a: ", n) + "1" + repeat("}", n)},
+      {"items.yaml", "%YAML:1.0\nM1: " + repeat("- ", n) + "1\n"},
+      {"deep.xml",
+       "<?xml version=\"1.0\"?>\n<opencv_storage>\n" + repeat("<a>", n) +
+           repeat("</a>", n) + "</opencv_storage>\n"},
+      {"deep.json", "{\"M1\": " + repeat("[", n) + repeat("]", n) + "}"},
+  };
+  for (const auto& [name, text] : forms) {
+    WriteFileAtomically(dir / name, text);
+    ExpectInvalid(dir / name, "levels deep");
+  }
+  WriteFileAtomically(dir / "big.yaml",
+                      "%YAML:1.0\n" + repeat("# padding\n", 120000));
+  ExpectInvalid(dir / "big.yaml", "at most 1 MiB");
+
+  WriteRigYaml(dir / "rig.yaml", ExampleRig());
+  for (const char* other : {"rig.xml", "rig.json"}) {
+    cv::FileStorage in(dir / "rig.yaml", cv::FileStorage::READ);
+    cv::FileStorage out(dir / other, cv::FileStorage::WRITE);
+    for (const cv::FileNode& node : in.root()) {
+      if (node.isMap()) {
+        cv::Mat m;
+        node >> m;
+        out << node.name() << m;
+      } else if (node.isSeq()) {
+        std::vector<int> v;
+        node >> v;
+        out << node.name() << v;
+      } else if (node.isInt()) {
+        out << node.name() << static_cast<int>(node);
+      } else if (node.isString()) {
+        out << node.name() << static_cast<std::string>(node);
+      } else {
+        out << node.name() << static_cast<double>(node);
+      }
+    }
+    out.release();
+    const StereoRig read = ReadRigYaml(dir / other);
+    EXPECT_EQ(read.image_size, ExampleRig().image_size) << other;
+    EXPECT_NEAR(read.right_from_left_translation_mm[0], -60.0, 1e-9) << other;
+  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
 #include "stereocell/io/file_util.h"
+#include "stereocell/io/json_file.h"
 #include "stereocell/stereo/opencv_matcher.h"
 #include "stereocell/stereo/sgm.h"
 
@@ -330,15 +331,7 @@ nlohmann::json MatcherSpecToJson(const MatcherSpec& spec) {
 }
 
 MatcherSpec ReadMatcherConfig(const std::string& path) {
-  const std::string text = io::ReadFile(path);
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InvalidInput::InFile(path,
-                               std::string("is not valid JSON: ") + e.what());
-  }
-  return MatcherSpecFromJson(json, path);
+  return MatcherSpecFromJson(io::ReadJsonFile(path), path);
 }
 
 }  // namespace stereocell::stereo
