@@ -134,12 +134,16 @@ StereoRig ReadRigYaml(const std::string& path) {
   // levels in 4 MB parse without harm).
   constexpr std::uintmax_t kMaxRigBytes = 1 << 20;
   RequireReadableFile(path);
-  if (std::filesystem::file_size(path) > kMaxRigBytes) {
+  const std::uintmax_t bytes = std::filesystem::file_size(path);
+  if (bytes > kMaxRigBytes) {
     throw InvalidInput::InFile(
         path,
-        "is " + std::to_string(std::filesystem::file_size(path)) +
-            " bytes; a rig file is at most 1 MiB");
+        "is " + std::to_string(bytes) + " bytes; a rig file is at most 1 MiB");
   }
+  // The text is read here only for the check: FileStorage opens the file
+  // by its path again, which picks YAML or XML by the extension when the
+  // header is absent and puts line numbers in its parse errors (reading
+  // from memory does neither).
   RequireShallow(ReadFile(path), path);
   cv::FileStorage fs;
   try {
