@@ -16,6 +16,19 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
+# ccache (Debian's, installed by make deps) when it is there: its cache lives
+# outside the checkout (~/.cache/ccache), so builds of other clones on the
+# same machine share it; the paths are taken relative to the source folder
+# so that a clone at another path hits too. Without ccache the build is the
+# same, only slower. -DSTEREOCELL_CCACHE=OFF turns it off.
+option(STEREOCELL_CCACHE "Compile through ccache when it is installed" ON)
+find_program(STEREOCELL_CCACHE_PROGRAM ccache)
+if(STEREOCELL_CCACHE AND STEREOCELL_CCACHE_PROGRAM
+   AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${CMAKE_COMMAND} -E env
+      CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=1
+      CCACHE_SLOPPINESS=pch_defines,time_macros ${STEREOCELL_CCACHE_PROGRAM})
+endif()
 if(STEREOCELL_ENABLE_ASAN)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)

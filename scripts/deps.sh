@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages stereocell needs, only those missing.
 # Runs `apt-get update` first when the package lists are empty.
+# `deps.sh --list` prints the packages and installs nothing (the check in
+# scripts/check_deps.py reads it).
 set -euo pipefail
 
 packages=(
@@ -11,9 +13,16 @@ packages=(
   libcpp-httplib-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-opencv python3-numpy
-  clang-format
-  chromium xvfb xdotool
+  clang-format ccache
+  # The tuner test runs under xvfb-run, which needs xauth: only a Recommends
+  # of xvfb, and this script installs with --no-install-recommends.
+  chromium xvfb xauth xdotool
 )
+
+if [ "${1:-}" = "--list" ]; then
+  echo "${packages[@]}" nodejs npm
+  exit 0
+fi
 
 missing=()
 # Node.js and npm, from Debian unless the machine has them already (a
@@ -28,18 +37,23 @@ for p in "${packages[@]}"; do
   fi
 done
 
-# The front-end packages (three.js), pinned by web/package-lock.json,
-# installed into web/node_modules when missing or when the lock changed.
+# The front-end packages (three.js, playwright-core), pinned by
+# web/package-lock.json, installed into web/node_modules when missing or
+# when the lock is not the one they were installed from (its hash is kept
+# beside them; npm's own hidden lock is rewritten by npm, so its time says
+# nothing).
 npm_deps() {
-  local web
+  local web stamp want
   web="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/web"
-  if [ -f "$web/node_modules/.package-lock.json" ] &&
-     [ "$web/node_modules/.package-lock.json" -nt "$web/package-lock.json" ]; then
+  stamp="$web/node_modules/.stereocell-lock.sha256"
+  want="$(sha256sum <"$web/package-lock.json" | cut -d' ' -f1)"
+  if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
     echo "deps: npm packages present"
     return 0
   fi
   echo "deps: installing npm packages into web/node_modules"
   (cd "$web" && npm ci --no-audit --no-fund --loglevel=error)
+  echo "$want" >"$stamp"
 }
 
 if [ ${#missing[@]} -eq 0 ]; then

@@ -11,3 +11,24 @@ stereocell_set_warnings(stereocell_testing)
 
 add_subdirectory(e2e)
 add_subdirectory(fuzz)
+
+# make deps gives a fresh Debian 12 every program the tests call, and the
+# pinned npm packages run on its Node.js 18 (scripts/check_deps.py). The two
+# faults it exists for must make it fail: xauth left out of deps.sh, and a
+# lock whose playwright-core needs Node.js 20.
+set(check_deps /usr/bin/python3 ${PROJECT_SOURCE_DIR}/scripts/check_deps.py)
+add_test(NAME deps/CheckDeps.MakeDepsInstallsWhatTheTestsCall
+         COMMAND ${check_deps})
+add_test(NAME deps/CheckDeps.FailsWhenXauthIsLeftOut
+         COMMAND ${check_deps} --without xauth)
+set_tests_properties(deps/CheckDeps.FailsWhenXauthIsLeftOut PROPERTIES
+  PASS_REGULAR_EXPRESSION "missing: xauth .*scripts/deps.sh does not install")
+add_test(NAME deps/CheckDeps.FailsWhenAnNpmPackageNeedsNode20
+         COMMAND ${check_deps} --lock
+                 ${CMAKE_CURRENT_SOURCE_DIR}/deps/node20-package-lock.json)
+set_tests_properties(deps/CheckDeps.FailsWhenAnNpmPackageNeedsNode20
+  PROPERTIES PASS_REGULAR_EXPRESSION
+  "missing: .*playwright-core needs node >=20; Debian 12 ships Node.js 18")
+set_tests_properties(deps/CheckDeps.MakeDepsInstallsWhatTheTestsCall
+  deps/CheckDeps.FailsWhenXauthIsLeftOut
+  deps/CheckDeps.FailsWhenAnNpmPackageNeedsNode20 PROPERTIES LABELS deps)

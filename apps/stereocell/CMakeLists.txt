@@ -26,6 +26,13 @@ target_link_libraries(stereocell PRIVATE PkgConfig::HTTPLIB opencv_highgui)
 target_compile_definitions(stereocell PRIVATE
   STEREOCELL_WEB_ROOT="${PROJECT_BINARY_DIR}/web")
 stereocell_set_warnings(stereocell)
+# CLI11 2.1 is header-only and defines its validators as objects in every
+# file that includes it: 7 s of compile a file in Release, 13 s under ASan,
+# for each of the 18 command files. Built as two unity files, it is compiled
+# twice (the Release build of this target went from about 510 s of CPU to
+# about 130).
+set_target_properties(stereocell PROPERTIES UNITY_BUILD ON
+                      UNITY_BUILD_BATCH_SIZE 10)
 
 # The viewer's page and the three.js files it loads, vendored from
 # web/node_modules (installed by `make deps`) into build/web: it works

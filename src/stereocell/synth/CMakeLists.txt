@@ -5,3 +5,9 @@ stereocell_add_library(
 
 stereocell_add_test(NAME synth/render_test SRCS render_test.cc
                     LINK_LIBS stereocell_synth stereocell_rectify)
+# The renderer traces about 10 rays a pixel and every end-to-end test
+# renders its ground truth with it: in the sanitizer build (-O1 elsewhere)
+# it is compiled at -O2, instrumented all the same.
+if(STEREOCELL_ENABLE_ASAN)
+  target_compile_options(stereocell_synth PRIVATE -O2)
+endif()

@@ -11,12 +11,19 @@
 namespace stereocell::synth {
 
 // Unit rays (camera frame) through distorted pixel positions: the
-// Brown-Conrady model (k1 k2 p1 p2 k3) inverted by fixed-point iteration
-// until the step is below 1e-12 (normalised units, ~1e-9 px). Written here
-// rather than with cv::undistortPoints, which took 18 s for the 11 M rays
-// of one 1280x960 stage on this machine and did not parallelise.
-std::vector<cv::Vec3d> PixelRays(const CameraModel& camera,
-                                 const std::vector<cv::Point2d>& pixels) {
+// Brown-Conrady model (k1 k2 p1 p2 k3) inverted by Newton's method on the
+// 2 x 2 system until the step is below 1e-12 (normalised units, ~1e-9 px),
+// with the plain fixed-point iteration as the fallback where Newton does
+// not converge (a distortion that folds over). Written here rather than
+// with cv::undistortPoints, which took 18 s for the 11 M rays of one
+// 1280x960 stage on this machine and did not parallelise. Newton, each
+// solve started from the last sample's, took the 24-view calibration test
+// under ASan from 177 to 144 s (with the per-thread buffers below).
+namespace {
+
+void PixelRaysInto(const CameraModel& camera,
+                   const std::vector<cv::Point2d>& pixels,
+                   std::vector<cv::Vec3d>* out) {
   const cv::Matx33d& k = camera.camera_matrix;
   double d[5] = {0, 0, 0, 0, 0};
   for (int i = 0;
@@ -27,26 +34,66 @@ std::vector<cv::Vec3d> PixelRays(const CameraModel& camera,
   const double k1 = d[0], k2 = d[1], p1 = d[2], p2 = d[3], k3 = d[4];
   const double fx = k(0, 0), fy = k(1, 1), cx = k(0, 2), cy = k(1, 2),
                skew = k(0, 1);
-  std::vector<cv::Vec3d> rays;
+  std::vector<cv::Vec3d>& rays = *out;
+  rays.clear();
   rays.reserve(pixels.size());
+  // Each solve starts from the last one moved by the step between the two
+  // distorted positions: neighbouring samples then converge in 2 steps.
+  double last_xd = 0, last_yd = 0, last_x = 0, last_y = 0;
   for (const auto& p : pixels) {
     const double yd = (p.y - cy) / fy;
     const double xd = (p.x - cx - skew * yd) / fx;
-    double x = xd, y = yd;
-    for (int it = 0; it < 50; ++it) {
+    double x = last_x + (xd - last_xd), y = last_y + (yd - last_yd);
+    bool converged = false;
+    for (int it = 0; it < 20 && !converged; ++it) {
       const double r2 = x * x + y * y;
       const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
-      const double dx = 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
-      const double dy = p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
-      const double nx = (xd - dx) / radial, ny = (yd - dy) / radial;
-      const double step = std::abs(nx - x) + std::abs(ny - y);
-      x = nx;
-      y = ny;
-      if (step < 1e-12) break;
+      const double dradial = k1 + r2 * (2 * k2 + r2 * 3 * k3);  // d/d(r2)
+      const double ex =
+          x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x) - xd;
+      const double ey =
+          y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y - yd;
+      const double jxx = radial + 2 * x * x * dradial + 2 * p1 * y + 6 * p2 * x;
+      const double jxy = 2 * x * y * dradial + 2 * p1 * x + 2 * p2 * y;
+      const double jyy = radial + 2 * y * y * dradial + 6 * p1 * y + 2 * p2 * x;
+      const double det = jxx * jyy - jxy * jxy;  // the Jacobian is symmetric
+      if (!(std::abs(det) > 1e-12)) break;
+      const double sx = (jyy * ex - jxy * ey) / det;
+      const double sy = (jxx * ey - jxy * ex) / det;
+      x -= sx;
+      y -= sy;
+      converged = std::abs(sx) + std::abs(sy) < 1e-12;
     }
+    if (!converged) {
+      x = xd;
+      y = yd;
+      for (int it = 0; it < 50; ++it) {
+        const double r2 = x * x + y * y;
+        const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+        const double dx = 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+        const double dy = p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+        const double nx = (xd - dx) / radial, ny = (yd - dy) / radial;
+        const double step = std::abs(nx - x) + std::abs(ny - y);
+        x = nx;
+        y = ny;
+        if (step < 1e-12) break;
+      }
+    }
+    last_xd = xd;
+    last_yd = yd;
+    last_x = x;
+    last_y = y;
     const cv::Vec3d r(x, y, 1.0);
     rays.push_back(r / cv::norm(r));
   }
+}
+
+}  // namespace
+
+std::vector<cv::Vec3d> PixelRays(const CameraModel& camera,
+                                 const std::vector<cv::Point2d>& pixels) {
+  std::vector<cv::Vec3d> rays;
+  PixelRaysInto(camera, pixels, &rays);
   return rays;
 }
 
@@ -83,8 +130,13 @@ RenderedView RenderView(const Scene& scene,
   const cv::Vec3d& origin = table_from_camera_translation_mm;
   ParallelFor(static_cast<std::size_t>(image_size.height), [&](std::size_t y) {
     const int row = static_cast<int>(y);
-    // The pixel centre first, then the s x s sub-pixel samples.
-    std::vector<cv::Point2d> pixels;
+    // The pixel centre first, then the s x s sub-pixel samples. The
+    // buffers are kept by each thread: a row's are about 0.5 MB, and
+    // allocating them for every row cost a tenth of the render in page
+    // faults.
+    thread_local std::vector<cv::Point2d> pixels;
+    thread_local std::vector<cv::Vec3d> rays;
+    pixels.clear();
     pixels.reserve(static_cast<std::size_t>(image_size.width) * (s * s + 1));
     for (int x = 0; x < image_size.width; ++x) {
       pixels.emplace_back(x, row);
@@ -95,7 +147,7 @@ RenderedView RenderView(const Scene& scene,
         }
       }
     }
-    const std::vector<cv::Vec3d> rays = PixelRays(camera, pixels);
+    PixelRaysInto(camera, pixels, &rays);
     std::size_t k = 0;
     for (int x = 0; x < image_size.width; ++x) {
       const cv::Vec3d centre_dir = table_from_camera_rotation * rays[k++];

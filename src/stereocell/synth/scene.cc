@@ -20,7 +20,7 @@ cv::Point2d Rotate(const cv::Point2d& p, double yaw_rad) {
 // Ray against a vertical convex prism (footprint CCW, z in [0, h]) by
 // clipping the ray with each bounding plane (Cyrus-Beck).
 std::optional<std::pair<double, cv::Vec3d>> IntersectPrism(
-    const std::vector<cv::Point2d>& footprint,
+    const std::vector<EdgePlane>& sides,
     double height,
     const cv::Vec3d& o,
     const cv::Vec3d& d) {
@@ -41,13 +41,8 @@ std::optional<std::pair<double, cv::Vec3d>> IntersectPrism(
     }
     return true;
   };
-  const std::size_t n = footprint.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    const cv::Point2d a = footprint[i], b = footprint[(i + 1) % n];
-    // Outward normal of a CCW edge.
-    cv::Vec3d normal(b.y - a.y, a.x - b.x, 0);
-    normal /= cv::norm(normal);
-    if (!clip(normal, normal[0] * a.x + normal[1] * a.y)) return std::nullopt;
+  for (const EdgePlane& side : sides) {
+    if (!clip(side.normal, side.offset)) return std::nullopt;
   }
   if (!clip({0, 0, 1}, height)) return std::nullopt;
   if (!clip({0, 0, -1}, 0)) return std::nullopt;
@@ -150,8 +145,20 @@ std::string StageObject::TopShape() const {
 }
 
 SceneTracer::SceneTracer(const Scene& scene) : scene_(scene) {
+  // The side planes of each footprint, once: per ray they cost a square
+  // root an edge.
   for (const auto& object : scene.objects) {
-    footprints_.push_back(object.Footprint());
+    const std::vector<cv::Point2d> footprint = object.Footprint();
+    std::vector<EdgePlane> sides;
+    const std::size_t n = footprint.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const cv::Point2d a = footprint[i], b = footprint[(i + 1) % n];
+      // Outward normal of a CCW edge.
+      cv::Vec3d normal(b.y - a.y, a.x - b.x, 0);
+      normal /= cv::norm(normal);
+      sides.push_back({normal, normal[0] * a.x + normal[1] * a.y});
+    }
+    sides_.push_back(std::move(sides));
   }
 }
 
@@ -209,8 +216,7 @@ std::optional<Hit> SceneTracer::Intersect(const cv::Vec3d& origin,
     const auto hit =
         object.type == ObjectType::kCylinder
             ? IntersectCylinder(object, origin, direction)
-            : IntersectPrism(
-                  footprints_[i], object.height_mm, origin, direction);
+            : IntersectPrism(sides_[i], object.height_mm, origin, direction);
     if (hit) consider(hit->first, hit->second, static_cast<int>(i));
   }
   if (best.distance == kInf) return std::nullopt;

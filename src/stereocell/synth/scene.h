@@ -83,6 +83,13 @@ struct Hit {
 
 // Ray casting against a scene, with per-object data precomputed.
 // Thread-safe (const after construction).
+// A side of a footprint as a vertical plane: inside where
+// normal . p <= offset.
+struct EdgePlane {
+  cv::Vec3d normal;
+  double offset = 0;
+};
+
 class SceneTracer {
  public:
   explicit SceneTracer(const Scene& scene);
@@ -98,7 +105,7 @@ class SceneTracer {
 
  private:
   const Scene& scene_;
-  std::vector<std::vector<cv::Point2d>> footprints_;
+  std::vector<std::vector<EdgePlane>> sides_;  // of each object's footprint
 };
 
 }  // namespace stereocell::synth
