@@ -41,6 +41,12 @@ echo "fresh_debian12: debootstrap bookworm into $root"
 debootstrap --variant=minbase --include=make,git,ca-certificates bookworm \
   "$root" "$mirror" >"$log" 2>&1
 cp /etc/resolv.conf "$root/etc/resolv.conf"
+# The sources an installed Debian 12 has: updates and security beside main.
+cat >"$root/etc/apt/sources.list" <<EOS
+deb $mirror bookworm main
+deb $mirror bookworm-updates main
+deb http://deb.debian.org/debian-security bookworm-security main
+EOS
 mount -t proc proc "$root/proc"
 mount --rbind /sys "$root/sys"
 mount --rbind /dev "$root/dev"
