@@ -50,13 +50,24 @@ EOS
 mount -t proc proc "$root/proc"
 mount --rbind /sys "$root/sys"
 mount --rbind /dev "$root/dev"
+# Where this machine reaches the internet through a TLS proxy with its own
+# certificate authority (in /usr/local/share/ca-certificates), the chroot
+# trusts it too, and Node.js (which keeps its own list) is told of it: a
+# real fresh machine on a plain network needs neither.
+extra_ca=""
+if ls /usr/local/share/ca-certificates/*.crt >/dev/null 2>&1; then
+  mkdir -p "$root/usr/local/share/ca-certificates"
+  cp /usr/local/share/ca-certificates/*.crt "$root/usr/local/share/ca-certificates/"
+  chroot "$root" update-ca-certificates >/dev/null 2>&1
+  extra_ca="NODE_EXTRA_CA_CERTS=/etc/ssl/certs/ca-certificates.crt"
+fi
 mkdir -p "$root/work/main" "$root/work/shared"
 if [ -d "$shared" ]; then mount --bind -o ro "$shared" "$root/work/shared"; fi
 git clone -q "$top" "$root/work/main"
 
 run_in() {
   chroot "$root" /usr/bin/env -i HOME=/root PATH=/usr/sbin:/usr/bin:/sbin:/bin \
-    LANG=C.UTF-8 bash -c "cd /work/main && $1"
+    LANG=C.UTF-8 $extra_ca bash -c "cd /work/main && $1"
 }
 echo "fresh_debian12: node before make: $(run_in 'command -v node || echo none')"
 t0=$(date +%s)
