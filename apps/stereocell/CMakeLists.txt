@@ -13,6 +13,7 @@ add_executable(stereocell
   viewer_server.cc
   cmd_cloud.cc
   cmd_demo.cc
+  cmd_eval_folder.cc
   cmd_disparity.cc
   cmd_objects.cc
   cmd_rectify.cc

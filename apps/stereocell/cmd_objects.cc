@@ -14,6 +14,7 @@
 #include "stereocell/rectify/rectification.h"
 
 #include "apps/stereocell/cli_common.h"
+#include "apps/stereocell/cmd_eval_folder.h"
 #include "apps/stereocell/stereo_input.h"
 #include <algorithm>
 #include <cmath>
@@ -64,15 +65,10 @@ void RunObjects(const ObjectsArgs& args) {
   options.quiet = args.common.quiet;
   const objects::StagePipelineResult run =
       objects::FindStageObjects(pair.left, pair.right, rig, options, args.left);
-  const auto& left = run.left;
-  const auto& right = run.right;
-  const auto& stage = run.stage;
   const objects::StageObjects& located = run.objects;
-  nlohmann::json j =
-      objects::StageObjectsJson(located, left, right, rig, stage);
+  nlohmann::json j = objects::StagePipelineJson(run, rig);
   j["left_image"] = args.left;
   j["right_image"] = args.right;
-  j["disparity_range_px"] = {run.min_disparity_px, run.max_disparity_px};
   WriteJson(&outputs, args.out, j);
   const auto [left_overlay, right_overlay] =
       objects::DrawStageOverlays(pair.left, pair.right, run);
@@ -95,15 +91,17 @@ void RunObjects(const ObjectsArgs& args) {
     }
   }
   char line[256];
-  std::snprintf(line,
-                sizeof line,
-                "%zu objects (%zu left and %zu right tops unmatched); stage "
-                "%.1f mm from the camera (%s)",
-                located.objects.size(),
-                located.unmatched_left.size(),
-                located.unmatched_right.size(),
-                located.reference.offset_mm,
-                stage.plane ? "fitted table plane" : "given");
+  std::snprintf(
+      line,
+      sizeof line,
+      "%zu objects (%zu left and %zu right tops unmatched); table "
+      "%.1f mm from the camera at the image centre (%s)",
+      located.objects.size(),
+      located.unmatched_left.size(),
+      located.unmatched_right.size(),
+      run.table ? run.table->distance_mm : located.reference.offset_mm,
+      run.table ? ("plane of the " + run.table->method).c_str()
+                : "stage distance given");
   if (!args.common.json_path.empty()) {
     WriteJson(&outputs,
               args.common.json_path,
@@ -195,6 +193,7 @@ void SetupEval(CLI::App* app) {
       ->capture_default_str();
   AddCommonFlags(cmd, &args->common);
   cmd->callback([args] { RunEval(*args); });
+  SetupEvalFolder(eval);
 }
 
 }  // namespace stereocell::cli

@@ -67,7 +67,7 @@ cloud::Plane ReadTablePlane(const std::string& path);
 // objects and run commands.
 struct StageFlags {
   double stage_distance_mm = 0;
-  double max_height_mm = 300;
+  double max_height_mm = 450;
   std::string table_plane;  // JSON with the plane
 };
 void AddStageFlags(CLI::App* command, StageFlags* flags);

@@ -12,7 +12,7 @@ stereocell_add_test(NAME e2e/cli_cloud_test SRCS cli_cloud_test.cc
 stereocell_add_test(NAME e2e/cli_clean_test SRCS cli_clean_test.cc
                     LINK_LIBS stereocell_io)
 stereocell_add_test(NAME e2e/cli_objects_test SRCS cli_objects_test.cc
-                    LINK_LIBS stereocell_io opencv_imgproc)
+                    LINK_LIBS stereocell_io opencv_imgproc opencv_imgcodecs)
 stereocell_add_test(NAME e2e/cli_cubes_test SRCS cli_cubes_test.cc
                     LINK_LIBS stereocell_io stereocell_cubes Open3D::Open3D)
 stereocell_add_test(NAME e2e/cli_run_test SRCS cli_run_test.cc

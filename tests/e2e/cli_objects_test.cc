@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
@@ -276,12 +277,19 @@ TEST(CliObjects, BadInputGivesOneLineAndNoOutput) {
                 .exit_code,
             0);
   const std::string out = dir / "objects.json";
+  // A pair that shows nothing at all (one grey level, no noise): no table
+  // plane can be measured, and the error names both ways out.
+  const cv::Mat grey(240, 320, CV_8UC3, cv::Scalar::all(128));
+  ASSERT_TRUE(cv::imwrite(dir / "grey_left.png", grey));
+  ASSERT_TRUE(cv::imwrite(dir / "grey_right.png", grey));
   testing::ExpectRejected(
       "objects",
-      {// A plain table and no stage distance: no way to get heights.
-       {{dir / "left.png", dir / "right.png", "--rig", dir / "rig.yaml"},
+      {{{dir / "grey_left.png",
+         dir / "grey_right.png",
+         "--rig",
+         dir / "rig.yaml"},
         3,
-        "--stage-distance-mm"},
+        "--table FILE, or give its distance with --stage-distance-mm"},
        {{dir / "missing.png",
          dir / "right.png",
          "--rig",

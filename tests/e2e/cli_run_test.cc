@@ -156,12 +156,18 @@ TEST(CliRun, MiddleburyWithItsCalibGoesOnWithoutObjects) {
     ASSERT_EQ(run.exit_code, 0) << run.err;
     auto stages = CheckRunJson(out);
     EXPECT_EQ(stages["rectify"]["status"], "skipped");
-    // No table faces the camera: the objects stage says so, and the chain
-    // goes on to the cubes of what the largest plane holds.
-    EXPECT_EQ(stages["objects"]["status"], "skipped");
-    EXPECT_NE(stages["objects"]["note"].get<std::string>().find("table plane"),
-              std::string::npos);
-    EXPECT_EQ(stages["scene"]["status"], "skipped");
+    // No table under the scene: the plane the pair shows best (Teddy's
+    // background, about 1.7 m away and 29 degrees from the optical axis)
+    // stands for it, within the 45 degrees a table may be tilted; what
+    // stands in front of it are the objects, and the chain goes on to the
+    // cubes of what the largest plane holds.
+    const nlohmann::json objects =
+        nlohmann::json::parse(std::ifstream(out + "/objects.json"));
+    EXPECT_EQ(objects["table"]["method"], "pair");
+    EXPECT_LE(objects["table"]["tilt_deg"].get<double>(), 45);
+    EXPECT_NEAR(objects["table"]["distance_mm"].get<double>(), 1735, 50);
+    EXPECT_NE(stages["objects"]["status"], "skipped");
+    EXPECT_EQ(stages["scene"]["status"], "ok");
     EXPECT_EQ(stages["cubes"]["status"], "ok");
     EXPECT_LE(stages["cubes"]["summary"]["cubes"].get<int>(), 3000);
     EXPECT_EQ(stages["assemble"]["status"], "ok");

@@ -167,12 +167,45 @@ void SplitBrighterPart(const cv::Mat& blob,
   cv::morphologyEx(*top, *top, cv::MORPH_OPEN, k3);
 }
 
+// What stands off the table (`off`, from the plane's parallax) with the
+// colour model's outlines where the two agree: each blob of `off` takes
+// the colour foreground near it when that covers at least 80 % of the blob
+// and no more than 120 % of its area (a coloured object: the colour
+// outline is the sharper; the parallax one is widened by its closing),
+// else keeps its own (a white object on a white table, whose colour says
+// nothing, or one with its shadow, whose colour says too much).
+cv::Mat FuseForegrounds(const cv::Mat& off, const cv::Mat& colour) {
+  cv::Mat labels, stats, centroids;
+  const int n = cv::connectedComponentsWithStats(
+      off, labels, stats, centroids, 8, CV_32S);
+  cv::Mat out = cv::Mat::zeros(off.size(), CV_8U);
+  const cv::Mat k = cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5});
+  for (int b = 1; b < n; ++b) {
+    const cv::Rect roi = cv::Rect(stats.at<int>(b, cv::CC_STAT_LEFT) - 3,
+                                  stats.at<int>(b, cv::CC_STAT_TOP) - 3,
+                                  stats.at<int>(b, cv::CC_STAT_WIDTH) + 6,
+                                  stats.at<int>(b, cv::CC_STAT_HEIGHT) + 6) &
+                         cv::Rect(0, 0, off.cols, off.rows);
+    const cv::Mat blob = labels(roi) == b;
+    cv::Mat near;
+    cv::dilate(blob, near, k);
+    const cv::Mat c = colour(roi) & near;
+    const double area = stats.at<int>(b, cv::CC_STAT_AREA);
+    const double covered = cv::countNonZero(c & blob);
+    const double colour_area = cv::countNonZero(c);
+    const bool agree = covered >= 0.8 * area && colour_area <= 1.2 * area;
+    out(roi) |= agree ? c : blob;
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<Detection> DetectObjects(const cv::Mat& image,
                                      const DetectOptions& o,
-                                     const cv::Mat& height_mm,
+                                     const DetectCues& cues,
                                      DebugImages* debug) {
+  const cv::Mat& height_mm = cues.height_mm;
   CheckOptionsOrThrow(o);
   if (image.empty() || image.depth() != CV_8U ||
       (image.channels() != 1 && image.channels() != 3)) {
@@ -180,6 +213,10 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
   }
   STEREOCELL_CHECK(height_mm.empty() || (height_mm.type() == CV_32F &&
                                          height_mm.size() == image.size()));
+  for (const cv::Mat* m : {&cues.foreground, &cues.seen, &cues.evidence}) {
+    STEREOCELL_CHECK(m->empty() ||
+                     (m->type() == CV_8U && m->size() == image.size()));
+  }
   cv::Mat bgr;
   if (image.channels() == 1) {
     cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
@@ -206,14 +243,33 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
   cv::Mat edges;
   cv::Canny(gray, edges, o.canny_low, o.canny_high);
   // 2. Foreground.
-  const cv::Vec3f table = DominantColour(lab);
-  cv::Mat foreground(work.size(), CV_8U);
-  for (int y = 0; y < lab.rows; ++y) {
-    const auto* l = lab.ptr<cv::Vec3f>(y);
-    auto* f = foreground.ptr<uchar>(y);
-    for (int x = 0; x < lab.cols; ++x) {
-      f[x] = ColourDistance(l[x], table) > o.table_colour_distance ? 255 : 0;
+  auto to_work = [&](const cv::Mat& full) {
+    cv::Mat m;
+    if (scale < 1) {
+      cv::resize(full, m, work.size(), 0, 0, cv::INTER_NEAREST);
+    } else {
+      m = full.clone();
     }
+    return m;
+  };
+  cv::Mat foreground(work.size(), CV_8U);
+  {
+    const cv::Vec3f table = DominantColour(lab);
+    for (int y = 0; y < lab.rows; ++y) {
+      const auto* l = lab.ptr<cv::Vec3f>(y);
+      auto* f = foreground.ptr<uchar>(y);
+      for (int x = 0; x < lab.cols; ++x) {
+        f[x] = ColourDistance(l[x], table) > o.table_colour_distance ? 255 : 0;
+      }
+    }
+  }
+  if (!cues.foreground.empty()) {
+    foreground = FuseForegrounds(to_work(cues.foreground), foreground);
+  }
+  // Outside what was seen, and a pixel into it: a blob there is cut off.
+  cv::Mat unseen;
+  if (!cues.seen.empty()) {
+    cv::dilate(~to_work(cues.seen), unseen, cv::Mat::ones(3, 3, CV_8U));
   }
   cv::Mat height;  // at the working scale
   if (!height_mm.empty()) {
@@ -258,6 +314,7 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
       continue;
     }
     const cv::Mat blob = labels(roi) == b;
+    if (!unseen.empty() && cv::countNonZero(blob & unseen(roi)) > 0) continue;
     // 3. The top: the brighter part, when it stands out. (Cutting it by
     // height instead, where the matcher covered the blob, gave worse
     // shapes: the matcher fattens edges. Measured on the 10 textured
@@ -268,9 +325,14 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
     cv::Mat filled = LargestFilled(top, &outline);
     // A split that leaves less than a quarter of the blob took the top
     // apart (a patterned or dark top, edges everywhere): the whole blob.
+    bool top_cut = true;
     if (cv::countNonZero(filled) < stats.at<int>(b, cv::CC_STAT_AREA) / 4) {
       filled = LargestFilled(blob, &outline);
+      top_cut = false;
     }
+    // A top cut out of its blob: clearly less than the whole of it.
+    top_cut = top_cut && cv::countNonZero(filled) <
+                             0.9 * stats.at<int>(b, cv::CC_STAT_AREA);
     if (outline.size() < 5 || cv::contourArea(outline) < min_area) continue;
     // Close again what the edge cut opened, then the final outline.
     cv::dilate(filled, filled, k3);
@@ -279,12 +341,26 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
     std::vector<cv::Point> work_outline;
     LargestFilled(padded, &work_outline);
     Detection d;
-    d.outline.reserve(work_outline.size());
-    for (const cv::Point& p : work_outline) {
-      // Back to full resolution, pixel centres aligned.
-      const double x = (p.x - 2 + roi.x + 0.5) / scale - 0.5;
-      const double y = (p.y - 2 + roi.y + 0.5) / scale - 0.5;
-      d.outline.emplace_back(cvRound(x), cvRound(y));
+    d.top_cut = top_cut;
+    // Back to full resolution, pixel centres aligned.
+    auto to_full = [&](const std::vector<cv::Point>& contour,
+                       cv::Point shift,
+                       std::vector<cv::Point>* out) {
+      out->reserve(contour.size());
+      for (const cv::Point& p : contour) {
+        const double x = (p.x + shift.x + 0.5) / scale - 0.5;
+        const double y = (p.y + shift.y + 0.5) / scale - 0.5;
+        out->emplace_back(cvRound(x), cvRound(y));
+      }
+    };
+    to_full(work_outline, roi.tl() - cv::Point(2, 2), &d.outline);
+    std::vector<cv::Point> blob_outline;
+    LargestFilled(blob, &blob_outline);
+    to_full(blob_outline, roi.tl(), &d.blob_outline);
+    if (!cues.evidence.empty()) {
+      const cv::Rect full = cv::boundingRect(d.blob_outline) &
+                            cv::Rect(0, 0, image.cols, image.rows);
+      d.evidence = cues.evidence(full).clone();
     }
     d.shape = ClassifyOutline(d.outline, o.shape);
     const cv::Scalar mean = cv::mean(work(roi), filled);

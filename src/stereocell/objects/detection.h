@@ -6,9 +6,10 @@
 // that stand above the table plane.
 //
 // 1. pyrMeanShiftFiltering at a working scale (long side <= 800 px).
-// 2. Foreground: pixels whose filtered colour is far from the table's
-//    (the dominant colour; lightness counts half, so table texture and
-//    shading stay table) or, given heights, higher than min_height_mm.
+// 2. Foreground: what stands off the table by the plane's parallax, when
+//    given; else pixels whose filtered colour is far from the table's (the
+//    dominant colour; lightness counts half, so table texture and shading
+//    stay table); or, given heights, higher than min_height_mm.
 // 3. Each foreground blob is one object: its top plus the sides the camera
 //    sees. The top is the brighter part under overhead light: an Otsu
 //    split of the blob's lightness when the two parts differ clearly,
@@ -43,19 +44,44 @@ struct DetectOptions {
 struct Detection {
   Shape shape;                     // full-resolution pixels
   std::vector<cv::Point> outline;  // of the top, full resolution
-  cv::Vec3b colour;                // mean BGR of the top
-  bool hough_confirmed = false;    // a Hough circle matches a round top
+  // Of the whole blob the top was cut from (the top and the sides seen),
+  // full resolution.
+  std::vector<cv::Point> blob_outline;
+  // The blob's pixels that stand off the table themselves (DetectCues::
+  // evidence), full resolution, as a mask over the bounding box of
+  // blob_outline; empty when not known.
+  cv::Mat evidence;
+  cv::Vec3b colour;              // mean BGR of the top
+  bool hough_confirmed = false;  // a Hough circle matches a round top
+  // The top was cut out of its blob (the brighter part): a top of its own,
+  // not the whole of what was seen.
+  bool top_cut = false;
 };
 
 // Intermediate pictures by name ("meanshift", "edges", "foreground",
 // "tops", "hough"), for --debug-images.
 using DebugImages = std::map<std::string, cv::Mat>;
 
-// `image`: 8-bit BGR or gray. `height_mm` (may be empty): CV_32F of the
-// image's size, height above the table, NaN unknown.
+// What else tells object from table, each of the image's size and each
+// optional (empty).
+struct DetectCues {
+  cv::Mat height_mm;  // CV_32F: height above the table, NaN unknown
+  // CV_8U, 255 = stands off the table (plane_parallax.h): replaces the
+  // colour model of step 2 when given.
+  cv::Mat foreground;
+  // CV_8U, 255 where the cues could be decided: a blob touching the rest
+  // is cut off, as one touching the image border.
+  cv::Mat seen;
+  // CV_8U, 255 where the pixel itself stands off the table (the
+  // foreground before its holes were filled): the pixels whose height
+  // counts. Passed on to each Detection.
+  cv::Mat evidence;
+};
+
+// `image`: 8-bit BGR or gray.
 std::vector<Detection> DetectObjects(const cv::Mat& image,
                                      const DetectOptions& options,
-                                     const cv::Mat& height_mm = cv::Mat(),
+                                     const DetectCues& cues = {},
                                      DebugImages* debug = nullptr);
 
 // A map of the left rectified image (CV_32F, NaN unknown) seen from the

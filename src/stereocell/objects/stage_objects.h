@@ -10,6 +10,7 @@
 #include "stereocell/cloud/plane_fit.h"
 #include "stereocell/core/stereo_rig.h"
 #include "stereocell/objects/matching.h"
+#include "stereocell/stereo/disparity_plane.h"
 
 #include <nlohmann/json.hpp>
 
@@ -44,6 +45,10 @@ struct StageObject {
   std::string disparity_method;  // "dense median", "aligned", "centroid"
   double z_mm = 0;               // of the top centre, rectified left frame
   double height_mm = 0;          // above the reference plane
+  // The spread of the top's height over its pixels (1.4826 MAD), NaN
+  // unknown.
+  double height_spread_mm = NAN;
+  int height_blocks = 0;  // pixels that measured it
   // Also stage distance - Z when a plane was fitted and a distance given.
   std::optional<double> height_from_distance_mm;
   cv::Vec3d top_centre_camera_mm;  // rectified left frame
@@ -76,6 +81,43 @@ StageObjects LocateObjects(const std::vector<Detection>& left,
                            const cv::Mat& disparity = cv::Mat(),
                            const cv::Mat& left_image = cv::Mat(),
                            const cv::Mat& right_image = cv::Mat());
+
+// The height of a top on a known table, by a sweep of planes parallel to
+// the table: at height H its disparity is k (d_table(x, y) + doffs) -
+// doffs with k = offset / (offset - H), so the right image warped by it
+// matches the left one over the top (its outline where it meets the
+// sides or the table, its texture, its rim). Zero-mean truncated colour
+// differences over the top and a 2 px ring, every half pixel of disparity
+// from -10 mm to max_height_mm, a parabola through the best three.
+struct HeightSweep {
+  double height_mm = NAN;
+  double disparity_px = NAN;  // of the top
+  double spread_mm = NAN;
+  int blocks = 0;  // pixels that measured it (dense)
+};
+HeightSweep SweepTopHeight(const cv::Mat& left_image,
+                           const cv::Mat& right_image,
+                           const Detection& top,
+                           const cloud::Plane& table,
+                           const stereo::DisparityPlane& table_disparity,
+                           const StereoRig& rectified_rig,
+                           double max_height_mm);
+
+// The objects on a known table: every left top, its height from the
+// dense disparity over its blob (each measured pixel's height above the
+// table; the top is the highest fifth: their median, and its spread),
+// else by SweepTopHeight; paired with the right top found where that
+// height puts it (the class then agreed between the views as in
+// LocateObjects). A top neither can measure is reported unmatched.
+StageObjects LocateOnTable(const std::vector<Detection>& left,
+                           const std::vector<Detection>& right,
+                           const StereoRig& rectified_rig,
+                           const StageModel& stage,
+                           const stereo::DisparityPlane& table_disparity,
+                           const cv::Mat& disparity,
+                           const cv::Mat& left_image,
+                           const cv::Mat& right_image,
+                           double max_height_mm);
 
 // objects.json: every object (class, height_mm, centre_mm in the table
 // frame, size_mm, yaw_deg, disparity_px, z_mm, confidence, the left and

@@ -40,21 +40,69 @@ bool StagePipelineOptions::Check(std::string* error) const {
   return detect.Check(error);
 }
 
+std::optional<TablePlane> MeasureTable(const cv::Mat& left,
+                                       const cv::Mat& right,
+                                       const StereoRig& rig,
+                                       const StagePipelineOptions& o,
+                                       const std::string& name,
+                                       std::string* note) {
+  if (o.table) return o.table;
+  if (o.table_plane) return DescribeTablePlane(*o.table_plane, rig, "given");
+  try {
+    TablePlane t = FitTablePlaneOfPair(left, right, rig, o.table_fit, name);
+    // A stage distance given says where the table is: a plane farther from
+    // it than the tallest object is something else (a wall, a box's side).
+    if (o.stage_distance_mm > 0 &&
+        std::abs(t.distance_mm - o.stage_distance_mm) > o.max_height_mm) {
+      if (note != nullptr) {
+        char text[200];
+        std::snprintf(text,
+                      sizeof text,
+                      "the plane of the pair lies %.0f mm away, too far from "
+                      "the stage distance given (%.0f mm)",
+                      t.distance_mm,
+                      o.stage_distance_mm);
+        *note = text;
+      }
+      return std::nullopt;
+    }
+    return t;
+  } catch (const NotConverged& e) {
+    if (note != nullptr) *note = e.what();
+  } catch (const InvalidInput& e) {
+    if (note != nullptr) *note = e.what();
+  }
+  return std::nullopt;
+}
+
 std::pair<double, double> StageDisparityRange(const StereoRig& rig,
                                               const StagePipelineOptions& o,
                                               int image_width,
-                                              const std::string& name) {
+                                              const std::string& name,
+                                              const TablePlane* table) {
   STEREOCELL_CHECK(rig.has_rectification);
   const double fb = rig.rectification.f_px() * rig.rectification.baseline_mm();
   const double doffs = rig.rectification.doffs_px();
-  // The disparities of the stage: from the table (a little beyond) up to
-  // max_height_mm above it, or, without a stage distance, 250 mm to 3 m.
-  const double z_far =
-      o.stage_distance_mm > 0 ? o.stage_distance_mm + 50 : 3000;
-  const double z_near =
-      o.stage_distance_mm > 0
-          ? std::max(50.0, o.stage_distance_mm - o.max_height_mm)
-          : 250;
+  // The depths the stage spans: with a table plane, from a little beyond
+  // it (where it is farthest in the image) to max_height_mm above it
+  // (where it is nearest); else from the stage distance, or 250 mm to 3 m.
+  double z_far = 3000, z_near = 250;
+  if (table != nullptr) {
+    const double w = rig.image_size.width - 1, h = rig.image_size.height - 1;
+    z_far = 0;
+    z_near = HUGE_VAL;
+    for (const cv::Point2d c : {cv::Point2d(0, 0),
+                                cv::Point2d(w, 0),
+                                cv::Point2d(0, h),
+                                cv::Point2d(w, h)}) {
+      const double z = PlaneDepthAt(table->plane, rig, c.x, c.y);
+      z_far = std::max(z_far, z + 20 + 3 * table->distance_sd_mm);
+      z_near = std::min(z_near, std::max(50.0, z - o.max_height_mm));
+    }
+  } else if (o.stage_distance_mm > 0) {
+    z_far = o.stage_distance_mm + 50;
+    z_near = std::max(50.0, o.stage_distance_mm - o.max_height_mm);
+  }
   const double lo = std::max(0.0, fb / z_far - doffs);
   const double hi = std::min(fb / z_near - doffs, 0.6 * image_width);
   if (!(hi > lo + 1)) {
@@ -95,16 +143,17 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
                                      const std::string& name) {
   CheckOptionsOrThrow(o);
   StagePipelineResult r;
-  std::tie(r.min_disparity_px, r.max_disparity_px) =
-      StageDisparityRange(rig, o, left_image.cols, name);
+  // 1. The table: given, else the plane of the pair.
+  r.table = MeasureTable(left_image, right_image, rig, o, name, &r.table_note);
+  std::tie(r.min_disparity_px, r.max_disparity_px) = StageDisparityRange(
+      rig, o, left_image.cols, name, r.table ? &*r.table : nullptr);
   r.stage.stage_distance_mm = o.stage_distance_mm;
-  if (o.table_plane && !o.dense) {
-    r.stage.plane = o.table_plane;
-    r.stage.plane_given = true;
-  }
   r.stage.down_axis =
       rig.rectification.rect_left_from_left * cv::Vec3d(0, 0, 1);
-  cv::Mat height;
+  // 2. The dense disparity, and where the pair showed no plane, the table
+  // fitted to its points.
+  bool textured = false;  // the matcher measured the table itself
+  cloud::OrganizedCloud cloud;
   if (o.dense) {
     if (!o.disparity.empty()) {
       STEREOCELL_CHECK(o.disparity.size() == left_image.size() &&
@@ -120,70 +169,128 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
       r.disparity.setTo(NAN, confidence == 0);
       progress.Done();
     }
-    const cloud::OrganizedCloud cloud = cloud::Reproject(
+    cloud = cloud::Reproject(
         r.disparity, rig.rectification.disparity_to_depth, cv::Mat());
     const PointSet points = cloud::Flatten(cloud);
-    if (o.table_plane) {
-      r.stage.plane = o.table_plane;
-      r.stage.plane_given = true;
-    } else if (points.size() > 1000) {
+    // Where the matcher measured the table itself (a textured table), the
+    // plane of its points: RANSAC over many thousands of measured points,
+    // and the tops are then located by those points too (below). It is
+    // the table when it holds a tenth of the image and little lies behind
+    // it. A plane given by the user stays, but the test still tells a
+    // textured table from a plain one.
+    if (points.size() > 1000) {
       try {
         const cloud::Plane plane = cloud::FitTablePlane(points, {});
-        // The table, not an object's top: it holds a tenth of the image
-        // and little lies behind it.
         std::size_t behind = 0;
         for (const auto& p : points.points) {
           behind += plane.SignedDistance(p) < -20;
         }
+        const TablePlane cloud_table = DescribeTablePlane(plane, rig, "cloud");
         if (plane.inliers >= left_image.total() / 10 &&
-            behind < plane.inliers / 50) {
-          r.stage.plane = plane;
+            behind < plane.inliers / 50 &&
+            PlausibleTable(cloud_table, o.table_fit, nullptr)) {
+          textured = true;
+          if (!r.table || r.table->method == "pair") r.table = cloud_table;
         }
       } catch (const NotConverged&) {
       }
     }
-    // A plain table gives the matcher nothing to measure it by.
-    if (!r.stage.plane && !(o.stage_distance_mm > 0)) {
-      throw InvalidInput(
-          "'" + name +
-          "': the table plane could not be measured (too few matched "
-          "points on it); give its distance with --stage-distance-mm");
-    }
-    // Heights as a foreground cue only where the matcher measured the
-    // table itself (a fitted plane): on a plain table its few points sit
-    // on the objects' edges, and the cue fattened the tops (class
-    // accuracy 1.0 -> 0.8 on a flat-colour stage with the plane given).
-    if (r.stage.plane && !r.stage.plane_given) {
-      height.create(r.disparity.size(), CV_32F);
-      for (int y = 0; y < height.rows; ++y) {
-        for (int x = 0; x < height.cols; ++x) {
-          const cv::Vec3f p = cloud.points.at<cv::Vec3f>(y, x);
-          height.at<float>(y, x) =
-              std::isfinite(p[2])
-                  ? static_cast<float>(r.stage.plane->SignedDistance(
-                        cv::Point3f(p[0], p[1], p[2])))
-                  : NAN;
-        }
-      }
+  }
+  // The reference of the heights, in this order: a plane given (or a
+  // registered table), the plane of a textured table's points, a stage
+  // distance given, the plane of the pair. The pair's plane serves the
+  // range and the foreground in any case: it is the one source that sees
+  // a plain table.
+  const bool distance_wins =
+      r.table && r.table->method == "pair" && o.stage_distance_mm > 0;
+  if (r.table && !distance_wins) {
+    r.stage.plane = r.table->plane;
+    r.stage.plane_given =
+        r.table->method == "given" || r.table->method == "board";
+  } else if (!(o.stage_distance_mm > 0)) {
+    std::string why =
+        r.table_note.empty() ? "no plane in the pair" : r.table_note;
+    const std::string prefix = "'" + name + "': ";
+    if (why.rfind(prefix, 0) == 0) why = why.substr(prefix.size());
+    throw InvalidInput(
+        prefix + "the table plane could not be measured (" + why +
+        "); register the table once with 'stereocell table' and pass "
+        "--table FILE, or give its distance with --stage-distance-mm");
+  }
+  // 3. The cues. On a plain table with the plane known, what stands off it
+  // by the plane's parallax, in both views; on a textured one (the matcher
+  // measured it) the table's colour and the heights above it.
+  const bool plain = !textured;
+  DetectCues left_cues, right_cues;
+  if (r.table && plain) {
+    const double px_per_mm = rig.rectification.f_px() / r.table->distance_mm;
+    ParallaxForeground f = PlaneParallaxForeground(
+        left_image, right_image, r.table->disparity, px_per_mm, o.parallax);
+    left_cues.foreground = f.left;
+    left_cues.seen = f.left_seen;
+    left_cues.evidence = f.left_evidence;
+    right_cues.foreground = f.right;
+    right_cues.seen = f.right_seen;
+    right_cues.evidence = f.right_evidence;
+    if (o.debug) {
+      r.debug_left["parallax"] = f.left_difference;
+      r.debug_right["parallax"] = f.right_difference;
     }
   }
-  // Heights as a foreground cue in both views (the right one warped from
-  // the left by the disparity), so that both see the same blobs.
-  const cv::Mat height_right =
-      height.empty() ? cv::Mat() : WarpToRight(height, r.disparity);
+  // Heights as a cue where the matcher measured the table: on a plain
+  // table its few points sit on the objects' edges, and the cue fattened
+  // the tops (class accuracy 1.0 -> 0.8 on a flat-colour stage).
+  if (r.table && !plain) {
+    cv::Mat height(r.disparity.size(), CV_32F);
+    for (int y = 0; y < height.rows; ++y) {
+      for (int x = 0; x < height.cols; ++x) {
+        const cv::Vec3f p = cloud.points.at<cv::Vec3f>(y, x);
+        height.at<float>(y, x) =
+            std::isfinite(p[2])
+                ? static_cast<float>(r.table->plane.SignedDistance(
+                      cv::Point3f(p[0], p[1], p[2])))
+                : NAN;
+      }
+    }
+    // In both views (the right one warped from the left by the disparity),
+    // so that both see the same blobs.
+    left_cues.height_mm = height;
+    right_cues.height_mm = WarpToRight(height, r.disparity);
+  }
   // The two views are detected at once, one a thread: the detection (its
   // meanshift mostly) runs on one core, and this halves the step on two.
+  DebugImages debug_left, debug_right;
   ParallelFor(2, [&](std::size_t side) {
     if (side == 0) {
       r.left = DetectObjects(
-          left_image, o.detect, height, o.debug ? &r.debug_left : nullptr);
+          left_image, o.detect, left_cues, o.debug ? &debug_left : nullptr);
     } else {
-      r.right = DetectObjects(right_image,
-                              o.detect,
-                              height_right,
-                              o.debug ? &r.debug_right : nullptr);
+      r.right = DetectObjects(
+          right_image, o.detect, right_cues, o.debug ? &debug_right : nullptr);
     }
   });
+  r.debug_left.merge(debug_left);
+  r.debug_right.merge(debug_right);
+  // 4. In 3D. On a plain table each left top's height comes from the
+  // pixels of its blob that stand off the table (or a sweep against the
+  // right image), and the right top is paired where it puts it; on a
+  // textured one the paper's left/right assignment and each top's own
+  // disparity, which the matcher measured there. (On the rendered stages,
+  // whose tables are textured, the paper's way is the better: heights
+  // 2.06 / 3.49 mm mean / max against 3.55 / 6.17 mm, class accuracy 1.0
+  // against 0.67, seed 1 of the low-texture stage.)
+  if (r.table && plain) {
+    r.objects = LocateOnTable(r.left,
+                              r.right,
+                              rig,
+                              r.stage,
+                              r.table->disparity,
+                              r.disparity,
+                              left_image,
+                              right_image,
+                              o.max_height_mm);
+    return r;
+  }
   MatchOptions match;
   match.min_disparity_px = r.min_disparity_px - 2;
   match.max_disparity_px = r.max_disparity_px + 2;
@@ -197,6 +304,15 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
                             left_image,
                             right_image);
   return r;
+}
+
+nlohmann::json StagePipelineJson(const StagePipelineResult& r,
+                                 const StereoRig& rig) {
+  nlohmann::json j = StageObjectsJson(r.objects, r.left, r.right, rig, r.stage);
+  j["status"] = r.objects.objects.empty() ? "empty" : "ok";
+  if (r.table) j["table"] = TablePlaneJson(*r.table);
+  j["disparity_range_px"] = {r.min_disparity_px, r.max_disparity_px};
+  return j;
 }
 
 std::pair<cv::Mat, cv::Mat> DrawStageOverlays(const cv::Mat& left_image,
@@ -219,7 +335,7 @@ std::pair<cv::Mat, cv::Mat> DrawStageOverlays(const cv::Mat& left_image,
                   ShapeClassName(o.shape).c_str(),
                   o.height_mm);
     left[o.left] = text;
-    right[o.right] = text;
+    if (o.right >= 0) right[o.right] = text;
   }
   return {DrawDetections(left_image, r.left, left),
           DrawDetections(right_image, r.right, right)};

@@ -8,7 +8,9 @@
 
 #include "stereocell/objects/detection.h"
 #include "stereocell/objects/matching.h"
+#include "stereocell/objects/plane_parallax.h"
 #include "stereocell/objects/stage_objects.h"
+#include "stereocell/objects/table_plane.h"
 #include "stereocell/stereo/matcher.h"
 
 #include <optional>
@@ -21,7 +23,14 @@ struct StagePipelineOptions {
   // The table plane measured before (left rectified frame), e.g. from a
   // board lying on it or `clean --json`: used instead of a fitted one.
   std::optional<cloud::Plane> table_plane;
-  double max_height_mm = 300;   // tallest object, for the range
+  // The same with how it was measured (a registered table, or the chain's
+  // own fit): wins over table_plane.
+  std::optional<TablePlane> table;
+  TablePlaneOptions table_fit;  // the plane of the pair, when not given
+  ParallaxOptions parallax;     // the foreground, once the plane is known
+  // The tallest object: sets the disparity range above the table (a tool
+  // case on its end is about 400 mm).
+  double max_height_mm = 450;
   bool dense = true;            // false: shape cue only (needs a distance)
   stereo::MatcherSpec matcher;  // its range is replaced unless fixed_range
   bool fixed_range = false;
@@ -35,6 +44,8 @@ struct StagePipelineOptions {
 };
 
 struct StagePipelineResult {
+  std::optional<TablePlane> table;  // how the table was measured, if it was
+  std::string table_note;           // why a fit failed, when one did
   std::vector<Detection> left, right;
   MatchResult matches;
   StageModel stage;
@@ -44,27 +55,47 @@ struct StagePipelineResult {
   DebugImages debug_left, debug_right;
 };
 
+// The table plane for FindStageObjects: the one given (o.table, then
+// o.table_plane), else the plane of the pair (method "pair"); nullopt,
+// with the reason in *note, when the pair shows none.
+std::optional<TablePlane> MeasureTable(const cv::Mat& left,
+                                       const cv::Mat& right,
+                                       const StereoRig& rig,
+                                       const StagePipelineOptions& o,
+                                       const std::string& name,
+                                       std::string* note);
+
 // The disparities a stage can produce for `rig` (rectified): from a
-// little beyond the table to max_height_mm above it, or 250 mm to 3 m
-// without a distance. Throws InvalidConfiguration (naming `name`) when
+// little beyond the table to max_height_mm above it, over the whole image
+// when the table plane is known, else from the stage distance, or 250 mm
+// to 3 m without either. Throws InvalidConfiguration (naming `name`) when
 // they miss the image.
-std::pair<double, double> StageDisparityRange(const StereoRig& rig,
-                                              const StagePipelineOptions& o,
-                                              int image_width,
-                                              const std::string& name);
+std::pair<double, double> StageDisparityRange(
+    const StereoRig& rig,
+    const StagePipelineOptions& o,
+    int image_width,
+    const std::string& name,
+    const TablePlane* table = nullptr);
 // The matcher over that range (unless o.fixed_range).
 stereo::MatcherSpec StageMatcherSpec(const StagePipelineOptions& o,
                                      std::pair<double, double> range);
 
 // `left`, `right`: the rectified pair; `rig` rectified. Throws
 // InvalidConfiguration when the stage's disparities miss the image, and
-// InvalidInput (naming `name`) when the table cannot be measured and no
-// distance was given.
+// InvalidInput (naming `name` and the ways out: --table, --stage-distance-mm)
+// when the table cannot be measured and no distance was given. A table
+// with nothing on it is no error: 0 objects.
 StagePipelineResult FindStageObjects(const cv::Mat& left,
                                      const cv::Mat& right,
                                      const StereoRig& rig,
                                      const StagePipelineOptions& options,
                                      const std::string& name);
+
+// objects.json of a run: StageObjectsJson, plus "status" ("ok", or "empty"
+// for a table with nothing on it), "table" (TablePlaneJson, when measured)
+// and "disparity_range_px".
+nlohmann::json StagePipelineJson(const StagePipelineResult& r,
+                                 const StereoRig& rig);
 
 // The overlays of both images: every top outlined, a matched one labelled
 // "index class height mm", an unmatched one "class ?".

@@ -277,10 +277,7 @@ ChainResult RunChain(const cv::Mat& left_in,
       const objects::StagePipelineResult found =
           objects::FindStageObjects(left, right, rig, opts, left_name);
       r.ms = MsSince(t);
-      nlohmann::json j = objects::StageObjectsJson(
-          found.objects, found.left, found.right, rig, found.stage);
-      j["disparity_range_px"] = {found.min_disparity_px,
-                                 found.max_disparity_px};
+      nlohmann::json j = objects::StagePipelineJson(found, rig);
       r.summary = {{"objects", found.objects.objects.size()},
                    {"unmatched_left", found.objects.unmatched_left.size()},
                    {"unmatched_right", found.objects.unmatched_right.size()},

@@ -1,6 +1,6 @@
 stereocell_add_library(
   NAME stereocell_stereo
-  SRCS disparity.cc disparity_refine.cc matcher.cc opencv_matcher.cc sgm.cc
+  SRCS disparity.cc disparity_plane.cc disparity_refine.cc matcher.cc opencv_matcher.cc sgm.cc
        sgm_kernels.cc
   PUBLIC_LINK_LIBS stereocell_core stereocell_io opencv_calib3d opencv_imgproc
                    opencv_ximgproc)
@@ -18,3 +18,6 @@ stereocell_add_test(NAME stereo/disparity_refine_test
                     LINK_LIBS stereocell_stereo)
 stereocell_add_test(NAME stereo/matcher_test SRCS matcher_test.cc
                     LINK_LIBS stereocell_stereo stereocell_eval stereocell_io)
+stereocell_add_test(NAME stereo/disparity_plane_test
+                    SRCS disparity_plane_test.cc
+                    LINK_LIBS stereocell_stereo)

@@ -1,0 +1,291 @@
+#include "stereocell/objects/plane_parallax.h"
+
+#include "stereocell/core/error.h"
+#include "stereocell/core/options.h"
+#include "stereocell/core/parallel.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace stereocell::objects {
+
+bool ParallaxOptions::Check(std::string* error) const {
+  const char* s = "ParallaxOptions";
+  if (work_max_side < 64) {
+    return ViolatedConstraint(
+        error, s, "work_max_side", work_max_side, "work_max_side >= 64");
+  }
+  if (!(threshold_sigmas > 0 && table_sigmas > 0 && texture_factor > 0)) {
+    return ViolatedConstraint(error,
+                              s,
+                              "threshold_sigmas",
+                              threshold_sigmas,
+                              "threshold_sigmas, table_sigmas and "
+                              "texture_factor > 0");
+  }
+  if (!(closing_mm >= 0 && gain_window_mm > 0)) {
+    return ViolatedConstraint(error,
+                              s,
+                              "closing_mm",
+                              closing_mm,
+                              "closing_mm >= 0 and gain_window_mm > 0");
+  }
+  return true;
+}
+
+namespace {
+
+// The median of `values` where `mask` is set (0 when none is).
+double MaskedMedian(const cv::Mat& values, const cv::Mat& mask) {
+  std::vector<float> v;
+  v.reserve(values.total() / 2);
+  for (int y = 0; y < values.rows; ++y) {
+    const float* p = values.ptr<float>(y);
+    const uchar* m = mask.ptr<uchar>(y);
+    for (int x = 0; x < values.cols; ++x) {
+      if (m[x]) v.push_back(p[x]);
+    }
+  }
+  if (v.empty()) return 0;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// A wide blur of `image` over `mask` only (normalised convolution): what
+// the masked part would look like, filled in from around.
+cv::Mat MaskedBlur(const cv::Mat& image, const cv::Mat& mask, double sigma) {
+  cv::Mat weight, num, den;
+  mask.convertTo(weight, CV_32F, 1 / 255.0);
+  std::vector<cv::Mat> ch;
+  cv::split(image, ch);
+  cv::GaussianBlur(weight, den, cv::Size(), sigma);
+  cv::max(den, 1e-3, den);
+  for (cv::Mat& c : ch) {
+    cv::GaussianBlur(c.mul(weight), num, cv::Size(), sigma);
+    c = num / den;
+  }
+  cv::Mat out;
+  cv::merge(ch, out);
+  return out;
+}
+
+cv::Mat MaxOverChannels(const cv::Mat& image) {
+  std::vector<cv::Mat> ch;
+  cv::split(image, ch);
+  cv::Mat out = ch[0].clone();
+  for (std::size_t k = 1; k < ch.size(); ++k) out = cv::max(out, ch[k]);
+  return out;
+}
+
+cv::Mat Ellipse(double diameter_px) {
+  const int k = std::max(1, static_cast<int>(std::lround(diameter_px)) | 1);
+  return cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k});
+}
+
+// Holes filled: every outer contour drawn filled.
+cv::Mat FillHoles(const cv::Mat& mask) {
+  std::vector<std::vector<cv::Point>> contours;
+  cv::findContours(
+      mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
+  cv::Mat out = cv::Mat::zeros(mask.size(), CV_8U);
+  cv::drawContours(out, contours, -1, cv::Scalar(255), cv::FILLED);
+  return out;
+}
+
+struct ViewResult {
+  cv::Mat mask, evidence, seen, difference;
+  double sigma = 0;
+};
+
+// One view: `self` and `other` at the working scale (CV_32FC3), `plane`
+// the table's disparity over this view's pixels with the other view at
+// x - d (negative d: the other view lies to the right).
+ViewResult OneView(const cv::Mat& self,
+                   const cv::Mat& other,
+                   const stereo::DisparityPlane& plane,
+                   double px_per_mm,
+                   const ParallaxOptions& o) {
+  ViewResult r;
+  const cv::Scalar nan = cv::Scalar::all(NAN);
+  cv::Mat warped = stereo::WarpByPlane(other, plane, nan);
+  std::vector<cv::Mat> ch;
+  cv::split(warped, ch);
+  cv::Mat seen = ch[0] == ch[0];  // not NaN
+  // Two pixels in from the edge of what the other view sees.
+  cv::erode(seen, seen, cv::Mat::ones(5, 5, CV_8U));
+  warped.setTo(cv::Scalar::all(0), ~seen);
+  // 1. The local gain between the views taken out, then the difference.
+  const double gain_sigma = std::max(2.0, o.gain_window_mm * px_per_mm / 2);
+  const cv::Mat self_mean = MaskedBlur(self, seen, gain_sigma);
+  const cv::Mat other_mean = MaskedBlur(warped, seen, gain_sigma);
+  cv::Mat ratio;
+  cv::divide(self_mean, cv::max(other_mean, 1.0), ratio);
+  cv::Mat diff = cv::abs(self - warped.mul(ratio));
+  cv::Mat difference = MaxOverChannels(diff);
+  cv::GaussianBlur(difference, difference, cv::Size(), 1.0);
+  difference.setTo(0, ~seen);
+  // 2. Off the plane: above threshold_sigmas of the image's own noise.
+  r.sigma = std::max(0.5, 1.4826 * MaskedMedian(difference, seen));
+  cv::Mat off = (difference > o.threshold_sigmas * r.sigma) & seen;
+  const cv::Mat closing = Ellipse(o.closing_mm * px_per_mm);
+  cv::morphologyEx(off, off, cv::MORPH_CLOSE, closing);
+  // 3. The other view's occlusions look like the table: given back.
+  cv::Mat around;
+  cv::dilate(FillHoles(off), around, closing);
+  const cv::Mat free = seen & ~around;
+  const cv::Mat table = MaskedBlur(self, free, 4 * gain_sigma / 3);
+  cv::Mat table_diff = MaxOverChannels(cv::abs(self - table));
+  const double table_sigma =
+      std::max(0.5, 1.4826 * MaskedMedian(table_diff, free));
+  cv::GaussianBlur(table_diff, table_diff, cv::Size(), 1.5);
+  cv::Mat grey, edges;
+  cv::cvtColor(self, grey, cv::COLOR_BGR2GRAY);
+  cv::GaussianBlur(grey, grey, cv::Size(), 1.0);
+  cv::Laplacian(grey, edges, CV_32F);
+  edges = cv::abs(edges);
+  cv::GaussianBlur(edges, edges, cv::Size(), 1.0);
+  const double table_edges = std::max(1e-3, MaskedMedian(edges, free));
+  const cv::Mat like_table = (table_diff < o.table_sigmas * table_sigma) &
+                             (edges < o.texture_factor * table_edges);
+  cv::Mat mask = off & ~like_table;
+  cv::morphologyEx(mask, mask, cv::MORPH_CLOSE, closing);
+  // 4. Grown into what differs from the table in chroma, where it touches
+  // what stands off it: a horizontal edge shows no parallax (it looks the
+  // same shifted along itself), so the outline of a coloured top can stay
+  // open there. Shadows differ in lightness, not chroma: they stay table.
+  // A coloured mark that touches nothing off the table is not grown into.
+  cv::Mat lab_self, lab_table;
+  cv::cvtColor(self / 255, lab_self, cv::COLOR_BGR2Lab);
+  cv::cvtColor(table / 255, lab_table, cv::COLOR_BGR2Lab);
+  std::vector<cv::Mat> ls, lt;
+  cv::split(lab_self, ls);
+  cv::split(lab_table, lt);
+  cv::Mat da = ls[1] - lt[1], db = ls[2] - lt[2], chroma;
+  cv::sqrt(da.mul(da) + db.mul(db), chroma);
+  cv::GaussianBlur(chroma, chroma, cv::Size(), 1.5);
+  const double chroma_sigma =
+      std::max(0.5, 1.4826 * MaskedMedian(chroma, free));
+  const cv::Mat coloured = (chroma > o.table_sigmas * chroma_sigma) & seen;
+  cv::Mat labels;
+  const int n = cv::connectedComponents(coloured | mask, labels, 8, CV_32S);
+  std::vector<uint8_t> touches(static_cast<std::size_t>(n), 0);
+  for (int y = 0; y < mask.rows; ++y) {
+    const uchar* m = mask.ptr<uchar>(y);
+    const int* lb = labels.ptr<int>(y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (m[x]) touches[static_cast<std::size_t>(lb[x])] = 1;
+    }
+  }
+  for (int y = 0; y < mask.rows; ++y) {
+    const uchar* c = coloured.ptr<uchar>(y);
+    const int* lb = labels.ptr<int>(y);
+    uchar* m = mask.ptr<uchar>(y);
+    for (int x = 0; x < mask.cols; ++x) {
+      if (c[x] && lb[x] > 0 && touches[static_cast<std::size_t>(lb[x])]) {
+        m[x] = 255;
+      }
+    }
+  }
+  // 5. Holes filled, then what looks like the table and reaches the table
+  // through such pixels peeled off again: the closings above fatten every
+  // outline by up to closing_mm; a mug's dark inside stays, since its rim
+  // does not look like the table.
+  r.evidence = mask & seen;
+  cv::Mat filled = FillHoles(r.evidence);
+  const cv::Mat open_to_table = ~filled | (filled & like_table);
+  cv::Mat parts;
+  const int np = cv::connectedComponents(open_to_table, parts, 4, CV_32S);
+  std::vector<uint8_t> outside(static_cast<std::size_t>(np), 0);
+  for (int y = 0; y < filled.rows; ++y) {
+    const uchar* f = filled.ptr<uchar>(y);
+    const int* p = parts.ptr<int>(y);
+    for (int x = 0; x < filled.cols; ++x) {
+      if (!f[x]) outside[static_cast<std::size_t>(p[x])] = 1;
+    }
+  }
+  for (int y = 0; y < filled.rows; ++y) {
+    uchar* f = filled.ptr<uchar>(y);
+    const int* p = parts.ptr<int>(y);
+    for (int x = 0; x < filled.cols; ++x) {
+      if (f[x] && outside[static_cast<std::size_t>(p[x])]) f[x] = 0;
+    }
+  }
+  r.evidence &= filled;
+  r.mask = filled;
+  r.seen = seen;
+  difference.convertTo(
+      r.difference, CV_8U, 255.0 / (8 * o.threshold_sigmas * r.sigma));
+  return r;
+}
+
+}  // namespace
+
+ParallaxForeground PlaneParallaxForeground(const cv::Mat& left,
+                                           const cv::Mat& right,
+                                           const stereo::DisparityPlane& plane,
+                                           double px_per_mm,
+                                           const ParallaxOptions& o) {
+  CheckOptionsOrThrow(o);
+  STEREOCELL_CHECK(left.size() == right.size() && left.type() == right.type() &&
+                   left.depth() == CV_8U && px_per_mm > 0);
+  const int scale = std::max(
+      1,
+      static_cast<int>(std::ceil(std::max(left.cols, left.rows) /
+                                 static_cast<double>(o.work_max_side))));
+  auto prepare = [&](const cv::Mat& image) {
+    cv::Mat bgr, small, f;
+    if (image.channels() == 1) {
+      cv::cvtColor(image, bgr, cv::COLOR_GRAY2BGR);
+    } else {
+      bgr = image;
+    }
+    if (scale > 1) {
+      cv::resize(bgr,
+                 small,
+                 cv::Size(left.cols / scale, left.rows / scale),
+                 0,
+                 0,
+                 cv::INTER_AREA);
+    } else {
+      small = bgr;
+    }
+    small.convertTo(f, CV_32FC3);
+    return f;
+  };
+  const cv::Mat l = prepare(left), r = prepare(right);
+  // The plane at the working scale: x_full = (x + 0.5) s - 0.5.
+  const double k = 0.5 * scale - 0.5;
+  const stereo::DisparityPlane pl{
+      plane.a, plane.b, (plane.c + (plane.a + plane.b) * k) / scale};
+  const stereo::DisparityPlane pr = pl.InRightImage();
+  // The right view sees the left one at x_r + d: a plane of -d.
+  const stereo::DisparityPlane pr_neg{-pr.a, -pr.b, -pr.c};
+  ViewResult views[2];
+  const double ppm = px_per_mm / scale;
+  ParallelFor(2, [&](std::size_t side) {
+    views[side] =
+        side == 0 ? OneView(l, r, pl, ppm, o) : OneView(r, l, pr_neg, ppm, o);
+  });
+  ParallaxForeground out;
+  auto up = [&](const cv::Mat& m) {
+    cv::Mat u;
+    cv::resize(m, u, left.size(), 0, 0, cv::INTER_NEAREST);
+    return u;
+  };
+  out.left = up(views[0].mask);
+  out.right = up(views[1].mask);
+  out.left_evidence = up(views[0].evidence);
+  out.right_evidence = up(views[1].evidence);
+  out.left_seen = up(views[0].seen);
+  out.right_seen = up(views[1].seen);
+  out.left_difference = up(views[0].difference);
+  out.right_difference = up(views[1].difference);
+  out.left_sigma = views[0].sigma;
+  out.right_sigma = views[1].sigma;
+  return out;
+}
+
+}  // namespace stereocell::objects

@@ -1,0 +1,550 @@
+#include "stereocell/stereo/disparity_plane.h"
+
+#include "stereocell/core/error.h"
+#include "stereocell/core/options.h"
+#include "stereocell/core/parallel.h"
+
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <mutex>
+#include <random>
+#include <vector>
+
+namespace stereocell::stereo {
+
+DisparityPlane DisparityPlane::InRightImage() const {
+  // x_l = x_r + d and d = a x_l + b y + c, so d (1 - a) = a x_r + b y + c.
+  const double k = 1.0 / (1.0 - a);
+  return {a * k, b * k, c * k};
+}
+
+bool DisparityPlaneOptions::Check(std::string* error) const {
+  const char* s = "DisparityPlaneOptions";
+  if (!(min_disparity >= 0 && max_disparity > min_disparity + 1)) {
+    return ViolatedConstraint(error,
+                              s,
+                              "max_disparity",
+                              max_disparity,
+                              "0 <= min_disparity < max_disparity - 1");
+  }
+  if (coarse_width < 32) {
+    return ViolatedConstraint(
+        error, s, "coarse_width", coarse_width, "coarse_width >= 32");
+  }
+  if (window < 3 || window % 2 == 0) {
+    return ViolatedConstraint(error, s, "window", window, "odd and >= 3");
+  }
+  if (!(min_zncc > 0 && min_zncc < 1)) {
+    return ViolatedConstraint(
+        error, s, "min_zncc", min_zncc, "0 < min_zncc < 1");
+  }
+  if (!(min_margin >= 0)) {
+    return ViolatedConstraint(error, s, "min_margin", min_margin, ">= 0");
+  }
+  if (!(max_slope > 0 && max_slope < 1)) {
+    return ViolatedConstraint(
+        error, s, "max_slope", max_slope, "0 < max_slope < 1");
+  }
+  if (ransac_iterations < 1 || candidates < 1) {
+    return ViolatedConstraint(error,
+                              s,
+                              "ransac_iterations",
+                              ransac_iterations,
+                              "ransac_iterations >= 1 and candidates >= 1");
+  }
+  if (!(max_behind >= 0 && max_behind < 1)) {
+    return ViolatedConstraint(
+        error, s, "max_behind", max_behind, "0 <= max_behind < 1");
+  }
+  if (!(ransac_inlier_px > 0)) {
+    return ViolatedConstraint(
+        error, s, "ransac_inlier_px", ransac_inlier_px, "> 0");
+  }
+  if (finest_level < 1) {
+    return ViolatedConstraint(
+        error, s, "finest_level", finest_level, "finest_level >= 1");
+  }
+  return true;
+}
+
+namespace {
+
+// Below half a grey level of local contrast a block holds nothing but
+// quantisation: its correlation peak means nothing.
+constexpr double kMinBlockContrast = 0.5;
+// Tukey's biweight constant: 95 % efficiency for Gaussian noise.
+constexpr double kTukey = 4.685;
+
+cv::Mat Grey32(const cv::Mat& image) {
+  cv::Mat grey;
+  if (image.channels() == 3) {
+    cv::cvtColor(image, grey, cv::COLOR_BGR2GRAY);
+  } else {
+    grey = image;
+  }
+  cv::Mat out;
+  grey.convertTo(out, CV_32F);
+  return out;
+}
+
+// Structure, not brightness: a difference of Gaussians keeps the table's
+// stains, shadows' edges and contact lines and drops exposure, gain and
+// vignetting.
+cv::Mat BandPass(const cv::Mat& grey) {
+  cv::Mat fine, coarse;
+  cv::GaussianBlur(grey, fine, cv::Size(), 0.7);
+  cv::GaussianBlur(grey, coarse, cv::Size(), 4.0);
+  return fine - coarse;
+}
+
+// One resolution: pixel x here is (x + 0.5) s - 0.5 at full resolution.
+struct Level {
+  int scale = 1;
+  cv::Mat left, right, right_gx;  // band-passed CV_32F; d/dx of right
+};
+
+Level MakeLevel(const cv::Mat& left, const cv::Mat& right, int scale) {
+  Level lv;
+  lv.scale = scale;
+  cv::Mat l = left, r = right;
+  if (scale > 1) {
+    const cv::Size size(std::max(1, cvRound(left.cols / double(scale))),
+                        std::max(1, cvRound(left.rows / double(scale))));
+    cv::resize(left, l, size, 0, 0, cv::INTER_AREA);
+    cv::resize(right, r, size, 0, 0, cv::INTER_AREA);
+  }
+  lv.left = BandPass(l);
+  lv.right = BandPass(r);
+  cv::Sobel(lv.right, lv.right_gx, CV_32F, 1, 0, 3, 1.0 / 8);
+  return lv;
+}
+
+DisparityPlane ToLevel(const DisparityPlane& p, int s) {
+  const double k = 0.5 * s - 0.5;
+  return {p.a, p.b, (p.c + (p.a + p.b) * k) / s};
+}
+
+DisparityPlane ToFull(const DisparityPlane& p, int s) {
+  const double k = 0.5 * s - 0.5;
+  return {p.a, p.b, p.c * s - (p.a + p.b) * k};
+}
+
+// The Jacobian of ToFull: (a, b, c)_full = T (a, b, c)_level.
+cv::Matx33d ToFullJacobian(int s) {
+  const double k = 0.5 * s - 0.5;
+  return {1, 0, 0, 0, 1, 0, -k, -k, static_cast<double>(s)};
+}
+
+struct Match {
+  float x, y, d;
+};
+
+// The confident block matches of the coarse level.
+std::vector<Match> CoarseMatches(const Level& lv,
+                                 const DisparityPlaneOptions& o) {
+  const cv::Mat& l = lv.left;
+  const cv::Mat& r = lv.right;
+  const int w = l.cols, h = l.rows, half = o.window / 2;
+  const int d_lo = std::max(0, static_cast<int>(o.min_disparity / lv.scale));
+  const int d_hi =
+      std::min(w - o.window - 1,
+               static_cast<int>(std::ceil(o.max_disparity / lv.scale)));
+  std::vector<Match> out;
+  if (d_hi < d_lo + 2) return out;
+  const cv::Size box(o.window, o.window);
+  cv::Mat ml, sl;
+  cv::boxFilter(l, ml, CV_32F, box);
+  cv::boxFilter(l.mul(l), sl, CV_32F, box);
+  sl = sl - ml.mul(ml);
+  cv::max(sl, 1e-6, sl);
+  cv::sqrt(sl, sl);
+  const int n = d_hi - d_lo + 1;
+  std::vector<cv::Mat> volume(static_cast<std::size_t>(n));
+  ParallelFor(static_cast<std::size_t>(n), [&](std::size_t k) {
+    const int d = d_lo + static_cast<int>(k);
+    cv::Mat rs = cv::Mat::zeros(r.size(), CV_32F);
+    r(cv::Rect(0, 0, w - d, h)).copyTo(rs(cv::Rect(d, 0, w - d, h)));
+    cv::Mat mr, sr, lr;
+    cv::boxFilter(rs, mr, CV_32F, box);
+    cv::boxFilter(rs.mul(rs), sr, CV_32F, box);
+    cv::boxFilter(l.mul(rs), lr, CV_32F, box);
+    sr = sr - mr.mul(mr);
+    cv::max(sr, 1e-6, sr);
+    cv::sqrt(sr, sr);
+    cv::Mat z = (lr - ml.mul(mr)) / sl.mul(sr);
+    // Where the shifted window reaches past the right image's left edge.
+    z(cv::Rect(0, 0, std::min(w, d + half + 1), h)).setTo(-2);
+    volume[k] = z;
+  });
+  for (int y = half; y < h - half; ++y) {
+    for (int x = half; x < w - half; ++x) {
+      if (sl.at<float>(y, x) < kMinBlockContrast) continue;
+      int best = -1;
+      float best_z = -2;
+      for (int k = 0; k < n; ++k) {
+        const float z = volume[static_cast<std::size_t>(k)].at<float>(y, x);
+        if (z > best_z) {
+          best_z = z;
+          best = k;
+        }
+      }
+      if (best <= 0 || best >= n - 1 || best_z < o.min_zncc) continue;
+      float second = -2;
+      for (int k = 0; k < n; ++k) {
+        if (std::abs(k - best) <= 1) continue;
+        second = std::max(second,
+                          volume[static_cast<std::size_t>(k)].at<float>(y, x));
+      }
+      if (best_z - second < o.min_margin) continue;
+      const float zm =
+          volume[static_cast<std::size_t>(best - 1)].at<float>(y, x);
+      const float zp =
+          volume[static_cast<std::size_t>(best + 1)].at<float>(y, x);
+      const float denom = zm - 2 * best_z + zp;
+      const float offset = denom < 0 ? 0.5f * (zm - zp) / denom : 0.f;
+      out.push_back({static_cast<float>(x),
+                     static_cast<float>(y),
+                     static_cast<float>(d_lo + best) + offset});
+    }
+  }
+  return out;
+}
+
+bool SolvePlane(const std::vector<const Match*>& m, DisparityPlane* p) {
+  cv::Matx33d ata = cv::Matx33d::zeros();
+  cv::Vec3d atb(0, 0, 0);
+  for (const Match* q : m) {
+    const cv::Vec3d row(q->x, q->y, 1);
+    ata += row * row.t();
+    atb += row * q->d;
+  }
+  cv::Vec3d s;
+  if (!cv::solve(ata, atb, s, cv::DECOMP_CHOLESKY)) return false;
+  *p = {s[0], s[1], s[2]};
+  return std::isfinite(s[0]) && std::isfinite(s[1]) && std::isfinite(s[2]);
+}
+
+// Sequential RANSAC: the best plane of the matches, then the best of those
+// left, up to `count` planes.
+std::vector<std::pair<DisparityPlane, int>> RansacPlanes(
+    std::vector<Match> matches, const DisparityPlaneOptions& o, int count) {
+  std::vector<std::pair<DisparityPlane, int>> out;
+  std::mt19937 rng(o.seed);
+  constexpr std::size_t kMinMatches = 30;
+  for (int round = 0; round < count && matches.size() >= kMinMatches; ++round) {
+    std::uniform_int_distribution<std::size_t> pick(0, matches.size() - 1);
+    DisparityPlane best;
+    int best_count = 0;
+    for (int it = 0; it < o.ransac_iterations; ++it) {
+      const std::vector<const Match*> s = {
+          &matches[pick(rng)], &matches[pick(rng)], &matches[pick(rng)]};
+      DisparityPlane p;
+      if (!SolvePlane(s, &p)) continue;
+      if (std::abs(p.a) > o.max_slope || std::abs(p.b) > o.max_slope) continue;
+      int inliers = 0;
+      for (const Match& m : matches) {
+        inliers += std::abs(p.At(m.x, m.y) - m.d) < o.ransac_inlier_px;
+      }
+      if (inliers > best_count) {
+        best_count = inliers;
+        best = p;
+      }
+    }
+    if (best_count < static_cast<int>(kMinMatches)) break;
+    // Least squares on the inliers, twice (the band tightens).
+    for (int pass = 0; pass < 2; ++pass) {
+      std::vector<const Match*> in;
+      for (const Match& m : matches) {
+        if (std::abs(best.At(m.x, m.y) - m.d) < o.ransac_inlier_px) {
+          in.push_back(&m);
+        }
+      }
+      if (in.size() >= 3) SolvePlane(in, &best);
+    }
+    std::vector<Match> rest;
+    int inliers = 0;
+    for (const Match& m : matches) {
+      if (std::abs(best.At(m.x, m.y) - m.d) < o.ransac_inlier_px) {
+        ++inliers;
+      } else {
+        rest.push_back(m);
+      }
+    }
+    out.emplace_back(best, inliers);
+    matches.swap(rest);
+  }
+  return out;
+}
+
+// One level's normal equations at a plane: J^T W J, J^T W r and the
+// robust sigma of the residuals r = L(x, y) - R(x - d(x, y), y) over the
+// pixels with x in [x_begin, x_end), Tukey's weights at kTukey sigmas.
+struct LevelSums {
+  cv::Matx33d normal = cv::Matx33d::zeros();
+  cv::Vec3d gradient{0, 0, 0};
+  double sigma = 0;    // robust, of the difference
+  double s2 = 0;       // weighted residual variance
+  double support = 0;  // share of the pixels with weight above one half
+  bool ok = false;     // enough pixels
+};
+
+LevelSums Accumulate(const Level& lv,
+                     const DisparityPlane& p,
+                     int x_begin,
+                     int x_end) {
+  const cv::Mat& l = lv.left;
+  const int w = l.cols, h = l.rows;
+  LevelSums out;
+  std::vector<float> residual(static_cast<std::size_t>(w) * h);
+  std::vector<float> gradient(residual.size());
+  std::vector<uint8_t> valid(residual.size());
+  ParallelFor(static_cast<std::size_t>(h), [&](std::size_t yy) {
+    const int y = static_cast<int>(yy);
+    const float* lp = l.ptr<float>(y);
+    const float* rp = lv.right.ptr<float>(y);
+    const float* gp = lv.right_gx.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * w + x;
+      const double xr = x - p.At(x, y);
+      valid[i] = 0;
+      if (x < x_begin || x >= x_end || !(xr >= 0) || xr > w - 1.001) continue;
+      const int x0 = static_cast<int>(xr);
+      const float t = static_cast<float>(xr - x0);
+      residual[i] = lp[x] - ((1 - t) * rp[x0] + t * rp[x0 + 1]);
+      gradient[i] = (1 - t) * gp[x0] + t * gp[x0 + 1];
+      valid[i] = 1;
+    }
+  });
+  // The robust sigma from every third pixel (a median of 400 000 is as
+  // good as one of 1.2 million, at a third of the time).
+  std::vector<float> abs_res;
+  abs_res.reserve(residual.size() / 3 + 1);
+  for (std::size_t i = 0; i < residual.size(); i += 3) {
+    if (valid[i]) abs_res.push_back(std::abs(residual[i]));
+  }
+  if (abs_res.size() < 100) return out;
+  std::nth_element(
+      abs_res.begin(), abs_res.begin() + abs_res.size() / 2, abs_res.end());
+  const double sigma = std::max(1e-3, 1.4826 * abs_res[abs_res.size() / 2]);
+  const double cutoff = kTukey * sigma;
+  struct Sums {
+    std::array<double, 11> s{};  // J^T W J (6), J^T W r (3), W r^2, W
+    double pixels = 0, supported = 0;
+  };
+  std::vector<Sums> rows(static_cast<std::size_t>(h));
+  ParallelFor(static_cast<std::size_t>(h), [&](std::size_t yy) {
+    Sums& row = rows[yy];
+    auto& s = row.s;
+    const int y = static_cast<int>(yy);
+    for (int x = 0; x < w; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * w + x;
+      if (!valid[i]) continue;
+      row.pixels += 1;
+      const double r = residual[i];
+      const double u = r / cutoff;
+      if (std::abs(u) >= 1) continue;
+      const double wt = (1 - u * u) * (1 - u * u);
+      row.supported += wt > 0.5;
+      const double g = gradient[i];
+      const double j[3] = {g * x, g * y, g};
+      s[0] += wt * j[0] * j[0];
+      s[1] += wt * j[0] * j[1];
+      s[2] += wt * j[0] * j[2];
+      s[3] += wt * j[1] * j[1];
+      s[4] += wt * j[1] * j[2];
+      s[5] += wt * j[2] * j[2];
+      s[6] += wt * j[0] * r;
+      s[7] += wt * j[1] * r;
+      s[8] += wt * j[2] * r;
+      s[9] += wt * r * r;
+      s[10] += wt;
+    }
+  });
+  std::array<double, 11> sum{};
+  double supported = 0, total = 0;
+  for (const Sums& row : rows) {
+    for (std::size_t k = 0; k < sum.size(); ++k) sum[k] += row.s[k];
+    supported += row.supported;
+    total += row.pixels;
+  }
+  out.normal = cv::Matx33d(
+      sum[0], sum[1], sum[2], sum[1], sum[3], sum[4], sum[2], sum[4], sum[5]);
+  out.gradient = cv::Vec3d(sum[6], sum[7], sum[8]);
+  out.sigma = sigma;
+  out.s2 = sum[10] > 3 ? sum[9] / (sum[10] - 3) : 0;
+  out.support = total > 0 ? supported / total : 0;
+  out.ok = true;
+  return out;
+}
+
+struct Alignment {
+  DisparityPlane plane;  // full resolution
+  // The information matrix of (a, b, c), full resolution: the sum over the
+  // levels of T^T (J^T W J / s2) T; its inverse is the covariance.
+  cv::Matx33d information = cv::Matx33d::zeros();
+  double sigma = 0;    // of the finest level
+  double support = 0;  // of the finest level
+};
+
+// Direct alignment over several levels at once (several bands of the
+// pair's structure: a stain at the finest, the table's shading at the
+// coarsest), Gauss-Newton on the sum of each level's cost weighted by its
+// own noise (1 / s2): the parameters are the full-resolution plane's,
+// each level's equations brought to them by ToFullJacobian. x_begin and
+// x_end restrict the pixels (full resolution).
+Alignment Align(const std::vector<const Level*>& levels,
+                DisparityPlane p,
+                int iterations,
+                int x_begin = 0,
+                int x_end = 1 << 30) {
+  Alignment out;
+  out.plane = p;
+  for (int it = 0; it < iterations; ++it) {
+    cv::Matx33d info = cv::Matx33d::zeros();
+    cv::Vec3d grad(0, 0, 0);
+    double sigma = 0, support = 0;
+    for (const Level* lv : levels) {
+      const int s = lv->scale;
+      // Full-resolution x to this level: (x + 0.5) / s - 0.5.
+      const int xb = static_cast<int>(std::floor((x_begin + 0.5) / s - 0.5));
+      const int xe = static_cast<int>(
+          std::min<double>(lv->left.cols, std::ceil((x_end + 0.5) / s - 0.5)));
+      const LevelSums sums = Accumulate(*lv, ToLevel(p, s), xb, xe);
+      if (!sums.ok || !(sums.s2 > 0)) continue;
+      // In level parameters q the step solves N q = -g; with q = T^-1 p
+      // (p full): (T^-T N T^-1) dp = -T^-T g.
+      cv::Matx33d t_inv;
+      cv::invert(ToFullJacobian(s), t_inv);
+      info += t_inv.t() * sums.normal * t_inv * (1 / sums.s2);
+      grad += t_inv.t() * sums.gradient * (1 / sums.s2);
+      sigma = sums.sigma;  // levels go coarse to fine: the finest stays
+      support = sums.support;
+    }
+    out.information = info;
+    out.sigma = sigma;
+    out.support = support;
+    cv::Vec3d step;
+    if (!cv::solve(info, -grad, step, cv::DECOMP_CHOLESKY)) break;
+    // r = L - R(x - d): dr/dp = +g (x, y, 1); the step solves J s = -r.
+    p.a += step[0];
+    p.b += step[1];
+    p.c += step[2];
+    out.plane = p;
+    const int s0 = levels.back()->scale;
+    const double w = levels.back()->left.cols * s0,
+                 h = levels.back()->left.rows * s0;
+    if (std::abs(step[0] * w / 2 + step[1] * h / 2 + step[2]) < 1e-3) break;
+  }
+  return out;
+}
+
+}  // namespace
+
+DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
+                                    const cv::Mat& right,
+                                    const DisparityPlaneOptions& o) {
+  CheckOptionsOrThrow(o);
+  if (left.empty() || left.size() != right.size() ||
+      left.type() != right.type() || left.depth() != CV_8U) {
+    throw InvalidInput("the plane fit needs two 8-bit images of one size");
+  }
+  const cv::Mat lg = Grey32(left), rg = Grey32(right);
+  const int coarse = std::max(1, cvRound(left.cols / double(o.coarse_width)));
+  const int finest = std::min(o.finest_level, coarse);
+  // 1. The coarse level's confident matches and their planes.
+  const Level top = MakeLevel(lg, rg, coarse);
+  const std::vector<Match> matches = CoarseMatches(top, o);
+  DisparityPlaneFit fit;
+  fit.coarse_matches = static_cast<int>(matches.size());
+  const auto candidates = RansacPlanes(matches, o, o.candidates);
+  if (candidates.empty()) {
+    throw NotConverged("no plane: " + std::to_string(matches.size()) +
+                       " confident matches at the coarse level, and no 30 "
+                       "of them on one plane");
+  }
+  // 2. Each refined by direct alignment. The table is the plane with
+  // (almost) nothing behind it: objects stand on it, so a plane through
+  // their tops has the table's own matches (its stains, the objects'
+  // contact lines) behind it. Of the planes with at most max_behind of the
+  // matches more than 2 px behind, the one that explains most of the image
+  // wins: the smallest median difference (the robust sigma), since a plane
+  // that holds more of the pixels has more of them at the noise level.
+  Alignment best;
+  double best_behind = HUGE_VAL;
+  best.sigma = HUGE_VAL;
+  for (const auto& [plane, inliers] : candidates) {
+    const Alignment a = Align({&top}, ToFull(plane, coarse), 10);
+    const DisparityPlane at_top = ToLevel(a.plane, coarse);
+    int behind_count = 0;
+    for (const Match& m : matches) {
+      behind_count += m.d < at_top.At(m.x, m.y) - 2 * o.ransac_inlier_px;
+    }
+    const double behind =
+        std::max(o.max_behind, behind_count / double(matches.size()));
+    if (behind < best_behind ||
+        (behind == best_behind && a.sigma < best.sigma)) {
+      best = a;
+      best_behind = behind;
+      fit.coarse_inliers = inliers;
+    }
+  }
+  // 3. Coarse to fine, then every level at once: the coarser levels (down
+  // to about 80 px wide) carry the table's smooth shading, the finer its
+  // stains and the objects' contact lines.
+  std::vector<Level> pyramid;
+  for (int s = coarse * 4; s > coarse; s /= 2) {
+    if (left.cols / s >= 64) pyramid.push_back(MakeLevel(lg, rg, s));
+  }
+  pyramid.push_back(top);
+  DisparityPlane full = best.plane;
+  for (int s = coarse / 2; s >= finest; s /= 2) {
+    pyramid.push_back(MakeLevel(lg, rg, s));
+    // Each finer level starts within a fraction of its pixel: few steps.
+    full = Align({&pyramid.back()}, full, s == finest ? 4 : 6).plane;
+    if (s == 1) break;
+  }
+  std::vector<const Level*> all;
+  for (const Level& lv : pyramid) all.push_back(&lv);
+  best = Align(all, full, 6);
+  full = best.plane;
+  fit.plane = full;
+  fit.support = best.support;
+  fit.residual_sigma = best.sigma;
+  cv::Matx33d cov;
+  if (cv::invert(best.information, cov, cv::DECOMP_CHOLESKY) != 0) {
+    fit.covariance = cov;
+  }
+  const double cx = (left.cols - 1) / 2.0, cy = (left.rows - 1) / 2.0;
+  const cv::Vec3d at(cx, cy, 1);
+  fit.centre_disparity_px = full.At(cx, cy);
+  fit.centre_sd_px = std::sqrt(std::max(0.0, at.dot(fit.covariance * at)));
+  // The halves: the same fit over the left and over the right half.
+  const int mid = left.cols / 2;
+  const Alignment a = Align(all, full, 3, 0, mid);
+  const Alignment b = Align(all, full, 3, mid, left.cols);
+  fit.halves_spread_px = std::abs(a.plane.At(cx, cy) - b.plane.At(cx, cy));
+  return fit;
+}
+
+cv::Mat WarpByPlane(const cv::Mat& right,
+                    const DisparityPlane& plane,
+                    const cv::Scalar& border) {
+  cv::Mat map_x(right.size(), CV_32F), map_y(right.size(), CV_32F);
+  for (int y = 0; y < right.rows; ++y) {
+    float* mx = map_x.ptr<float>(y);
+    float* my = map_y.ptr<float>(y);
+    for (int x = 0; x < right.cols; ++x) {
+      mx[x] = static_cast<float>(x - plane.At(x, y));
+      my[x] = static_cast<float>(y);
+    }
+  }
+  cv::Mat out;
+  cv::remap(
+      right, out, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_CONSTANT, border);
+  return out;
+}
+
+}  // namespace stereocell::stereo

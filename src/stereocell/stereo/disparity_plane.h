@@ -1,0 +1,96 @@
+// The disparity of one plane over a whole rectified pair, fitted to the
+// images rather than to matched points: for rectified cameras a plane's
+// disparity is affine in the pixel, d(x, y) = a x + b y + c, so the right
+// image sampled at x - d(x, y) equals the left one on every pixel of the
+// plane. A plain work table gives a local matcher almost nothing (a few
+// per cent of it is measured), but its faint shading, stains, shadows and
+// the lines where objects touch it, taken over the whole image, fix these
+// three numbers well.
+//
+// 1. Coarse: both images at a width of about coarse_width px, band-passed
+//    (a difference of Gaussians: structure, not brightness, so exposure,
+//    gain and vignetting do not count), zero-mean normalised correlation
+//    over window x window blocks at every disparity of the range; the
+//    confident matches (a clear, unique peak) vote by RANSAC for planes.
+// 2. The few best distinct planes are each refined by direct alignment
+//    (Gauss-Newton on the band-passed intensity difference under Tukey's
+//    loss, so objects and highlights, which do not lie on the plane, drop
+//    out). The table is the one with (almost) nothing behind it, and of
+//    those the one that explains most of the image (the smallest median
+//    difference): not the flat top of a large object.
+// 3. That plane is refined again at twice and four times the resolution
+//    (coarse to fine), its covariance taken from the curvature of the cost
+//    at the optimum, and its spread from fits to the left and right halves.
+//
+// Knows nothing about cameras: the caller turns the plane into millimetres
+// with the rig (cloud::PlaneOfDisparity).
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <string>
+
+namespace stereocell::stereo {
+
+// d(x, y) = a x + b y + c over left rectified pixels (d = x_left - x_right).
+struct DisparityPlane {
+  double a = 0, b = 0, c = 0;
+  double At(double x, double y) const { return a * x + b * y + c; }
+  // The same plane as a function of right-image pixels: d = a' x_r + b' y +
+  // c' with x_left = x_r + d.
+  DisparityPlane InRightImage() const;
+};
+
+struct DisparityPlaneOptions {
+  double min_disparity = 0;    // px, full resolution: where to search
+  double max_disparity = 256;  // px
+  int coarse_width = 320;      // px: the coarse level's width (about)
+  int window = 9;              // px at the coarse level, odd
+  double min_zncc = 0.6;       // a confident match correlates this well
+  double min_margin = 0.1;     // over the best match elsewhere (> 1 px off)
+  // Largest disparity slope (px per px) in x and y: 0.25 is a plane tilted
+  // by about 60 degrees at a baseline a fifth of its distance.
+  double max_slope = 0.25;
+  int ransac_iterations = 2000;
+  double ransac_inlier_px = 1.0;  // at the coarse level
+  int candidates = 6;             // distinct planes refined and compared
+  // A table has at most this share of the confident matches behind it
+  // (mismatches); a plane through the objects' tops has the table's.
+  double max_behind = 0.05;
+  int finest_level = 1;  // 1: refine at full resolution
+  unsigned seed = 1;
+  bool Check(std::string* error) const;
+};
+
+struct DisparityPlaneFit {
+  DisparityPlane plane;
+  cv::Matx33d covariance = cv::Matx33d::zeros();  // of (a, b, c), px^2
+  // The plane's disparity at the image centre, its standard deviation
+  // from the covariance, and the difference between fits to the left and
+  // right halves of the image (an honest bound where the pixels are not
+  // independent).
+  double centre_disparity_px = 0;
+  double centre_sd_px = 0;
+  double halves_spread_px = 0;
+  // Share of the image (where both views see it) within the noise of the
+  // plane: weight above one half under the robust loss at residual_sigma.
+  double support = 0;
+  double residual_sigma = 0;  // robust sigma of the band-passed difference
+  int coarse_matches = 0;     // confident coarse matches
+  int coarse_inliers = 0;     // of them, on the chosen plane
+};
+
+// `left`, `right`: a rectified 8-bit pair (grey or colour), same size.
+// Throws InvalidInput for a mismatched pair and NotConverged when the
+// coarse level has no 30 confident matches on one plane (nothing to match).
+DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
+                                    const cv::Mat& right,
+                                    const DisparityPlaneOptions& options);
+
+// `right` (any type remap takes) sampled at (x - d(x, y), y): aligned with
+// the left image wherever the plane is; `border` where that falls outside.
+cv::Mat WarpByPlane(const cv::Mat& right,
+                    const DisparityPlane& plane,
+                    const cv::Scalar& border = cv::Scalar::all(0));
+
+}  // namespace stereocell::stereo

@@ -1,0 +1,179 @@
+#include "stereocell/stereo/disparity_plane.h"
+
+#include "stereocell/core/error.h"
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <random>
+
+namespace stereocell::stereo {
+namespace {
+
+// A faint continuous pattern, as a plain table shows: a smooth field of
+// a few grey levels (bilinear over a coarse random grid) over a shading
+// ramp, so that any sub-pixel position can be sampled.
+class Pattern {
+ public:
+  Pattern(int w, int h, double cell, double amplitude, unsigned seed)
+      : cell_(cell) {
+    std::mt19937 rng(seed);
+    std::normal_distribution<float> n(0, static_cast<float>(amplitude));
+    grid_.create(
+        static_cast<int>(h / cell) + 3, static_cast<int>(w / cell) + 3, CV_32F);
+    for (int y = 0; y < grid_.rows; ++y) {
+      for (int x = 0; x < grid_.cols; ++x) grid_.at<float>(y, x) = n(rng);
+    }
+  }
+  double At(double x, double y) const {
+    const double gx = std::clamp(x / cell_ + 1, 0.0, grid_.cols - 1.001);
+    const double gy = std::clamp(y / cell_ + 1, 0.0, grid_.rows - 1.001);
+    const int x0 = static_cast<int>(gx), y0 = static_cast<int>(gy);
+    const double tx = gx - x0, ty = gy - y0;
+    const double v = (1 - ty) * ((1 - tx) * grid_.at<float>(y0, x0) +
+                                 tx * grid_.at<float>(y0, x0 + 1)) +
+                     ty * ((1 - tx) * grid_.at<float>(y0 + 1, x0) +
+                           tx * grid_.at<float>(y0 + 1, x0 + 1));
+    return 180 + 0.02 * x + v;  // a shading ramp under the pattern
+  }
+
+ private:
+  double cell_;
+  cv::Mat grid_;
+};
+
+struct Box {
+  cv::Rect left_rect;  // where it shows in the left image
+  double disparity;
+  double brightness;
+};
+
+// A rectified pair of a plane with the pattern, boxes standing off it (a
+// constant disparity each, a brighter pattern of their own), a gain
+// between the cameras and sensor noise.
+std::pair<cv::Mat, cv::Mat> RenderPair(cv::Size size,
+                                       const DisparityPlane& plane,
+                                       const std::vector<Box>& boxes,
+                                       double amplitude,
+                                       double noise,
+                                       unsigned seed) {
+  const Pattern table(size.width, size.height, 6, amplitude, seed);
+  const Pattern top(size.width, size.height, 3, 4 * amplitude, seed + 7);
+  const DisparityPlane right_plane = plane.InRightImage();
+  cv::Mat l(size, CV_8U), r(size, CV_8U);
+  std::mt19937 rng(seed + 1);
+  std::normal_distribution<double> n(0, noise);
+  for (int y = 0; y < size.height; ++y) {
+    for (int x = 0; x < size.width; ++x) {
+      double vl = table.At(x, y), vr = table.At(x + right_plane.At(x, y), y);
+      for (const Box& b : boxes) {
+        if (b.left_rect.contains({x, y})) vl = b.brightness + top.At(x, y);
+        const cv::Rect in_right =
+            b.left_rect - cv::Point(cvRound(b.disparity), 0);
+        if (in_right.contains({x, y})) {
+          vr = b.brightness + top.At(x + b.disparity, y);
+        }
+      }
+      l.at<uchar>(y, x) = cv::saturate_cast<uchar>(vl + n(rng));
+      r.at<uchar>(y, x) = cv::saturate_cast<uchar>(0.9 * vr + 8 + n(rng));
+    }
+  }
+  return {l, r};
+}
+
+double CentreError(const DisparityPlaneFit& fit,
+                   const DisparityPlane& truth,
+                   cv::Size size) {
+  // The largest difference over the image's corners and centre.
+  double worst = 0;
+  for (const cv::Point2d p :
+       {cv::Point2d(0, 0),
+        cv::Point2d(size.width - 1, 0),
+        cv::Point2d(0, size.height - 1),
+        cv::Point2d(size.width - 1, size.height - 1),
+        cv::Point2d(size.width / 2.0, size.height / 2.0)}) {
+    worst =
+        std::max(worst, std::abs(fit.plane.At(p.x, p.y) - truth.At(p.x, p.y)));
+  }
+  return worst;
+}
+
+TEST(DisparityPlane, InRightImageMapsEveryPointOfThePlane) {
+  const DisparityPlane p{0.03, 0.05, 120};
+  const DisparityPlane q = p.InRightImage();
+  for (const double x : {0.0, 300.0, 911.5}) {
+    for (const double y : {0.0, 480.0}) {
+      const double d = p.At(x, y);
+      EXPECT_NEAR(q.At(x - d, y), d, 1e-9);
+    }
+  }
+}
+
+TEST(DisparityPlane, TiltedFaintPlaneOnAnOddSizeWithObjects) {
+  // 641 x 479, tilted both ways (about 15 degrees at B = Z / 5), a
+  // pattern of 2 grey levels under noise of 1, a gain of 0.9 between the
+  // cameras, and two boxes (a fifth of the image) standing off the plane.
+  const cv::Size size(641, 479);
+  const DisparityPlane truth{0.012, 0.051, 71.3};
+  const std::vector<Box> boxes = {{{150, 100, 140, 110}, 118.0, 120},
+                                  {{400, 260, 120, 130}, 101.5, 60}};
+  const auto [l, r] = RenderPair(size, truth, boxes, 2.0, 1.0, 3);
+  DisparityPlaneOptions o;
+  o.min_disparity = 20;
+  o.max_disparity = 200;
+  const DisparityPlaneFit fit = FitDisparityPlane(l, r, o);
+  EXPECT_LT(CentreError(fit, truth, size), 0.1)
+      << fit.plane.a << " " << fit.plane.b << " " << fit.plane.c;
+  EXPECT_GT(fit.support, 0.5);
+  // The uncertainty is reported and not absurd: the true error lies within
+  // a few of its sigmas or the halves' spread.
+  EXPECT_GT(fit.centre_sd_px, 0);
+  EXPECT_LT(fit.centre_sd_px, 0.05);
+  EXPECT_LT(std::abs(fit.centre_disparity_px - truth.At(320, 239)),
+            std::max(5 * fit.centre_sd_px, fit.halves_spread_px) + 0.01);
+}
+
+TEST(DisparityPlane, TheTableWinsOverALargeFlatTop) {
+  // A box covering a third of the image, with far more texture than the
+  // table: its top has the most confident matches, but the table explains
+  // more of the image.
+  const cv::Size size(480, 360);
+  const DisparityPlane truth{0.0, 0.04, 60};
+  const std::vector<Box> boxes = {{{140, 90, 200, 180}, 95.0, 100}};
+  const auto [l, r] = RenderPair(size, truth, boxes, 1.5, 0.8, 5);
+  DisparityPlaneOptions o;
+  o.min_disparity = 10;
+  o.max_disparity = 160;
+  const DisparityPlaneFit fit = FitDisparityPlane(l, r, o);
+  EXPECT_LT(CentreError(fit, truth, size), 0.2);
+}
+
+TEST(DisparityPlane, NoStructureIsNotConvergedAndBadPairsAreRejected) {
+  const cv::Mat flat(240, 320, CV_8U, cv::Scalar(128));
+  DisparityPlaneOptions o;
+  o.min_disparity = 5;
+  o.max_disparity = 100;
+  EXPECT_THROW(FitDisparityPlane(flat, flat, o), NotConverged);
+  EXPECT_THROW(FitDisparityPlane(flat, cv::Mat(241, 320, CV_8U), o),
+               InvalidInput);
+  o.window = 4;
+  EXPECT_THROW(FitDisparityPlane(flat, flat, o), InvalidConfiguration);
+}
+
+TEST(DisparityPlane, WarpByPlaneAlignsTheRightImageWithTheLeft) {
+  const cv::Size size(320, 240);
+  const DisparityPlane truth{0.01, 0.03, 40};
+  const auto [l, r] = RenderPair(size, truth, {}, 6.0, 0.0, 9);
+  const cv::Mat warped = WarpByPlane(r, truth);
+  // Where the right image sees it, the warp is the left image up to the
+  // gain and the pattern's interpolation.
+  cv::Mat lf, wf;
+  l.convertTo(lf, CV_32F);
+  warped.convertTo(wf, CV_32F, 1 / 0.9, -8 / 0.9);
+  const cv::Rect inside(60, 0, 260, 240);
+  EXPECT_LT(cv::norm(lf(inside), wf(inside), cv::NORM_INF), 2.5);
+}
+
+}  // namespace
+}  // namespace stereocell::stereo
