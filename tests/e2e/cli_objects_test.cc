@@ -11,6 +11,7 @@
 #include "tests/testing/top_down_rig.h"
 #include <filesystem>
 #include <fstream>
+#include <map>
 
 namespace stereocell {
 namespace {
@@ -315,6 +316,62 @@ TEST(CliObjects, BadInputGivesOneLineAndNoOutput) {
         "rig.yaml"}},
       {},
       {});
+}
+
+// The real robot cell over a plain white table, only its rig given: every
+// scene's table plane is measured from the pair, the table lies at one
+// distance in all of them (one rig over one table), and the objects' heights
+// are what such objects can be. No heights were measured in the cell: the
+// bounds are the sizes of a mug, an apple, a mouse, a hammer lying flat and
+// a half-litre bottle, with room for the kind. Measured (eval folder): the
+// table 836.8 to 843.4 mm away at the image centre (the laptop scene the
+// 836.8), a mug 103 mm, an apple 60, a mouse 36, the hammer 19, the bottle
+// 203.
+TEST(CliObjects, RealPlainTableOnlyTheRigGiven) {
+  STEREOCELL_REQUIRE_DATA(data, "real-tables/lattermann-dev");
+  testing::TempDir dir;
+  const auto run = testing::RunCli({"eval",
+                                    "folder",
+                                    data,
+                                    "--rig",
+                                    data + "/calib.txt",
+                                    "-o",
+                                    dir / "eval",
+                                    "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  for (const char* f : {"eval/objects.md", "eval/contact_sheet.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
+  }
+  const nlohmann::json j =
+      nlohmann::json::parse(std::ifstream(dir / "eval/summary.json"));
+  ASSERT_EQ(j.at("scenes").size(), 18u);
+  for (const auto& s : j.at("scenes")) {
+    SCOPED_TRACE(s.at("scene").get<std::string>());
+    EXPECT_EQ(s.at("error"), "");
+    EXPECT_EQ(s.at("table_method"), "pair");
+    EXPECT_GE(s.at("objects").get<int>(), 1);
+    const double tallest =
+        s.at("tallest_mm").is_number() ? s.at("tallest_mm").get<double>() : -1;
+    EXPECT_GT(tallest, 5);
+    EXPECT_LT(tallest, 450);
+  }
+  EXPECT_LE(j.at("table_distance_mm").at("spread").get<double>(), 10);
+  EXPECT_NEAR(j.at("table_distance_mm").at("median").get<double>(), 843, 5);
+  const std::map<std::string, std::pair<double, double>> bounds = {
+      {"cup_upright", {80, 125}},
+      {"full_cup_single", {80, 125}},
+      {"apple", {45, 100}},
+      {"mouse", {20, 50}},
+      {"hammer_flat", {10, 45}},
+      {"glass_bottle_upright", {150, 350}}};
+  for (const auto& s : j.at("scenes")) {
+    const auto b = bounds.find(s.at("scene").get<std::string>());
+    if (b == bounds.end()) continue;
+    SCOPED_TRACE(b->first);
+    ASSERT_TRUE(s.at("tallest_mm").is_number());
+    EXPECT_GE(s.at("tallest_mm").get<double>(), b->second.first);
+    EXPECT_LE(s.at("tallest_mm").get<double>(), b->second.second);
+  }
 }
 
 }  // namespace
