@@ -7,12 +7,20 @@
 #include "stereocell/core/parallel.h"
 #include "stereocell/core/progress.h"
 
+#include <opencv2/imgproc.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <tuple>
 
 namespace stereocell::objects {
+
+namespace {
+// Beyond this range a pair is matched at half size (see
+// ComputeStageDisparity).
+constexpr int kMaxFullSizeDisparities = 256;
+}  // namespace
 
 bool StagePipelineOptions::Check(std::string* error) const {
   if (!(stage_distance_mm >= 0)) {
@@ -122,6 +130,31 @@ std::pair<double, double> StageDisparityRange(const StereoRig& rig,
   return {lo, hi};
 }
 
+cv::Mat ComputeStageDisparity(const cv::Mat& left,
+                              const cv::Mat& right,
+                              const stereo::MatcherSpec& spec) {
+  cv::Mat confidence, disparity;
+  if (spec.range.num_disparities <= kMaxFullSizeDisparities) {
+    disparity = stereo::MakeMatcher(spec)->Compute(left, right, &confidence);
+    disparity.setTo(NAN, confidence == 0);
+    return disparity;
+  }
+  // Half size: a quarter of the pixels and half the range.
+  stereo::MatcherSpec half = spec;
+  half.range.min_disparity = spec.range.min_disparity / 2;
+  half.range.num_disparities = (spec.range.num_disparities / 2 + 15) / 16 * 16;
+  cv::Mat l, r;
+  const cv::Size size(left.cols / 2, left.rows / 2);
+  cv::resize(left, l, size, 0, 0, cv::INTER_AREA);
+  cv::resize(right, r, size, 0, 0, cv::INTER_AREA);
+  cv::Mat d = stereo::MakeMatcher(half)->Compute(l, r, &confidence);
+  d.setTo(NAN, confidence == 0);
+  // Back to full size: each value twice the half-size disparity.
+  cv::resize(d, disparity, left.size(), 0, 0, cv::INTER_NEAREST);
+  disparity *= 2;
+  return disparity;
+}
+
 stereo::MatcherSpec StageMatcherSpec(const StagePipelineOptions& o,
                                      std::pair<double, double> range) {
   stereo::MatcherSpec spec = o.matcher;
@@ -162,11 +195,8 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
     } else {
       const stereo::MatcherSpec spec =
           StageMatcherSpec(o, {r.min_disparity_px, r.max_disparity_px});
-      auto matcher = stereo::MakeMatcher(spec);
       Progress progress("matching (" + spec.name + ")", 1, o.quiet);
-      cv::Mat confidence;
-      r.disparity = matcher->Compute(left_image, right_image, &confidence);
-      r.disparity.setTo(NAN, confidence == 0);
+      r.disparity = ComputeStageDisparity(left_image, right_image, spec);
       progress.Done();
     }
     cloud = cloud::Reproject(

@@ -76,6 +76,16 @@ std::pair<double, double> StageDisparityRange(
     int image_width,
     const std::string& name,
     const TablePlane* table = nullptr);
+// The dense disparity of a rectified pair for `spec` (CV_32F, NaN where
+// not measured). A range wider than 256 disparities (a tall stage near the
+// cameras: a 1280 px pair 840 mm over the table with objects up to 450 mm
+// spans 430) is matched at half size and scaled back: the matcher's time
+// grows with pixels times disparities, and the heights it gives there (a
+// blob's highest pixels) need no sub-pixel of the full size.
+cv::Mat ComputeStageDisparity(const cv::Mat& left,
+                              const cv::Mat& right,
+                              const stereo::MatcherSpec& spec);
+
 // The matcher over that range (unless o.fixed_range).
 stereo::MatcherSpec StageMatcherSpec(const StagePipelineOptions& o,
                                      std::pair<double, double> range);

@@ -133,19 +133,24 @@ ChainResult RunChain(const cv::Mat& left_in,
     progress.Step();
   }
 
-  // 2. Disparity over the range the stage can produce.
+  // 2. Disparity over the range the stage can produce: above the table
+  // plane when the pair shows one (measured here once, for the clean and
+  // objects stages too), else from the stage distance.
   cv::Mat disparity;
+  std::string table_note;
+  const auto table_start = Clock::now();
+  const std::optional<objects::TablePlane> table = objects::MeasureTable(
+      left, right, rig, o.objects, left_name, &table_note);
+  const double table_ms = MsSince(table_start);
   {
     StageReport& r = begin("disparity");
     Files files{outputs, dir, &r};
-    const auto range =
-        objects::StageDisparityRange(rig, o.objects, left.cols, left_name);
+    const auto range = objects::StageDisparityRange(
+        rig, o.objects, left.cols, left_name, table ? &*table : nullptr);
     const stereo::MatcherSpec spec =
         objects::StageMatcherSpec(o.objects, range);
     auto t = Clock::now();
-    cv::Mat confidence;
-    disparity = stereo::MakeMatcher(spec)->Compute(left, right, &confidence);
-    disparity.setTo(NAN, confidence == 0);
+    disparity = objects::ComputeStageDisparity(left, right, spec);
     r.ms = MsSince(t);
     result.disparity = disparity;
     const double valid =
@@ -153,7 +158,13 @@ ChainResult RunChain(const cv::Mat& left_in,
     r.summary = {{"matcher", spec.name},
                  {"min_disparity", spec.range.min_disparity},
                  {"num_disparities", spec.range.num_disparities},
-                 {"coverage_pct", 100 * valid / disparity.total()}};
+                 {"coverage_pct", 100 * valid / disparity.total()},
+                 {"table_ms", table_ms}};
+    if (table) {
+      r.summary["table"] = objects::TablePlaneJson(*table);
+    } else if (!table_note.empty()) {
+      r.summary["table_note"] = table_note;
+    }
     files.Write("disparity.pfm",
                 [&](const std::string& p) { io::WritePfm(p, disparity); });
     files.Image(
@@ -204,13 +215,16 @@ ChainResult RunChain(const cv::Mat& left_in,
         camera.fit_table = false;
         camera.frame = cloud::CleanFrame::kCamera;
         c = cloud::Clean(points, camera);
-        r.note = std::string("no table plane found (") + e.what() + ")";
-        if (d > 0 && o.clean.frame == cloud::CleanFrame::kTable) {
+        r.note = std::string("no table plane in the cloud (") + e.what() + ")";
+        if ((table || d > 0) && o.clean.frame == cloud::CleanFrame::kTable) {
+          // The plane of the pair (a plain table the matcher barely
+          // measured), else the stage distance along the camera's axis.
           cloud::Plane plane;
           const cv::Vec3d down =
               rig.rectification.rect_left_from_left * cv::Vec3d(0, 0, 1);
           plane.normal = -down;
           plane.offset_mm = d;
+          if (table) plane = table->plane;
           cv::Matx33d rot;
           cv::Vec3d shift;
           cloud::TableFrameOf(plane, &rot, &shift);
@@ -223,9 +237,11 @@ ChainResult RunChain(const cv::Mat& left_in,
           c.cloud.frame = "table";
           c.table = plane;
           assumed = true;
-          r.note += "; the table is taken at the stage distance, " +
-                    std::to_string(static_cast<int>(std::lround(d))) +
-                    " mm along the left camera's axis";
+          r.note += table
+                        ? "; the table is the plane of the " + table->method
+                        : "; the table is taken at the stage distance, " +
+                              std::to_string(static_cast<int>(std::lround(d))) +
+                              " mm along the left camera's axis";
         } else {
           r.status = "empty";
           r.note +=
@@ -271,6 +287,7 @@ ChainResult RunChain(const cv::Mat& left_in,
     Files files{outputs, dir, &r};
     objects::StagePipelineOptions opts = o.objects;
     opts.disparity = disparity;
+    if (table) opts.table = table;
     opts.quiet = true;
     auto t = Clock::now();
     try {

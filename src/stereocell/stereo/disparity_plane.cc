@@ -104,6 +104,10 @@ cv::Mat BandPass(const cv::Mat& grey) {
 struct Level {
   int scale = 1;
   cv::Mat left, right, right_gx;  // band-passed CV_32F; d/dx of right
+  // Buffers of Accumulate, kept between its calls: allocated anew each
+  // time, their page faults cost a tenth of the fit.
+  mutable std::vector<float> residual, gradient;
+  mutable std::vector<uint8_t> valid;
 };
 
 Level MakeLevel(const cv::Mat& left, const cv::Mat& right, int scale) {
@@ -298,9 +302,12 @@ LevelSums Accumulate(const Level& lv,
   const cv::Mat& l = lv.left;
   const int w = l.cols, h = l.rows;
   LevelSums out;
-  std::vector<float> residual(static_cast<std::size_t>(w) * h);
-  std::vector<float> gradient(residual.size());
-  std::vector<uint8_t> valid(residual.size());
+  std::vector<float>& residual = lv.residual;
+  std::vector<float>& gradient = lv.gradient;
+  std::vector<uint8_t>& valid = lv.valid;
+  residual.resize(static_cast<std::size_t>(w) * h);
+  gradient.resize(residual.size());
+  valid.resize(residual.size());
   ParallelFor(static_cast<std::size_t>(h), [&](std::size_t yy) {
     const int y = static_cast<int>(yy);
     const float* lp = l.ptr<float>(y);
