@@ -19,6 +19,7 @@ add_executable(stereocell
   cmd_rectify.cc
   cmd_scene.cc
   cmd_synth.cc
+  cmd_table.cc
   stereo_input.cc)
 target_include_directories(stereocell PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(stereocell PRIVATE stereocell_rectify stereocell_synth stereocell_stereo

@@ -5,6 +5,7 @@
 #include "stereocell/core/options.h"
 #include "stereocell/io/file_util.h"
 #include "stereocell/io/point_cloud_file.h"
+#include "stereocell/objects/table_plane.h"
 
 #include "apps/stereocell/cli_common.h"
 #include <cstdio>
@@ -22,6 +23,7 @@ struct CleanArgs {
   std::string frame = "table";
   std::string crop;  // x0,y0,z0,x1,y1,z1
   bool no_table = false;
+  std::string table;  // table.yaml from 'stereocell table'
   CommonFlags common;
 };
 
@@ -52,9 +54,16 @@ void RunClean(CleanArgs args) {
             : args.frame == "camera" ? cloud::CleanFrame::kCamera
                                      : cloud::CleanFrame::kMinCorner;
   if (args.no_table) o.fit_table = false;
+  if (!args.table.empty()) {
+    const objects::TablePlane t = objects::ReadTableFile(args.table, nullptr);
+    o.given_table = t.plane;
+    o.given_frame = t.frame;
+  }
   if (!args.crop.empty()) o.crop = ParseBox(args.crop);
   CheckOptionsOrThrow(o);
-  io::OutputSet outputs({args.input});
+  std::vector<std::string> inputs = {args.input};
+  if (!args.table.empty()) inputs.push_back(args.table);
+  io::OutputSet outputs(inputs);
   outputs.Add(args.out);
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
 
@@ -218,6 +227,11 @@ void SetupClean(CLI::App* app) {
   cmd->add_flag("--remove-table",
                 args->options.remove_table,
                 "Keep only what stands above the table");
+  cmd->add_option("--table",
+                  args->table,
+                  "The table registered with 'stereocell table' (table.yaml): "
+                  "its plane instead of a fitted one, its board's frame for "
+                  "--frame table");
   cmd->add_flag("--no-table",
                 args->no_table,
                 "Do not look for the table (needs --frame camera or "

@@ -166,6 +166,9 @@ void RunEvalFolder(const FolderArgs& args) {
                        "same name with right, in it or a folder below)");
   }
   std::vector<std::string> inputs = {args.rig};
+  for (const std::string* f : {&args.stage.table_plane, &args.stage.table}) {
+    if (!f->empty()) inputs.push_back(*f);
+  }
   for (const ScenePair& p : pairs) {
     inputs.push_back(p.left);
     inputs.push_back(p.right);
@@ -181,7 +184,7 @@ void RunEvalFolder(const FolderArgs& args) {
   StereoRig rig = io::ReadAnyRig(args.rig);
   if (!rig.has_rectification) rig = rectify::WithRectification({}, rig);
   objects::StagePipelineOptions options;
-  ApplyStageFlags(args.stage, &options);
+  ApplyStageFlags(args.stage, &options, rig);
   options.matcher = ResolveMatcherSpec(args.matcher);
   options.fixed_range = args.matcher.num_option != nullptr &&
                         args.matcher.num_option->count() > 0;

@@ -40,8 +40,8 @@ void RunObjects(const ObjectsArgs& args) {
   ApplyCommonFlags(args.common);
   std::vector<std::string> inputs = {args.left, args.right, args.rig};
   if (!args.matcher.config.empty()) inputs.push_back(args.matcher.config);
-  if (!args.stage.table_plane.empty()) {
-    inputs.push_back(args.stage.table_plane);
+  for (const std::string* f : {&args.stage.table_plane, &args.stage.table}) {
+    if (!f->empty()) inputs.push_back(*f);
   }
   io::OutputSet outputs(inputs);
   const std::string left_png = WithExtension(args.out, "_left.png");
@@ -56,7 +56,7 @@ void RunObjects(const ObjectsArgs& args) {
   const StereoPair pair =
       ReadStereoPair(args.left, args.right, args.rig, args.rectified);
   objects::StagePipelineOptions options;
-  ApplyStageFlags(args.stage, &options);
+  ApplyStageFlags(args.stage, &options, rig);
   options.dense = !args.no_dense;
   options.matcher = ResolveMatcherSpec(args.matcher);
   options.fixed_range = args.matcher.num_option != nullptr &&

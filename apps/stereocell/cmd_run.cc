@@ -5,6 +5,7 @@
 #include "stereocell/io/rig_file.h"
 #include "stereocell/pipeline/artifacts.h"
 #include "stereocell/pipeline/chain.h"
+#include "stereocell/rectify/rectification.h"
 
 #include "apps/stereocell/cli_common.h"
 #include "apps/stereocell/cmd_cubes.h"
@@ -36,7 +37,11 @@ void RunRun(const RunArgs& args) {
   ApplyCommonFlags(args.common);
   pipeline::ChainOptions o;
   o.rectified = args.rectified;
-  ApplyStageFlags(args.stage, &o.objects);
+  const StereoRig rig = io::ReadAnyRig(args.rig);
+  ApplyStageFlags(
+      args.stage,
+      &o.objects,
+      rig.has_rectification ? rig : rectify::WithRectification({}, rig));
   o.objects.matcher = ResolveMatcherSpec(args.matcher);
   o.objects.fixed_range = args.matcher.num_option != nullptr &&
                           args.matcher.num_option->count() > 0;
@@ -59,14 +64,13 @@ void RunRun(const RunArgs& args) {
 
   std::vector<std::string> inputs = {args.left, args.right, args.rig};
   if (!args.matcher.config.empty()) inputs.push_back(args.matcher.config);
-  if (!args.stage.table_plane.empty()) {
-    inputs.push_back(args.stage.table_plane);
+  for (const std::string* f : {&args.stage.table_plane, &args.stage.table}) {
+    if (!f->empty()) inputs.push_back(*f);
   }
   io::OutputSet outputs(inputs);
   const std::string run_json = args.out + "/run.json";
   outputs.Add(run_json);
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
-  const StereoRig rig = io::ReadAnyRig(args.rig);
   // Read only: the chain rectifies (and times it).
   const StereoPair pair = ReadStereoPair(args.left, args.right, "", true);
   const pipeline::ChainResult result = pipeline::RunChain(

@@ -21,6 +21,7 @@
 #include "apps/stereocell/cmd_scene.h"
 #include "apps/stereocell/cmd_serve.h"
 #include "apps/stereocell/cmd_synth.h"
+#include "apps/stereocell/cmd_table.h"
 #include "apps/stereocell/cmd_tune.h"
 #include <cstdio>
 #include <string>
@@ -75,6 +76,7 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupDisparity(&app);
   stereocell::cli::SetupCloud(&app);
   stereocell::cli::SetupClean(&app);
+  stereocell::cli::SetupTable(&app);
   stereocell::cli::SetupObjects(&app);
   stereocell::cli::SetupEval(&app);
   stereocell::cli::SetupScene(&app);

@@ -152,6 +152,11 @@ void AddStageFlags(CLI::App* cmd, StageFlags* flags) {
                   "The table plane measured before (JSON: table_plane "
                   "{normal, offset_mm} in the left rectified frame, as "
                   "'stereocell clean --frame camera --json' writes it)");
+  cmd->add_option("--table",
+                  flags->table,
+                  "The table registered before with 'stereocell table' "
+                  "(table.yaml): its plane for the heights, its board's "
+                  "frame for the positions");
   cmd->add_option("--max-height-mm",
                   flags->max_height_mm,
                   "Tallest object expected (sets the disparity range with "
@@ -160,7 +165,8 @@ void AddStageFlags(CLI::App* cmd, StageFlags* flags) {
 }
 
 void ApplyStageFlags(const StageFlags& flags,
-                     objects::StagePipelineOptions* options) {
+                     objects::StagePipelineOptions* options,
+                     const StereoRig& rectified_rig) {
   if (flags.stage_distance_mm < 0 || !(flags.max_height_mm > 0)) {
     throw InvalidConfiguration(
         "--stage-distance-mm must be >= 0 and --max-height-mm > 0");
@@ -172,6 +178,13 @@ void ApplyStageFlags(const StageFlags& flags,
       // The range of disparities follows from the plane's distance.
       options->stage_distance_mm = options->table_plane->offset_mm;
     }
+  }
+  if (!flags.table.empty()) {
+    if (!flags.table_plane.empty()) {
+      throw InvalidConfiguration(
+          "--table and --table-plane both give the table: give one");
+    }
+    options->table = objects::ReadTableFile(flags.table, &rectified_rig);
   }
   options->max_height_mm = flags.max_height_mm;
 }

@@ -69,12 +69,14 @@ struct StageFlags {
   double stage_distance_mm = 0;
   double max_height_mm = 450;
   std::string table_plane;  // JSON with the plane
+  std::string table;        // table.yaml from 'stereocell table'
 };
 void AddStageFlags(CLI::App* command, StageFlags* flags);
 // Checks the flags and sets them (the plane read from its file) in
 // `options`.
 void ApplyStageFlags(const StageFlags& flags,
-                     objects::StagePipelineOptions* options);
+                     objects::StagePipelineOptions* options,
+                     const StereoRig& rectified_rig);
 
 using pipeline::WithExtension;
 

@@ -9,6 +9,7 @@
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
 #include "tests/testing/top_down_rig.h"
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -372,6 +373,103 @@ TEST(CliObjects, RealPlainTableOnlyTheRigGiven) {
     EXPECT_GE(s.at("tallest_mm").get<double>(), b->second.first);
     EXPECT_LE(s.at("tallest_mm").get<double>(), b->second.second);
   }
+}
+
+// The table registered from a board lying on the floor of the real
+// top-down rig (pair 01), against the board's pose from its own corners
+// (solvePnP on the rectified left image, no stereo in it); then the board
+// raised in pair 08 measured over that table, in the registered frame.
+// Measured: the floor 301.9 mm away, the square 15.02 mm, the raised board
+// 35.6 mm above the floor.
+TEST(CliTable, RealBoardOnTheFloorGivesItsPlaneAndFrame) {
+  STEREOCELL_REQUIRE_DATA(data, "topdown-box-rig");
+  testing::TempDir dir;
+  testing::BoardPose floor, raised;
+  std::string error;
+  ASSERT_TRUE(testing::TopDownBoardPose(data, dir / "a", "01", &floor, &error))
+      << error;
+  ASSERT_TRUE(testing::TopDownBoardPose(data, dir / "b", "08", &raised, &error))
+      << error;
+  const std::string rig = dir / "a/rig.yaml";
+  const auto run = testing::RunCli({"table",
+                                    data + "/left01.png",
+                                    data + "/right01.png",
+                                    "--rig",
+                                    rig,
+                                    "--board",
+                                    "8x5",
+                                    "--square-mm",
+                                    "15",
+                                    "-o",
+                                    dir / "table.yaml",
+                                    "--json",
+                                    dir / "table.json",
+                                    "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_TRUE(std::filesystem::exists(dir / "table.png"));
+  const nlohmann::json t =
+      nlohmann::json::parse(std::ifstream(dir / "table.json"));
+  // The plane: its normal is the board's z (PnP), its offset the board
+  // origin's distance along it.
+  const cv::Vec3d pnp_normal = -(floor.rotation * cv::Vec3d(0, 0, 1));
+  cv::Vec3d normal;
+  for (int k = 0; k < 3; ++k) normal[k] = t["normal"][k].get<double>();
+  const double sign = normal.dot(pnp_normal) >= 0 ? 1 : -1;
+  EXPECT_GT(sign * normal.dot(pnp_normal), std::cos(0.5 * M_PI / 180))
+      << "normals differ by more than 0.5 degrees";
+  EXPECT_NEAR(t["offset_mm"].get<double>(),
+              std::abs(normal.dot(floor.translation_mm)),
+              1.0);
+  EXPECT_NEAR(t["square_mm_measured"].get<double>(), 15.0, 0.1);
+  EXPECT_LT(t["plane_rms_mm"].get<double>(), 0.5);
+  // The frame's origin is the board's first corner (PnP), on the plane.
+  const auto& tr = t["table_from_camera"]["translation_mm"];
+  const auto& rot = t["table_from_camera"]["rotation"];
+  cv::Matx33d r;
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) r(i, k) = rot[i][k].get<double>();
+  }
+  const cv::Vec3d origin_in_table =
+      r * floor.translation_mm +
+      cv::Vec3d(tr[0].get<double>(), tr[1].get<double>(), tr[2].get<double>());
+  EXPECT_LT(cv::norm(origin_in_table), 1.5);
+  // The raised board over that table: its centre, in the table's frame.
+  const cv::Vec3d centre =
+      raised.rotation * cv::Vec3d(52.5, 30, 0) + raised.translation_mm;
+  const auto objects = testing::RunCli({"objects",
+                                        data + "/left08.png",
+                                        data + "/right08.png",
+                                        "--rig",
+                                        rig,
+                                        "--table",
+                                        dir / "table.yaml",
+                                        "-o",
+                                        dir / "objects.json",
+                                        "--quiet"});
+  ASSERT_EQ(objects.exit_code, 0) << objects.err;
+  const nlohmann::json o =
+      nlohmann::json::parse(std::ifstream(dir / "objects.json"));
+  ASSERT_EQ(o.at("objects").size(), 1u);
+  EXPECT_EQ(o["stage_distance_source"], "registered table");
+  // Height: the table's distance along its normal less the centre's.
+  EXPECT_NEAR(o["objects"][0]["height_mm"].get<double>(),
+              t["offset_mm"].get<double>() - std::abs(normal.dot(centre)),
+              2.5);
+  // Bad input: no board in the pair is one line, exit 3, nothing written.
+  testing::ExpectRejected("table",
+                          {{{dir / "b/rect/left_rect.png",
+                             dir / "b/rect/left_rect.png",
+                             "--rig",
+                             rig,
+                             "--board",
+                             "9x6",
+                             "--square-mm",
+                             "15",
+                             "--rectified"},
+                            3,
+                            "no 9x6 board found"}},
+                          {"-o", dir / "bad.yaml", "--quiet"},
+                          {dir / "bad.yaml", dir / "bad.png"});
 }
 
 }  // namespace

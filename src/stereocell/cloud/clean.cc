@@ -137,7 +137,8 @@ bool CleanOptions::Check(std::string* error) const {
                               radius_min_points,
                               "radius_min_points >= 0 and radius_mm > 0");
   }
-  if ((remove_table || frame == CleanFrame::kTable) && !fit_table) {
+  if ((remove_table || frame == CleanFrame::kTable) && !fit_table &&
+      !given_table) {
     return ViolatedConstraint(error,
                               "CleanOptions",
                               "fit_table",
@@ -234,7 +235,9 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
       });
     });
   }
-  if (o.fit_table) {
+  if (o.given_table) {
+    result.table = o.given_table;
+  } else if (o.fit_table) {
     step("table plane",
          [&] { result.table = FitTablePlane(current(), o.table); });
   }
@@ -274,7 +277,10 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
   if (o.frame != CleanFrame::kCamera) {
     step(o.frame == CleanFrame::kTable ? "table frame" : "minimum corner", [&] {
       own();
-      if (o.frame == CleanFrame::kTable) {
+      if (o.frame == CleanFrame::kTable && o.given_frame) {
+        result.rotation = o.given_frame->first;
+        result.translation_mm = o.given_frame->second;
+      } else if (o.frame == CleanFrame::kTable) {
         TableFrameOf(*result.table, &result.rotation, &result.translation_mm);
       }
       for (auto& p : result.cloud.points) {

@@ -16,6 +16,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace stereocell::cloud {
@@ -32,6 +33,10 @@ struct CleanOptions {
   double radius_mm = 5.0;
   bool fit_table = true;  // needed by remove_table and kTable
   PlaneFitOptions table;
+  // A table measured before (a registered board on it): used instead of a
+  // fitted one, with its own frame when given (table_from_camera).
+  std::optional<Plane> given_table;
+  std::optional<std::pair<cv::Matx33d, cv::Vec3d>> given_frame;
   bool remove_table = false;
   // Walls (planes parallel to the optical axis, up to this many, each
   // holding table.min_inlier_share of what is left) are removed.

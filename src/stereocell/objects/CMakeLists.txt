@@ -3,7 +3,8 @@ stereocell_add_library(
   SRCS assignment.cc detection.cc matching.cc plane_parallax.cc shape.cc
        stage_objects.cc table_plane.cc
        score.cc stage_pipeline.cc
-  PUBLIC_LINK_LIBS stereocell_cloud stereocell_stereo opencv_imgproc nlohmann_json::nlohmann_json)
+  PUBLIC_LINK_LIBS stereocell_calib stereocell_cloud stereocell_stereo
+                   opencv_imgproc nlohmann_json::nlohmann_json)
 
 stereocell_add_test(NAME objects/objects_test SRCS objects_test.cc
                     LINK_LIBS stereocell_objects)

@@ -127,6 +127,20 @@ double AlignedDisparity(const cv::Mat& left,
   return d0 + kSearch - (best + offset);
 }
 
+// The table frame: the one given with the plane, else the plane's.
+void TableFrame(const StageModel& stage,
+                const cloud::Plane& reference,
+                StageObjects* out) {
+  if (stage.frame && stage.plane) {
+    out->table_from_camera_rotation = stage.frame->first;
+    out->table_from_camera_translation_mm = stage.frame->second;
+  } else {
+    cloud::TableFrameOf(reference,
+                        &out->table_from_camera_rotation,
+                        &out->table_from_camera_translation_mm);
+  }
+}
+
 // The class of a top seen in both views: theirs when they agree; for
 // neighbouring classes the more confident view decides; "other" yields to
 // a class.
@@ -420,9 +434,7 @@ StageObjects LocateOnTable(const std::vector<Detection>& left,
   STEREOCELL_CHECK(rig.has_rectification);
   StageObjects out;
   out.reference = stage.Reference();
-  cloud::TableFrameOf(out.reference,
-                      &out.table_from_camera_rotation,
-                      &out.table_from_camera_translation_mm);
+  TableFrame(stage, out.reference, &out);
   std::vector<uint8_t> right_used(right.size(), 0);
   for (std::size_t i = 0; i < left.size(); ++i) {
     const Detection& l = left[i];
@@ -509,9 +521,7 @@ StageObjects LocateObjects(const std::vector<Detection>& left,
   STEREOCELL_CHECK(rig.has_rectification);
   StageObjects out;
   out.reference = stage.Reference();
-  cloud::TableFrameOf(out.reference,
-                      &out.table_from_camera_rotation,
-                      &out.table_from_camera_translation_mm);
+  TableFrame(stage, out.reference, &out);
   out.unmatched_left = matches.unmatched_left;
   out.unmatched_right = matches.unmatched_right;
   for (const ObjectMatch& m : matches.matches) {
@@ -627,13 +637,17 @@ nlohmann::json StageObjectsJson(const StageObjects& r,
       {"stage_distance_mm", r.reference.offset_mm},
       {"stage_distance_source",
        !stage.plane        ? "given"
+       : stage.frame       ? "registered table"
        : stage.plane_given ? "given table plane"
                            : "fitted table plane"},
       {"units", "mm"},
       {"frames",
        {{"centre_mm",
-         "table: z up, origin on the table under the left "
-         "camera centre, x along the camera's x"},
+         stage.frame && stage.plane
+             ? "table: the registered board's, z up, origin at its first "
+               "inner corner, x along its rows"
+             : "table: z up, origin on the table under the left "
+               "camera centre, x along the camera's x"},
         {"top_centre_camera_mm", "left rectified camera"},
         {"table_from_camera",
          {{"rotation", Matrix(r.table_from_camera_rotation)},

@@ -16,6 +16,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace stereocell::objects {
@@ -32,6 +33,10 @@ struct StageModel {
   // (on the rendered stages: height errors mean 2.06 / max 5.34 mm against
   // 1.68 / 4.99 mm along the camera's axis).
   cv::Vec3d down_axis{0, 0, 1};
+  // A table frame given with the plane (a registered board's: origin at
+  // its first corner, x along its rows): table_from_camera. Without it the
+  // frame follows from the plane (cloud::TableFrameOf).
+  std::optional<std::pair<cv::Matx33d, cv::Vec3d>> frame;
   // The plane the heights are measured from: the fitted one, else the
   // plane across down_axis at the stage distance. Throws
   // InvalidConfiguration when there is neither.

@@ -235,6 +235,7 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
       r.table && r.table->method == "pair" && o.stage_distance_mm > 0;
   if (r.table && !distance_wins) {
     r.stage.plane = r.table->plane;
+    r.stage.frame = r.table->frame;
     r.stage.plane_given =
         r.table->method == "given" || r.table->method == "board";
   } else if (!(o.stage_distance_mm > 0)) {

@@ -1,7 +1,12 @@
 #include "stereocell/objects/table_plane.h"
 
+#include "stereocell/calib/board.h"
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
+#include "stereocell/io/file_util.h"
+
+#include <opencv2/core/persistence.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include <cmath>
 #include <cstdio>
@@ -196,6 +201,208 @@ nlohmann::json TablePlaneJson(const TablePlane& t) {
           {"support", t.support},
           {"disparity",
            {{"a", t.disparity.a}, {"b", t.disparity.b}, {"c", t.disparity.c}}}};
+}
+
+}  // namespace stereocell::objects
+
+namespace stereocell::objects {
+
+RegisteredTable RegisterTable(const cv::Mat& left,
+                              const cv::Mat& right,
+                              const StereoRig& rig,
+                              int cols,
+                              int rows,
+                              double square_mm,
+                              const std::string& name) {
+  STEREOCELL_CHECK(rig.has_rectification);
+  calib::BoardSpec board;
+  board.cols = cols;
+  board.rows = rows;
+  board.square_mm = square_mm;
+  auto grey = [](const cv::Mat& image) {
+    cv::Mat g;
+    if (image.channels() == 3) {
+      cv::cvtColor(image, g, cv::COLOR_BGR2GRAY);
+    } else {
+      g = image;
+    }
+    return g;
+  };
+  const cv::Mat lg = grey(left), rg = grey(right);
+  std::optional<std::vector<cv::Point2f>> lc, rc;
+  for (const calib::Detector d :
+       {calib::Detector::kClassic, calib::Detector::kSectorBased}) {
+    if (!lc) lc = calib::DetectBoard(lg, board, d);
+    if (!rc) rc = calib::DetectBoard(rg, board, d);
+  }
+  if (!lc || !rc) {
+    throw InvalidInput("'" + name + "': no " + std::to_string(cols) + "x" +
+                       std::to_string(rows) + " board found in " +
+                       (!lc ? "the left" : "the right") +
+                       " image (the board must lie flat on the table, "
+                       "wholly in both views)");
+  }
+  // The same corner in both views: rows agree after rectification, and the
+  // detectors may number a board from either end.
+  std::vector<cv::Point2f> r = *rc;
+  const auto row_error = [&](const std::vector<cv::Point2f>& cand) {
+    double e = 0;
+    for (std::size_t i = 0; i < cand.size(); ++i) {
+      e += std::abs(cand[i].y - (*lc)[i].y);
+    }
+    return e / cand.size();
+  };
+  std::vector<cv::Point2f> reversed(r.rbegin(), r.rend());
+  if (row_error(reversed) < row_error(r)) r = reversed;
+  std::vector<cv::Vec3d> points;
+  for (std::size_t i = 0; i < r.size(); ++i) {
+    const double d = (*lc)[i].x - r[i].x;
+    const cv::Vec4d h = rig.rectification.disparity_to_depth *
+                        cv::Vec4d((*lc)[i].x, (*lc)[i].y, d, 1);
+    if (!(h[3] > 0)) {
+      throw InvalidInput("'" + name +
+                         "': the board's corners do not match between the "
+                         "views (a corner at or behind infinity)");
+    }
+    points.emplace_back(h[0] / h[3], h[1] / h[3], h[2] / h[3]);
+  }
+  // The plane through them: the centroid and the direction of least spread.
+  cv::Vec3d c(0, 0, 0);
+  for (const auto& p : points) c += p;
+  c /= static_cast<double>(points.size());
+  cv::Mat a(static_cast<int>(points.size()), 3, CV_64F);
+  for (int i = 0; i < a.rows; ++i) {
+    for (int k = 0; k < 3; ++k) a.at<double>(i, k) = points[i][k] - c[k];
+  }
+  cv::SVD svd(a, cv::SVD::MODIFY_A);
+  cv::Vec3d n(svd.vt.at<double>(2, 0),
+              svd.vt.at<double>(2, 1),
+              svd.vt.at<double>(2, 2));
+  cloud::Plane plane;
+  plane.normal = n;
+  plane.offset_mm = -n.dot(c);
+  if (plane.offset_mm < 0) {
+    plane.normal = -n;
+    plane.offset_mm = -plane.offset_mm;
+  }
+  RegisteredTable out;
+  out.corners = static_cast<int>(points.size());
+  double sq = 0;
+  for (const auto& p : points) {
+    const double e = plane.normal.dot(p) + plane.offset_mm;
+    sq += e * e;
+  }
+  out.plane_rms_mm = std::sqrt(sq / points.size());
+  plane.inliers = points.size();
+  plane.rms_mm = out.plane_rms_mm;
+  // The square as triangulated: neighbouring corners along rows and columns.
+  double sum = 0;
+  int count = 0;
+  for (int y = 0; y < rows; ++y) {
+    for (int x = 0; x < cols; ++x) {
+      const std::size_t i = board.index(x, y);
+      if (x + 1 < cols)
+        sum += cv::norm(points[board.index(x + 1, y)] - points[i]);
+      if (y + 1 < rows)
+        sum += cv::norm(points[board.index(x, y + 1)] - points[i]);
+      count += (x + 1 < cols) + (y + 1 < rows);
+    }
+  }
+  out.square_mm_measured = sum / std::max(1, count);
+  out.square_mm_given = square_mm;
+  // The frame: origin at corner 0, x along its row (towards corner 1) in
+  // the plane, z the plane's normal towards the cameras, y = z x x.
+  const cv::Vec3d origin =
+      points[0] -
+      (plane.normal.dot(points[0]) + plane.offset_mm) * plane.normal;
+  cv::Vec3d x_axis = points[board.index(cols - 1, 0)] - points[0];
+  x_axis -= x_axis.dot(plane.normal) * plane.normal;
+  x_axis /= cv::norm(x_axis);
+  const cv::Vec3d z_axis = plane.normal;
+  const cv::Vec3d y_axis = z_axis.cross(x_axis);
+  cv::Matx33d rot;
+  for (int k = 0; k < 3; ++k) {
+    rot(0, k) = x_axis[k];
+    rot(1, k) = y_axis[k];
+    rot(2, k) = z_axis[k];
+  }
+  out.table = DescribeTablePlane(plane, rig, "board");
+  out.table.frame = std::make_pair(rot, -(rot * origin));
+  std::string why;
+  TablePlaneOptions limits;
+  if (!PlausibleTable(out.table, limits, &why)) {
+    throw InvalidInput("'" + name + "': " + why);
+  }
+  return out;
+}
+
+void WriteTableFile(const std::string& path, const RegisteredTable& t) {
+  cv::FileStorage fs(path,
+                     cv::FileStorage::WRITE | cv::FileStorage::FORMAT_YAML);
+  if (!fs.isOpened()) throw IoError("'" + path + "': cannot be written");
+  fs.writeComment(
+      "stereocell table: the work table registered from a board "
+      "lying on it (mm, left rectified frame)");
+  fs << "table_normal" << cv::Mat(t.table.plane.normal);
+  fs << "table_offset_mm" << t.table.plane.offset_mm;
+  fs << "table_from_camera_rotation" << cv::Mat(t.table.frame->first);
+  fs << "table_from_camera_translation_mm" << cv::Mat(t.table.frame->second);
+  fs << "distance_mm" << t.table.distance_mm;
+  fs << "tilt_deg" << t.table.tilt_deg;
+  fs << "corners" << t.corners;
+  fs << "plane_rms_mm" << t.plane_rms_mm;
+  fs << "square_mm_given" << t.square_mm_given;
+  fs << "square_mm_measured" << t.square_mm_measured;
+}
+
+TablePlane ReadTableFile(const std::string& path, const StereoRig* rig) {
+  const std::string text = io::ReadFile(path);
+  if (text.size() > (1u << 20)) {
+    throw InvalidInput("'" + path + "': over 1 MiB; not a table file");
+  }
+  if (io::NestingDepth(text) > 64) {
+    throw InvalidInput("'" + path +
+                       "': nests past 64 levels; not a table file");
+  }
+  try {
+    cv::FileStorage fs(text,
+                       cv::FileStorage::READ | cv::FileStorage::MEMORY |
+                           cv::FileStorage::FORMAT_YAML);
+    cv::Mat n, r, t;
+    double offset = 0;
+    fs["table_normal"] >> n;
+    fs["table_offset_mm"] >> offset;
+    fs["table_from_camera_rotation"] >> r;
+    fs["table_from_camera_translation_mm"] >> t;
+    if (n.total() != 3 || r.total() != 9 || t.total() != 3 || !(offset > 0)) {
+      throw InvalidInput("'" + path +
+                         "': not a table file (table_normal, table_offset_mm "
+                         "and the frame are needed; 'stereocell table' "
+                         "writes one)");
+    }
+    cloud::Plane plane;
+    n.convertTo(n, CV_64F);
+    r.convertTo(r, CV_64F);
+    t.convertTo(t, CV_64F);
+    plane.normal = cv::Vec3d(n.reshape(1, 3));
+    plane.offset_mm = offset;
+    if (!(std::abs(cv::norm(plane.normal) - 1) < 1e-3)) {
+      throw InvalidInput("'" + path + "': table_normal is not a unit vector");
+    }
+    TablePlane out;
+    if (rig != nullptr) {
+      out = DescribeTablePlane(plane, *rig, "board");
+    } else {
+      out.plane = plane;
+      out.method = "board";
+      out.tilt_deg = PlaneTiltDeg(plane);
+    }
+    out.frame = std::make_pair(cv::Matx33d(r.reshape(1, 3)),
+                               cv::Vec3d(t.reshape(1, 3)));
+    return out;
+  } catch (const cv::Exception& e) {
+    throw InvalidInput("'" + path + "': not a table file (" + e.msg + ")");
+  }
 }
 
 }  // namespace stereocell::objects

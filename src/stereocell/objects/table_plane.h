@@ -13,7 +13,9 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include <optional>
 #include <string>
+#include <utility>
 
 namespace stereocell::objects {
 
@@ -39,7 +41,41 @@ struct TablePlane {
   double halves_spread_mm = 0;  // left and right image halves apart
   double tilt_deg = 0;          // normal against the optical axis
   double support = 0;           // share of the image the plane explains
+  // The table frame registered with it (table_from_camera), if any.
+  std::optional<std::pair<cv::Matx33d, cv::Vec3d>> frame;
 };
+
+// A table registered once per cell: a calibration board lying flat on it,
+// seen by the rectified pair. Its inner corners, found in both images and
+// triangulated, give the plane (least squares) and a frame: origin at the
+// first inner corner, x along the board's rows, z up towards the cameras.
+struct RegisteredTable {
+  TablePlane table;  // method "board", frame set
+  int corners = 0;
+  double plane_rms_mm = 0;  // of the corners off the plane
+  // The board's square as triangulated, against the one given: a check of
+  // the rig's scale (baseline) and of --square-mm.
+  double square_mm_measured = 0;
+  double square_mm_given = 0;
+};
+
+// Throws InvalidInput (naming `name`) when the board is not found in both
+// images or its corners do not lie on a plane facing the cameras.
+RegisteredTable RegisterTable(const cv::Mat& left_rectified,
+                              const cv::Mat& right_rectified,
+                              const StereoRig& rectified_rig,
+                              int board_cols,
+                              int board_rows,
+                              double square_mm,
+                              const std::string& name);
+
+// table.yaml: the plane (left rectified frame) and the frame, the board
+// and the checks. ReadTableFile throws InvalidInput naming the file when
+// it is not one (or nests past 64 levels, or is over 1 MiB); with a rig
+// (may be null) the plane's disparity and distance are filled in too.
+void WriteTableFile(const std::string& path, const RegisteredTable& t);
+TablePlane ReadTableFile(const std::string& path,
+                         const StereoRig* rectified_rig);
 
 // Throws NotConverged (naming `name`) when the pair shows no plane, and
 // InvalidInput when the plane found is not a table (behind the cameras,

@@ -208,7 +208,13 @@ ChainResult RunChain(const cv::Mat& left_in,
       cloud::CleanResult c;
       bool assumed = false;
       try {
-        c = cloud::Clean(points, o.clean);
+        cloud::CleanOptions clean = o.clean;
+        if (table && table->method == "board") {
+          // A registered table: its plane and its board's frame.
+          clean.given_table = table->plane;
+          clean.given_frame = table->frame;
+        }
+        c = cloud::Clean(points, clean);
       } catch (const NotConverged& e) {
         const double d = o.objects.stage_distance_mm;
         cloud::CleanOptions camera = o.clean;
