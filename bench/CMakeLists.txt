@@ -19,3 +19,6 @@ target_link_libraries(cloud_bench PRIVATE stereocell_cloud stereocell_synth
                       Open3D::Open3D)
 stereocell_add_bench(chain_bench pipeline/chain_bench.cc)
 target_link_libraries(chain_bench PRIVATE stereocell_pipeline stereocell_synth)
+stereocell_add_bench(real_tables_bench pipeline/real_tables_bench.cc
+                     bench_data.cc)
+target_link_libraries(real_tables_bench PRIVATE stereocell_pipeline)

@@ -3,6 +3,7 @@
 #include "stereocell/core/error.h"
 #include "stereocell/io/file_util.h"
 #include "stereocell/io/json_file.h"
+#include "stereocell/objects/table_plane.h"
 #include "stereocell/pipeline/artifacts.h"
 #include "stereocell/scene/stage_model.h"
 
@@ -17,6 +18,7 @@ struct SceneArgs {
   std::string objects;
   std::string out = "scene";
   std::string robot_from_table;
+  std::string table;
   double spacing_mm = 2;
   double clearance_mm = 10;
   CommonFlags common;
@@ -30,10 +32,21 @@ void RunScene(const SceneArgs& args) {
   }
   std::vector<std::string> inputs = {args.objects};
   if (!args.robot_from_table.empty()) inputs.push_back(args.robot_from_table);
+  if (!args.table.empty()) inputs.push_back(args.table);
   io::OutputSet outputs(inputs);
   const std::string dir = args.out;
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
-  const nlohmann::json objects = io::ReadJsonFile(args.objects);
+  nlohmann::json objects = io::ReadJsonFile(args.objects);
+  if (!args.table.empty()) {
+    const objects::TablePlane table =
+        objects::ReadTableFile(args.table, nullptr);
+    objects = scene::ReframeObjects(objects,
+                                    table.frame->first,
+                                    table.frame->second,
+                                    table.plane.normal,
+                                    table.plane.offset_mm,
+                                    args.objects);
+  }
   cv::Matx44d robot = cv::Matx44d::eye();
   const bool in_robot = !args.robot_from_table.empty();
   if (in_robot) robot = scene::ReadRigidTransform(args.robot_from_table);
@@ -81,6 +94,11 @@ void SetupScene(CLI::App* app) {
                   args->robot_from_table,
                   "4x4 rigid transform (16 numbers, row by row, text or "
                   "JSON): picks in the robot's base frame");
+  cmd->add_option("--table",
+                  args->table,
+                  "The table registered with 'stereocell table' "
+                  "(table.yaml): the model, its heights and the picks in "
+                  "its board's frame (robot_from_table then starts there)");
   cmd->add_option(
          "--spacing-mm", args->spacing_mm, "Point spacing of stage.xyz")
       ->capture_default_str();

@@ -31,6 +31,9 @@ struct SynthArgs {
   int views = 12;
   std::string board = "9x6";
   double square_mm = 25;
+  double tilt_deg = 0;
+  int white_objects = 0;
+  std::string board_on_table;
   CommonFlags common;
 };
 
@@ -40,6 +43,7 @@ synth::SynthRig MakeRig(const SynthArgs& args) {
   options.focal_px = 1050.0 * args.width / 1280.0;
   options.baseline_mm = args.baseline_mm;
   options.stage_distance_mm = args.stage_distance_mm;
+  options.tilt_deg = args.tilt_deg;
   return synth::RandomRig(options, args.seed);
 }
 
@@ -69,9 +73,18 @@ void RunStage(const SynthArgs& args) {
   ApplyCommonFlags(args.common);
   synth::StageOptions stage_options;
   stage_options.objects = args.objects;
-  stage_options.texture = args.texture == "low" ? synth::TextureKind::kLow
-                                                : synth::TextureKind::kHigh;
+  stage_options.texture = args.texture == "low"     ? synth::TextureKind::kLow
+                          : args.texture == "plain" ? synth::TextureKind::kPlain
+                                                    : synth::TextureKind::kHigh;
   stage_options.walls = args.walls;
+  stage_options.white_objects = args.white_objects;
+  if (!args.board_on_table.empty()) {
+    const auto board =
+        calib::ParseBoardSize(args.board_on_table, args.square_mm);
+    stage_options.board_cols = board.cols;
+    stage_options.board_rows = board.rows;
+    stage_options.board_square_mm = board.square_mm;
+  }
   const synth::SynthRig rig = MakeRig(args);
   const synth::Scene scene = synth::RandomStage(stage_options, rig, args.seed);
   synth::RenderOptions render;
@@ -201,8 +214,27 @@ void SetupSynth(CLI::App* app) {
         ->check(CLI::Range(0, 20));
     cmd->add_option("--texture",
                     args->texture,
-                    "high: textured table and objects; low: flat colours")
-        ->check(CLI::IsMember({"high", "low"}))
+                    "high: textured table and objects; low: flat colours; "
+                    "plain: a white table without texture under a lamp, "
+                    "with shadows")
+        ->check(CLI::IsMember({"high", "low", "plain"}))
+        ->capture_default_str();
+    cmd->add_option("--tilt-deg",
+                    args->tilt_deg,
+                    "The rig tilted this much from looking straight down "
+                    "(0: up to 1 degree)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 30.0));
+    cmd->add_option("--white-objects",
+                    args->white_objects,
+                    "How many objects take the table's colour")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 20));
+    cmd->add_option("--board-on-table",
+                    args->board_on_table,
+                    "A chessboard (inner corners COLSxROWS, --square-mm) "
+                    "lying flat on the table, for 'stereocell table'");
+    cmd->add_option("--square-mm", args->square_mm, "Its square's side")
         ->capture_default_str();
     cmd->add_flag("--walls", args->walls, "Walls at the table's edges");
     cmd->add_option(

@@ -145,8 +145,10 @@ cloud::Plane ReadTablePlane(const std::string& path) {
 void AddStageFlags(CLI::App* cmd, StageFlags* flags) {
   cmd->add_option("--stage-distance-mm",
                   flags->stage_distance_mm,
-                  "Distance from the cameras to the table (default: from the "
-                  "table plane fitted to the dense cloud)");
+                  "Distance from the cameras to the table along the left "
+                  "camera's axis (default: the table plane measured from "
+                  "the pair, or from its dense cloud where the table has "
+                  "texture)");
   cmd->add_option("--table-plane",
                   flags->table_plane,
                   "The table plane measured before (JSON: table_plane "

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/core/persistence.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 #include "tests/testing/cli_runner.h"
@@ -13,6 +14,8 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <utility>
+#include <vector>
 
 namespace stereocell {
 namespace {
@@ -470,6 +473,250 @@ TEST(CliTable, RealBoardOnTheFloorGivesItsPlaneAndFrame) {
                             "no 9x6 board found"}},
                           {"-o", dir / "bad.yaml", "--quiet"},
                           {dir / "bad.yaml", dir / "bad.png"});
+}
+
+// The truth's table plane (or a plane parallel to it, `above_mm` higher)
+// in the left rectified frame of objects.json or table.yaml: n . X = o,
+// n towards the cameras.
+struct TruthPlane {
+  cv::Vec3d normal;
+  double offset_mm = 0;
+};
+TruthPlane TruthPlaneInRectified(const nlohmann::json& truth,
+                                 const cv::Matx33d& rect_left_from_left,
+                                 double above_mm) {
+  const auto& p = truth["table_plane_in_left"];
+  cv::Vec3d n(p["normal"][0].get<double>(),
+              p["normal"][1].get<double>(),
+              p["normal"][2].get<double>());
+  // Truth: n . X = offset with n pointing away from the cameras.
+  TruthPlane out;
+  out.normal = -(rect_left_from_left * n);
+  out.offset_mm = -p["offset_mm"].get<double>() - above_mm;
+  return out;
+}
+
+cv::Matx33d Matx33(const nlohmann::json& rows) {
+  cv::Matx33d m;
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) m(i, k) = rows[i][k].get<double>();
+  }
+  return m;
+}
+
+// A rendered plain table (white, no texture at all, a lamp's shading and
+// the objects' shadows, one white object) tilted 15 and 20 degrees towards
+// the cameras, only the rig given: the plane of the pair against the
+// truth. Measured (seed 1 at 15, seed 3 at 20 degrees): 0.05 and 0.30 mm
+// at the image centre, 0.03 and 0.17 degrees.
+TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
+  for (const auto& [seed, tilt] :
+       std::vector<std::pair<std::string, std::string>>{{"1", "15"},
+                                                        {"3", "20"}}) {
+    SCOPED_TRACE("seed " + seed + ", tilt " + tilt);
+    testing::TempDir dir;
+    ASSERT_EQ(testing::RunCli({"synth",
+                               "stage",
+                               "-o",
+                               dir.path(),
+                               "--seed",
+                               seed,
+                               "--texture",
+                               "plain",
+                               "--tilt-deg",
+                               tilt,
+                               "--white-objects",
+                               "1",
+                               "--objects",
+                               "6",
+                               "--quiet"})
+                  .exit_code,
+              0);
+    const auto run = testing::RunCli({"objects",
+                                      dir / "left.png",
+                                      dir / "right.png",
+                                      "--rig",
+                                      dir / "rig.yaml",
+                                      "-o",
+                                      dir / "objects.json",
+                                      "--quiet"});
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    const nlohmann::json found =
+        nlohmann::json::parse(std::ifstream(dir / "objects.json"));
+    const nlohmann::json truth =
+        nlohmann::json::parse(std::ifstream(dir / "truth.json"));
+    EXPECT_EQ(found["table"]["method"], "pair");
+    const TruthPlane t = TruthPlaneInRectified(
+        truth, Matx33(found["frames"]["rect_left_from_left"]), 0);
+    // Ours: n . X + offset = 0 with n away from the cameras.
+    const cv::Vec3d n(found["table"]["normal"][0].get<double>(),
+                      found["table"]["normal"][1].get<double>(),
+                      found["table"]["normal"][2].get<double>());
+    const double offset = found["table"]["offset_mm"].get<double>();
+    const double angle_deg =
+        std::acos(std::min(1.0, std::abs(n.dot(t.normal)) / cv::norm(n))) *
+        180 / M_PI;
+    EXPECT_LT(angle_deg, 0.3);
+    // Along the optical axis: where each plane crosses it.
+    const double ours_mm = -offset / n[2];
+    const double true_mm = t.offset_mm / t.normal[2];
+    EXPECT_NEAR(ours_mm, true_mm, 1.0);
+  }
+}
+
+// A rendered board lying flat on a tilted plain table: `stereocell table`
+// gives the board's plane and a frame on one of its corners. Measured
+// (seed 4, 12 degrees): every true corner within 0.10 mm of the plane,
+// normals 0.04 degrees apart, the square 25.001 mm, the origin 0.12 mm
+// from its corner.
+TEST(CliTable, RenderedBoardOnTheTableGivesItsPlaneAndFrame) {
+  testing::TempDir dir;
+  ASSERT_EQ(testing::RunCli({"synth",
+                             "stage",
+                             "-o",
+                             dir.path(),
+                             "--seed",
+                             "4",
+                             "--texture",
+                             "plain",
+                             "--tilt-deg",
+                             "12",
+                             "--objects",
+                             "3",
+                             "--board-on-table",
+                             "9x6",
+                             "--square-mm",
+                             "25",
+                             "--quiet"})
+                .exit_code,
+            0);
+  const auto run = testing::RunCli({"table",
+                                    dir / "left.png",
+                                    dir / "right.png",
+                                    "--rig",
+                                    dir / "rig.yaml",
+                                    "--board",
+                                    "9x6",
+                                    "--square-mm",
+                                    "25",
+                                    "-o",
+                                    dir / "table.yaml",
+                                    "--quiet"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  cv::FileStorage fs(dir / "table.yaml", cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  cv::Mat n_mat, r_mat, t_mat, rect_mat;
+  double offset = 0, square = 0;
+  fs["table_normal"] >> n_mat;
+  fs["table_offset_mm"] >> offset;
+  fs["table_from_camera_rotation"] >> r_mat;
+  fs["table_from_camera_translation_mm"] >> t_mat;
+  fs["rect_left_from_left"] >> rect_mat;
+  fs["square_mm_measured"] >> square;
+  ASSERT_EQ(n_mat.total(), 3u);
+  ASSERT_EQ(r_mat.total(), 9u);
+  ASSERT_EQ(rect_mat.total(), 9u);
+  const cv::Vec3d n(n_mat.reshape(1, 3));
+  const cv::Matx33d table_from_camera(r_mat.reshape(1, 3));
+  const cv::Vec3d table_t(t_mat.reshape(1, 3));
+  const cv::Matx33d rect(rect_mat.reshape(1, 3));
+  EXPECT_NEAR(square, 25.0, 0.05);
+  // The true corners in the left rectified frame.
+  const nlohmann::json truth =
+      nlohmann::json::parse(std::ifstream(dir / "truth.json"));
+  const auto& board = truth.at("board");
+  const cv::Matx33d rb = Matx33(board["table_from_board"]["rotation"]);
+  const auto& tb = board["table_from_board"]["translation_mm"];
+  const cv::Vec3d board_t(
+      tb[0].get<double>(), tb[1].get<double>(), tb[2].get<double>());
+  const cv::Matx33d rl = Matx33(truth["table_from_left"]["rotation"]);
+  const auto& tl = truth["table_from_left"]["translation_mm"];
+  const cv::Vec3d left_t(
+      tl[0].get<double>(), tl[1].get<double>(), tl[2].get<double>());
+  const auto corner = [&](int c, int r) {
+    const cv::Vec3d in_table = rb * cv::Vec3d(25.0 * c, 25.0 * r, 0) + board_t;
+    return cv::Vec3d(rect * (rl.t() * (in_table - left_t)));
+  };
+  double worst = 0;
+  for (int r = 0; r < 6; ++r) {
+    for (int c = 0; c < 9; ++c) {
+      worst = std::max(worst, std::abs(n.dot(corner(c, r)) + offset));
+    }
+  }
+  EXPECT_LT(worst, 0.3) << "mm off the registered plane";
+  const cv::Vec3d true_normal = rect * (rl.t() * (rb * cv::Vec3d(0, 0, 1)));
+  EXPECT_GT(std::abs(n.dot(true_normal)), std::cos(0.1 * M_PI / 180));
+  // The frame: its origin on one of the board's four outer corners (which
+  // one depends on how the board lies in the image), x along the board's
+  // rows (its 9 corners) away from it.
+  const cv::Vec3d origin = -(table_from_camera.t() * table_t);
+  const cv::Vec3d x_axis = table_from_camera.t() * cv::Vec3d(1, 0, 0);
+  int origin_c = -1;
+  for (const auto& [c, r] :
+       std::vector<std::pair<int, int>>{{0, 0}, {8, 0}, {0, 5}, {8, 5}}) {
+    if (cv::norm(origin - corner(c, r)) < 1.0) origin_c = c;
+  }
+  ASSERT_GE(origin_c, 0) << "origin " << cv::norm(origin - corner(0, 0))
+                         << " mm from corner (0, 0)";
+  cv::Vec3d rows = corner(8, 0) - corner(0, 0);
+  rows /= cv::norm(rows);
+  EXPECT_GT((origin_c == 8 ? -1 : 1) * x_axis.dot(rows),
+            std::cos(0.2 * M_PI / 180));
+
+  // Objects found on their own (the plane of the pair, its frame), then
+  // carried into the board's frame by `scene --table`: each pick's top
+  // centre is the object's top (its centre at its height, in its own
+  // table frame) mapped to the camera frame and from there by the
+  // registered frame; its height is that point's z.
+  ASSERT_EQ(testing::RunCli({"objects",
+                             dir / "left.png",
+                             dir / "right.png",
+                             "--rig",
+                             dir / "rig.yaml",
+                             "-o",
+                             dir / "own.json",
+                             "--quiet"})
+                .exit_code,
+            0);
+  const auto reframed = testing::RunCli({"scene",
+                                         dir / "own.json",
+                                         "-o",
+                                         dir / "scene",
+                                         "--table",
+                                         dir / "table.yaml",
+                                         "--quiet"});
+  ASSERT_EQ(reframed.exit_code, 0) << reframed.err;
+  const nlohmann::json own =
+      nlohmann::json::parse(std::ifstream(dir / "own.json"));
+  const nlohmann::json picks =
+      nlohmann::json::parse(std::ifstream(dir / "scene/pick.json"));
+  ASSERT_EQ(picks["picks"].size(), own["objects"].size());
+  ASSERT_GE(picks["picks"].size(), 1u);
+  const cv::Matx33d own_r =
+      Matx33(own["frames"]["table_from_camera"]["rotation"]);
+  const auto& own_t = own["frames"]["table_from_camera"]["translation_mm"];
+  const cv::Vec3d own_shift(
+      own_t[0].get<double>(), own_t[1].get<double>(), own_t[2].get<double>());
+  for (std::size_t k = 0; k < picks["picks"].size(); ++k) {
+    const auto& o = own["objects"][k];
+    const cv::Vec3d own_top(o["centre_mm"][0].get<double>(),
+                            o["centre_mm"][1].get<double>(),
+                            o["height_mm"].get<double>());
+    const cv::Vec3d camera = own_r.t() * (own_top - own_shift);
+    const cv::Vec3d top = table_from_camera * camera + table_t;
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(
+          picks["picks"][k]["top_centre_mm"][i].get<double>(), top[i], 0.01)
+          << "pick " << k << ", axis " << i;
+    }
+  }
+  // A table file that is no table file: one line, nothing written.
+  std::ofstream(dir / "junk.yaml") << "%YAML:1.0\n---\nfoo: 1\n";
+  testing::ExpectRejected(
+      "scene",
+      {{{dir / "own.json", "--table", dir / "junk.yaml"}, 3, "junk.yaml"}},
+      {"-o", dir / "scene_bad", "--quiet"},
+      {dir / "scene_bad/pick.json"});
 }
 
 }  // namespace

@@ -644,8 +644,8 @@ nlohmann::json StageObjectsJson(const StageObjects& r,
       {"frames",
        {{"centre_mm",
          stage.frame && stage.plane
-             ? "table: the registered board's, z up, origin at its first "
-               "inner corner, x along its rows"
+             ? "table: the registered board's, z up, origin at its inner "
+               "corner nearest the left image's top-left, x along its rows"
              : "table: z up, origin on the table under the left "
                "camera centre, x along the camera's x"},
         {"top_centre_camera_mm", "left rectified camera"},

@@ -8,6 +8,7 @@
 #include <opencv2/core/persistence.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -254,6 +255,14 @@ RegisteredTable RegisterTable(const cv::Mat& left,
   };
   std::vector<cv::Point2f> reversed(r.rbegin(), r.rend());
   if (row_error(reversed) < row_error(r)) r = reversed;
+  // One numbering whichever the detector chose: corner 0 is the end of the
+  // board nearer the left image's top-left corner.
+  std::vector<cv::Point2f> l = *lc;
+  if (l.back().x + l.back().y < l.front().x + l.front().y) {
+    std::reverse(l.begin(), l.end());
+    std::reverse(r.begin(), r.end());
+  }
+  lc = l;
   std::vector<cv::Vec3d> points;
   for (std::size_t i = 0; i < r.size(); ++i) {
     const double d = (*lc)[i].x - r[i].x;
@@ -287,6 +296,7 @@ RegisteredTable RegisterTable(const cv::Mat& left,
   }
   RegisteredTable out;
   out.corners = static_cast<int>(points.size());
+  out.rect_left_from_left = rig.rectification.rect_left_from_left;
   double sq = 0;
   for (const auto& p : points) {
     const double e = plane.normal.dot(p) + plane.offset_mm;
@@ -353,6 +363,7 @@ void WriteTableFile(const std::string& path, const RegisteredTable& t) {
   fs << "plane_rms_mm" << t.plane_rms_mm;
   fs << "square_mm_given" << t.square_mm_given;
   fs << "square_mm_measured" << t.square_mm_measured;
+  fs << "rect_left_from_left" << cv::Mat(t.rect_left_from_left);
 }
 
 TablePlane ReadTableFile(const std::string& path, const StereoRig* rig) {

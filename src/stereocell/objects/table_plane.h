@@ -48,7 +48,8 @@ struct TablePlane {
 // A table registered once per cell: a calibration board lying flat on it,
 // seen by the rectified pair. Its inner corners, found in both images and
 // triangulated, give the plane (least squares) and a frame: origin at the
-// first inner corner, x along the board's rows, z up towards the cameras.
+// inner corner at the end of the board nearer the left image's top-left
+// corner, x along the board's rows, z up towards the cameras.
 struct RegisteredTable {
   TablePlane table;  // method "board", frame set
   int corners = 0;
@@ -57,6 +58,9 @@ struct RegisteredTable {
   // the rig's scale (baseline) and of --square-mm.
   double square_mm_measured = 0;
   double square_mm_given = 0;
+  // The rig's rectifying rotation of the left camera, to relate the left
+  // rectified frame above to the left camera's own.
+  cv::Matx33d rect_left_from_left = cv::Matx33d::eye();
 };
 
 // Throws InvalidInput (naming `name`) when the board is not found in both

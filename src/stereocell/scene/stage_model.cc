@@ -120,6 +120,74 @@ std::vector<double> Numbers(const nlohmann::json& j) {
 
 }  // namespace
 
+nlohmann::json ReframeObjects(const nlohmann::json& objects,
+                              const cv::Matx33d& table_from_camera,
+                              const cv::Vec3d& table_from_camera_mm,
+                              const cv::Vec3d& plane_normal,
+                              double plane_offset_mm,
+                              const std::string& name) {
+  nlohmann::json out = objects;
+  try {
+    const auto& old = objects.at("frames").at("table_from_camera");
+    cv::Matx33d r_old;
+    for (int i = 0; i < 3; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        r_old(i, k) = old.at("rotation").at(i).at(k).get<double>();
+      }
+    }
+    const auto t = Numbers(old.at("translation_mm"));
+    if (t.size() != 3) throw InvalidInput("translation_mm needs 3 numbers");
+    const cv::Vec3d t_old(t[0], t[1], t[2]);
+    // new_from_old: X_new = M X_old + m.
+    const cv::Matx33d m = table_from_camera * r_old.t();
+    const cv::Vec3d shift = table_from_camera_mm - m * t_old;
+    const auto carry = [&](const cv::Vec3d& p) { return m * p + shift; };
+    for (auto& o : out.at("objects")) {
+      const auto c = Numbers(o.at("centre_mm"));
+      if (c.size() != 3) throw InvalidInput("centre_mm needs 3 numbers");
+      const double h = o.at("height_mm").get<double>();
+      const cv::Vec3d top = carry({c[0], c[1], h});
+      o["centre_mm"] = {top[0], top[1], top[2] / 2};
+      o["height_mm"] = top[2];
+      const double yaw = o.value("yaw_deg", 0.0) * CV_PI / 180;
+      const cv::Vec3d along = m * cv::Vec3d(std::cos(yaw), std::sin(yaw), 0);
+      o["yaw_deg"] = std::atan2(along[1], along[0]) * 180 / CV_PI;
+      if (o.contains("top_vertices_mm")) {
+        for (auto& v : o["top_vertices_mm"]) {
+          const auto p = Numbers(v);
+          if (p.size() < 2) throw InvalidInput("a top vertex needs 2 numbers");
+          const cv::Vec3d q = carry({p[0], p[1], p.size() > 2 ? p[2] : h});
+          v = {q[0], q[1], q[2]};
+        }
+      }
+    }
+    nlohmann::json rotation = nlohmann::json::array();
+    for (int i = 0; i < 3; ++i) {
+      rotation.push_back({table_from_camera(i, 0),
+                          table_from_camera(i, 1),
+                          table_from_camera(i, 2)});
+    }
+    out["frames"]["table_from_camera"] = {{"rotation", rotation},
+                                          {"translation_mm",
+                                           {table_from_camera_mm[0],
+                                            table_from_camera_mm[1],
+                                            table_from_camera_mm[2]}}};
+    out["frames"]["centre_mm"] =
+        "table: the registered board's, z up, origin at its inner corner "
+        "nearest the left image's top-left, x along its rows";
+    out["table_plane"] = {
+        {"normal", {plane_normal[0], plane_normal[1], plane_normal[2]}},
+        {"offset_mm", plane_offset_mm}};
+    out["stage_distance_source"] = "registered table";
+  } catch (const nlohmann::json::exception& e) {
+    throw InvalidInput("'" + name +
+                       "': cannot be carried into the table's "
+                       "frame (" +
+                       e.what() + ")");
+  }
+  return out;
+}
+
 StageScene SceneFromObjectsJson(const nlohmann::json& j,
                                 const std::string& name) {
   StageScene s;

@@ -43,6 +43,21 @@ struct StageScene {
 StageScene SceneFromObjectsJson(const nlohmann::json& objects,
                                 const std::string& name);
 
+// objects.json carried into another table frame (a registered table's:
+// `table_from_camera` from the left rectified frame, and its plane): every
+// object's top centre and top corners through the camera frame, its
+// height the top centre's distance above the new plane, its yaw turned
+// with it, the footprint centre under the top at half height;
+// frames.table_from_camera, table_plane and stage_distance_source
+// ("registered table") follow. Throws InvalidInput naming `name` when
+// objects.json has no table_from_camera to start from.
+nlohmann::json ReframeObjects(const nlohmann::json& objects,
+                              const cv::Matx33d& table_from_camera,
+                              const cv::Vec3d& table_from_camera_mm,
+                              const cv::Vec3d& plane_normal,
+                              double plane_offset_mm,
+                              const std::string& name);
+
 // One object as a closed solid from z = 0 to its height (table frame).
 TriangleMesh SolidOf(const SceneObject& object, int round_segments = 48);
 

@@ -443,7 +443,11 @@ Alignment Align(const std::vector<const Level*>& levels,
     const int s0 = levels.back()->scale;
     const double w = levels.back()->left.cols * s0,
                  h = levels.back()->left.rows * s0;
-    if (std::abs(step[0] * w / 2 + step[1] * h / 2 + step[2]) < 1e-3) break;
+    // Converged when the step moves no corner of the image by 1e-3 px.
+    if (std::abs(step[0]) * w + std::abs(step[1]) * h + std::abs(step[2]) <
+        1e-3) {
+      break;
+    }
   }
   return out;
 }
@@ -466,7 +470,17 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   const std::vector<Match> matches = CoarseMatches(top, o);
   DisparityPlaneFit fit;
   fit.coarse_matches = static_cast<int>(matches.size());
-  const auto candidates = RansacPlanes(matches, o, o.candidates);
+  // Candidates at the matches' precision and at three times it: the tight
+  // band keeps a plane tilted about the objects from gathering the
+  // matches fattened around their outlines (a plain table has no others),
+  // the loose one holds a table whose matches are blurred by texture
+  // nearby; the comparison below decides between them.
+  auto candidates = RansacPlanes(matches, o, o.candidates);
+  DisparityPlaneOptions loose = o;
+  loose.ransac_inlier_px = 3 * o.ransac_inlier_px;
+  for (const auto& c : RansacPlanes(matches, loose, o.candidates)) {
+    candidates.push_back(c);
+  }
   if (candidates.empty()) {
     throw NotConverged("no plane: " + std::to_string(matches.size()) +
                        " confident matches at the coarse level, and no 30 "
@@ -510,12 +524,12 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   for (int s = coarse / 2; s >= finest; s /= 2) {
     pyramid.push_back(MakeLevel(lg, rg, s));
     // Each finer level starts within a fraction of its pixel: few steps.
-    full = Align({&pyramid.back()}, full, s == finest ? 4 : 6).plane;
+    full = Align({&pyramid.back()}, full, 15).plane;
     if (s == 1) break;
   }
   std::vector<const Level*> all;
   for (const Level& lv : pyramid) all.push_back(&lv);
-  best = Align(all, full, 6);
+  best = Align(all, full, 20);
   full = best.plane;
   fit.plane = full;
   fit.support = best.support;

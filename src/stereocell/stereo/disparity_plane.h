@@ -52,8 +52,13 @@ struct DisparityPlaneOptions {
   // by about 60 degrees at a baseline a fifth of its distance.
   double max_slope = 0.25;
   int ransac_iterations = 2000;
-  double ransac_inlier_px = 1.0;  // at the coarse level
-  int candidates = 6;             // distinct planes refined and compared
+  // At the coarse level: about the precision of a coarse match (ZNCC with
+  // a parabola through its peak). Looser, a plane tilted about the objects
+  // gathers the matches fattened around their outlines on a table that
+  // has none of its own (a rendered plain table at 15 degrees: 12 degrees
+  // off at 1.0, exact at 0.35; the 18 real tables: the same planes).
+  double ransac_inlier_px = 0.35;
+  int candidates = 6;  // distinct planes refined and compared
   // A table has at most this share of the confident matches behind it
   // (mismatches); a plane through the objects' tops has the table's.
   double max_behind = 0.05;

@@ -11,3 +11,6 @@ stereocell_add_test(NAME synth/render_test SRCS render_test.cc
 if(STEREOCELL_ENABLE_ASAN)
   target_compile_options(stereocell_synth PRIVATE -O2)
 endif()
+
+stereocell_add_test(NAME synth/stage_test SRCS stage_test.cc
+                    LINK_LIBS stereocell_synth)

@@ -100,6 +100,18 @@ const char* ObjectTypeName(ObjectType type) {
   return "?";
 }
 
+const char* TextureKindName(TextureKind kind) {
+  switch (kind) {
+    case TextureKind::kHigh:
+      return "high";
+    case TextureKind::kLow:
+      return "low";
+    case TextureKind::kPlain:
+      return "plain";
+  }
+  return "?";
+}
+
 std::vector<cv::Point2d> StageObject::Footprint() const {
   std::vector<cv::Point2d> local;
   switch (type) {
@@ -246,8 +258,9 @@ cv::Vec3d SceneTracer::Shade(const Hit& hit) const {
     const double t =
         scene.table_texture == TextureKind::kHigh
             ? 0.2 + 0.8 * Fractal(p[0], p[1], 6.0, 4, scene.table_seed)
-            : 0.93 +
-                  0.07 * ValueNoise(p[0] / 400, p[1] / 400, scene.table_seed);
+        : scene.table_texture == TextureKind::kLow
+            ? 0.93 + 0.07 * ValueNoise(p[0] / 400, p[1] / 400, scene.table_seed)
+            : 1.0;
     albedo = scene.table_colour * t;
   } else if (hit.object <= Hit::kFirstWall) {
     const int k = Hit::kFirstWall - hit.object;
@@ -270,6 +283,20 @@ cv::Vec3d SceneTracer::Shade(const Hit& hit) const {
                                                  object.texture_seed)
                          : 1.0;
     albedo = object.colour * t;
+  }
+  if (scene.lamp_mm) {
+    const cv::Vec3d to_lamp = *scene.lamp_mm - p;
+    const double r = cv::norm(to_lamp);
+    const cv::Vec3d l = to_lamp / r;
+    double direct = std::max(0.0, hit.normal.dot(l));
+    if (direct > 0) {
+      const auto blocker = Intersect(p + 1e-3 * hit.normal, l);
+      if (blocker && blocker->distance < r) direct = 0;  // in shadow
+    }
+    const double falloff =
+        scene.lamp_reference_mm * scene.lamp_reference_mm / (r * r);
+    // Light from the room as well: shadows are darker, not black.
+    return albedo * (0.5 + 0.5 * direct * falloff);
   }
   const double diffuse = std::max(0.0, hit.normal.dot(scene.light_direction));
   return albedo * (0.35 + 0.65 * diffuse);

@@ -18,7 +18,13 @@ enum class ObjectType { kBox, kCylinder, kPrism };
 // "box", "cylinder", "prism".
 const char* ObjectTypeName(ObjectType type);
 
-enum class TextureKind { kHigh, kLow };
+// kHigh: noise-textured table and objects; kLow: flat colours with a faint
+// shading of the table; kPlain: a white table without any texture, lit by a
+// lamp (falling off with distance, objects casting shadows), as real tables
+// are.
+enum class TextureKind { kHigh, kLow, kPlain };
+// "high", "low", "plain".
+const char* TextureKindName(TextureKind kind);
 
 struct StageObject {
   ObjectType type = ObjectType::kBox;
@@ -67,6 +73,10 @@ struct Scene {
   std::optional<BoardTarget> board;
   // Direction towards the light (table frame, unit), for Lambert shading.
   cv::Vec3d light_direction{0.3, -0.2, 0.93};
+  // A lamp instead (table frame, mm): Lambert shading falling off with the
+  // square of the distance (1 at lamp_reference_mm), and shadows.
+  std::optional<cv::Vec3d> lamp_mm;
+  double lamp_reference_mm = 1000;
 };
 
 // What a ray hits first.

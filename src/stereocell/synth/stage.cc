@@ -6,6 +6,7 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -30,12 +31,67 @@ cv::Rect2d SharedTableArea(const SynthRig& rig, double keep) {
   return {-half_w + b, -half_h, 2 * half_w - b, 2 * half_h};
 }
 
+// The table as one camera sees it (pinhole, the image shrunk by `keep`
+// about its centre): the quadrilateral where its corner rays meet z = 0.
+std::vector<cv::Point2f> ViewOnTable(const CameraModel& camera,
+                                     const cv::Size& size,
+                                     const cv::Matx33d& table_from_camera,
+                                     const cv::Vec3d& centre,
+                                     double keep) {
+  std::vector<cv::Point2f> quad;
+  const double cx = camera.cx(), cy = camera.cy();
+  for (const auto& [u, v] : {std::pair<double, double>{0, 0},
+                             {size.width - 1.0, 0},
+                             {size.width - 1.0, size.height - 1.0},
+                             {0, size.height - 1.0}}) {
+    const cv::Vec3d ray((cx + keep * (u - cx) - cx) / camera.fx(),
+                        (cy + keep * (v - cy) - cy) / camera.fy(),
+                        1);
+    const cv::Vec3d d = table_from_camera * ray;
+    const double t = d[2] < -1e-9 ? -centre[2] / d[2] : 1e6;
+    quad.emplace_back(static_cast<float>(centre[0] + t * d[0]),
+                      static_cast<float>(centre[1] + t * d[1]));
+  }
+  return quad;
+}
+
+// How far the left optical axis is from looking straight down, degrees.
+double RigTiltDeg(const SynthRig& rig) {
+  const cv::Vec3d axis = rig.table_from_left_rotation * cv::Vec3d(0, 0, 1);
+  return std::acos(std::clamp(-axis[2], -1.0, 1.0)) * 180 / M_PI;
+}
+
 }  // namespace
 
 bool StageOptions::Check(std::string* error) const {
   if (objects < 0 || objects > 20) {
     return ViolatedConstraint(
         error, "StageOptions", "objects", objects, "0 <= objects <= 20");
+  }
+  if (white_objects < 0 || white_objects > objects) {
+    return ViolatedConstraint(error,
+                              "StageOptions",
+                              "white_objects",
+                              white_objects,
+                              "0 <= white_objects <= objects");
+  }
+  if ((board_cols > 0) != (board_rows > 0) || board_cols < 0 ||
+      board_rows < 0 ||
+      (board_cols > 0 &&
+       (board_cols < 3 || board_rows < 3 || board_cols == board_rows))) {
+    return ViolatedConstraint(error,
+                              "StageOptions",
+                              "board_cols",
+                              board_cols,
+                              "no board (0 x 0), or cols, rows >= 3 and "
+                              "cols != rows");
+  }
+  if (!(board_square_mm > 0) || !(board_thickness_mm >= 0)) {
+    return ViolatedConstraint(error,
+                              "StageOptions",
+                              "board_square_mm",
+                              board_square_mm,
+                              "board_square_mm > 0, board_thickness_mm >= 0");
   }
   return true;
 }
@@ -68,12 +124,66 @@ Scene RandomStage(const StageOptions& options,
   Scene scene;
   scene.table_texture = options.texture;
   scene.table_seed = seed * 31u + 7u;
-  const cv::Rect2d area = SharedTableArea(rig, 0.8);
+  cv::Rect2d area = SharedTableArea(rig, 0.8);
+  // A tilted rig sees a skewed part of the table: objects go where both
+  // cameras' views (shrunk as the rectangle above) overlap.
+  const bool tilted = RigTiltDeg(rig) > 3;
+  std::vector<std::vector<cv::Point2f>> views;
+  if (tilted) {
+    views.push_back(ViewOnTable(rig.rig.left,
+                                rig.rig.image_size,
+                                rig.table_from_left_rotation,
+                                rig.table_from_left_translation_mm,
+                                0.8));
+    views.push_back(ViewOnTable(rig.rig.right,
+                                rig.rig.image_size,
+                                rig.table_from_right_rotation(),
+                                rig.table_from_right_translation_mm(),
+                                0.8));
+    area = cv::boundingRect(views[0]);
+  }
+  const auto in_view = [&](const cv::Point2d& c, double radius) {
+    for (const auto& quad : views) {
+      if (cv::pointPolygonTest(quad, cv::Point2f(c), true) < radius) {
+        return false;
+      }
+    }
+    return true;
+  };
+  if (options.texture == TextureKind::kPlain) {
+    scene.table_colour = {0.84, 0.85, 0.86};
+    // A lamp 1.4 m above the table, off to one side of the view.
+    const cv::Point2d mid(area.x + area.width / 2, area.y + area.height / 2);
+    scene.lamp_mm = cv::Vec3d(mid.x + 250, mid.y - 150, 1400);
+    scene.lamp_reference_mm = 1400;
+  }
   struct Placed {
     cv::Point2d centre;
     double radius;
   };
   std::vector<Placed> placed;
+  if (options.board_cols > 0) {
+    BoardTarget board;
+    board.cols = options.board_cols;
+    board.rows = options.board_rows;
+    board.square_mm = options.board_square_mm;
+    board.margin_mm = options.board_square_mm;
+    const double yaw = 0.6 * (uni(rng) - 0.5);
+    cv::Rodrigues(cv::Vec3d(0, 0, yaw), board.table_from_board_rotation);
+    const cv::Point2d mid(area.x + area.width / 2, area.y + area.height / 2);
+    const cv::Vec3d middle((board.cols - 1) * board.square_mm / 2,
+                           (board.rows - 1) * board.square_mm / 2,
+                           0);
+    board.table_from_board_translation_mm =
+        cv::Vec3d(mid.x, mid.y, options.board_thickness_mm) -
+        board.table_from_board_rotation * middle;
+    const double radius =
+        0.5 *
+        std::hypot((board.cols + 1) * board.square_mm + 2 * board.margin_mm,
+                   (board.rows + 1) * board.square_mm + 2 * board.margin_mm);
+    placed.push_back({mid, radius});
+    scene.board = board;
+  }
   const double hue0 = 360 * uni(rng);
   for (int attempt = 0;
        attempt < 2000 &&
@@ -101,6 +211,7 @@ Scene RandomStage(const StageOptions& options,
     object.centre_mm = {
         area.x + radius + (area.width - 2 * radius) * uni(rng),
         area.y + radius + (area.height - 2 * radius) * uni(rng)};
+    if (tilted && !in_view(object.centre_mm, radius)) continue;
     bool overlaps = false;
     for (const auto& p : placed) {
       overlaps |=
@@ -113,6 +224,9 @@ Scene RandomStage(const StageOptions& options,
         360.0);
     object.colour =
         HueColour(hue, 0.55 + 0.4 * uni(rng), 0.6 + 0.35 * uni(rng));
+    if (static_cast<int>(scene.objects.size()) < options.white_objects) {
+      object.colour = scene.table_colour;
+    }
     object.texture_seed =
         seed * 101u + static_cast<uint32_t>(scene.objects.size());
     placed.push_back({object.centre_mm, radius});
@@ -266,8 +380,18 @@ nlohmann::json StageTruthJson(const Scene& scene, const SynthRig& rig) {
   const double d = n.dot(left_from_table * (cv::Vec3d(0, 0, 0) - t));
   j["table_plane_in_left"] = {{"normal", {n[0], n[1], n[2]}}, {"offset_mm", d}};
   j["stage_distance_mm"] = t[2];
-  j["table_texture"] =
-      scene.table_texture == TextureKind::kHigh ? "high" : "low";
+  j["table_texture"] = TextureKindName(scene.table_texture);
+  if (scene.board) {
+    const BoardTarget& b = *scene.board;
+    const cv::Vec3d& bt = b.table_from_board_translation_mm;
+    // Inner corner (c, r) at (c, r, 0) * square_mm in the board frame.
+    j["board"] = {{"cols", b.cols},
+                  {"rows", b.rows},
+                  {"square_mm", b.square_mm},
+                  {"table_from_board",
+                   {{"rotation", matrix(b.table_from_board_rotation)},
+                    {"translation_mm", {bt[0], bt[1], bt[2]}}}}};
+  }
   j["objects"] = nlohmann::json::array();
   for (std::size_t i = 0; i < scene.objects.size(); ++i) {
     const StageObject& o = scene.objects[i];

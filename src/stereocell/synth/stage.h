@@ -16,6 +16,15 @@ struct StageOptions {
   int objects = 5;
   TextureKind texture = TextureKind::kHigh;
   bool walls = false;
+  // The first white_objects objects take the table's own colour (a white
+  // mug on a white table).
+  int white_objects = 0;
+  // board_cols x board_rows inner corners > 0: a printed board lying flat
+  // on the table (board_thickness_mm thick) in the middle of the view, the
+  // objects around it.
+  int board_cols = 0, board_rows = 0;
+  double board_square_mm = 25;
+  double board_thickness_mm = 0.5;
   bool Check(std::string* error) const;
 };
 

@@ -41,6 +41,10 @@ bool SynthRigOptions::Check(std::string* error) const {
                               max_tilt_deg,
                               "max_tilt_deg in [0, 20]");
   }
+  if (!(tilt_deg >= 0 && tilt_deg <= 30)) {
+    return ViolatedConstraint(
+        error, "SynthRigOptions", "tilt_deg", tilt_deg, "tilt_deg in [0, 30]");
+  }
   return true;
 }
 
@@ -100,10 +104,25 @@ SynthRig RandomRig(const SynthRigOptions& options, uint32_t seed) {
   const cv::Matx33d down(1, 0, 0, 0, -1, 0, 0, 0, -1);
   cv::Matx33d tilt;
   const double max_tilt = options.max_tilt_deg * M_PI / 180;
-  cv::Rodrigues(
-      cv::Vec3d(
-          max_tilt * uni(rng), max_tilt * uni(rng), 0.5 * max_tilt * uni(rng)),
-      tilt);
+  if (options.tilt_deg > 0) {
+    // Tilted by exactly tilt_deg about a horizontal axis of the table, then
+    // turned a little about the table's normal.
+    const double azimuth = M_PI * uni(rng);
+    const double yaw = 0.05 * uni(rng);
+    const double angle = options.tilt_deg * M_PI / 180;
+    cv::Matx33d about_z;
+    cv::Rodrigues(cv::Vec3d(0, 0, yaw), about_z);
+    cv::Matx33d about_axis;
+    cv::Rodrigues(
+        cv::Vec3d(angle * std::cos(azimuth), angle * std::sin(azimuth), 0),
+        about_axis);
+    tilt = about_axis * about_z;
+  } else {
+    cv::Rodrigues(cv::Vec3d(max_tilt * uni(rng),
+                            max_tilt * uni(rng),
+                            0.5 * max_tilt * uni(rng)),
+                  tilt);
+  }
   out.table_from_left_rotation = tilt * down;
   out.table_from_left_translation_mm = {0, 0, options.stage_distance_mm};
   return out;

@@ -16,6 +16,10 @@ struct SynthRigOptions {
   double baseline_mm = 0;          // 0 = random in [40, 120]
   double stage_distance_mm = 650;  // left optical centre above the table
   double max_tilt_deg = 1.0;       // of the rig from looking straight down
+  // > 0: the rig tilted by exactly this much from looking straight down, in
+  // a random direction (a table tilted towards the cameras), instead of up
+  // to max_tilt_deg.
+  double tilt_deg = 0;
   bool Check(std::string* error) const;
 };
 

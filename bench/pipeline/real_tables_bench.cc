@@ -1,0 +1,145 @@
+// The real plain-table scenes (`real-tables/lattermann-dev`, 18 rectified
+// 1280 x 960 pairs, only the rig given): what `stereocell objects` and
+// `stereocell run` do on each pair, without writing files. The targets are
+// medians over the scenes (objects 1.5 s, run 3 s on 2 cores), given as
+// counters; each iteration runs every scene once. The reference in the
+// same run is OpenCV's semi-global matcher (3-way, 5 x 5 blocks) over one
+// of these pairs and a 128-disparity range: the yardstick for the machine's
+// load, and for how many matcher runs the whole job costs.
+#include "stereocell/io/rig_file.h"
+#include "stereocell/objects/stage_pipeline.h"
+#include "stereocell/pipeline/chain.h"
+
+#include <benchmark/benchmark.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "bench/bench_data.h"
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <vector>
+
+namespace stereocell::bench {
+namespace {
+
+struct Scene {
+  cv::Mat left, right;
+};
+
+struct RealTables {
+  StereoRig rig;
+  std::vector<Scene> scenes;
+};
+
+// Every <name>/<name>_left_img.png with its right image; none when the
+// data is absent.
+const RealTables& Tables() {
+  static const RealTables tables = [] {
+    RealTables t;
+    const std::string root = DataDir().empty()
+                                 ? std::string()
+                                 : DataDir() + "/real-tables/lattermann-dev";
+    if (root.empty() || !std::filesystem::exists(root + "/calib.txt")) {
+      return t;
+    }
+    t.rig = io::ReadAnyRig(root + "/calib.txt");
+    std::vector<std::string> names;
+    for (const auto& e : std::filesystem::directory_iterator(root)) {
+      if (e.is_directory()) names.push_back(e.path().filename().string());
+    }
+    std::sort(names.begin(), names.end());
+    for (const std::string& n : names) {
+      const std::string base = root + "/" + n + "/" + n;
+      Scene s{cv::imread(base + "_left_img.png"),
+              cv::imread(base + "_right_img.png")};
+      if (!s.left.empty() && !s.right.empty()) t.scenes.push_back(s);
+    }
+    return t;
+  }();
+  return tables;
+}
+
+double Median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[v.size() / 2];
+}
+
+template <typename Work>
+void OverScenes(benchmark::State& state, Work work) {
+  const RealTables& t = Tables();
+  if (t.scenes.empty()) {
+    state.SkipWithError("no real-tables/lattermann-dev in the data folder");
+    return;
+  }
+  std::vector<double> ms;
+  for (auto _ : state) {
+    for (const Scene& s : t.scenes) {
+      const auto start = std::chrono::steady_clock::now();
+      work(t.rig, s);
+      ms.push_back(std::chrono::duration<double, std::milli>(
+                       std::chrono::steady_clock::now() - start)
+                       .count());
+    }
+  }
+  state.counters["scenes"] = static_cast<double>(t.scenes.size());
+  state.counters["median_scene_ms"] = Median(ms);
+  state.counters["max_scene_ms"] = *std::max_element(ms.begin(), ms.end());
+}
+
+// `stereocell objects L R --rig calib.txt`: the table plane of the pair,
+// the matcher over the range above it, the foreground, tops and heights.
+void BM_RealTableObjectsOurs(benchmark::State& state) {
+  OverScenes(state, [](const StereoRig& rig, const Scene& s) {
+    const objects::StagePipelineOptions options;
+    benchmark::DoNotOptimize(
+        objects::FindStageObjects(s.left, s.right, rig, options, "bench"));
+  });
+}
+BENCHMARK(BM_RealTableObjectsOurs)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
+// `stereocell run L R --rig calib.txt`: the whole chain down to the cube
+// model and its assembly plan.
+void BM_RealTableRunOurs(benchmark::State& state) {
+  OverScenes(state, [](const StereoRig& rig, const Scene& s) {
+    pipeline::ChainOptions options;
+    options.rectified = true;
+    options.quiet = true;
+    benchmark::DoNotOptimize(pipeline::RunChain(
+        s.left, s.right, rig, options, "", nullptr, "bench"));
+  });
+}
+BENCHMARK(BM_RealTableRunOurs)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// The yardstick: OpenCV's SGBM on the first pair, per pair.
+void BM_RealTableOpenCvSgbm(benchmark::State& state) {
+  const RealTables& t = Tables();
+  if (t.scenes.empty()) {
+    state.SkipWithError("no real-tables/lattermann-dev in the data folder");
+    return;
+  }
+  const auto sgbm = cv::StereoSGBM::create(0,
+                                           128,
+                                           5,
+                                           8 * 3 * 25,
+                                           32 * 3 * 25,
+                                           1,
+                                           0,
+                                           10,
+                                           100,
+                                           2,
+                                           cv::StereoSGBM::MODE_SGBM_3WAY);
+  cv::Mat disparity;
+  for (auto _ : state) {
+    sgbm->compute(t.scenes[0].left, t.scenes[0].right, disparity);
+    benchmark::DoNotOptimize(disparity.data);
+  }
+}
+BENCHMARK(BM_RealTableOpenCvSgbm)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace stereocell::bench
+
+BENCHMARK_MAIN();
