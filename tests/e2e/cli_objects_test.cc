@@ -507,8 +507,8 @@ cv::Matx33d Matx33(const nlohmann::json& rows) {
 // A rendered plain table (white, no texture at all, a lamp's shading and
 // the objects' shadows, one white object) tilted 15 and 20 degrees towards
 // the cameras, only the rig given: the plane of the pair against the
-// truth. Measured (seed 1 at 15, seed 3 at 20 degrees): 0.05 and 0.30 mm
-// at the image centre, 0.03 and 0.17 degrees.
+// truth. Measured (seed 1 at 15, seed 3 at 20 degrees): 0.08 and 0.21 mm
+// at the image centre, 0.02 and 0.11 degrees.
 TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
   for (const auto& [seed, tilt] :
        std::vector<std::pair<std::string, std::string>>{{"1", "15"},

@@ -443,9 +443,10 @@ Alignment Align(const std::vector<const Level*>& levels,
     const int s0 = levels.back()->scale;
     const double w = levels.back()->left.cols * s0,
                  h = levels.back()->left.rows * s0;
-    // Converged when the step moves no corner of the image by 1e-3 px.
+    // Converged when the step moves no corner of the image by 0.01 px
+    // (at 0.001 px the fits take twice as long and agree to 0.02 px).
     if (std::abs(step[0]) * w + std::abs(step[1]) * h + std::abs(step[2]) <
-        1e-3) {
+        0.01) {
       break;
     }
   }
