@@ -7,7 +7,7 @@ set -euo pipefail
 build=${1:-build}
 out=${2:-$build/eval_objects}
 cli="$build/stereocell"
-for tex in low high; do
+for tex in ${TEXTURES:-low high}; do
   for seed in 1 2 3 4 5 6 7 8 9 10; do
     d="$out/$tex$seed"
     mkdir -p "$d"
@@ -19,10 +19,10 @@ for tex in low high; do
       --json "$d/e.json" --quiet >/dev/null
   done
 done
-python3 - "$out" <<'PY'
+python3 - "$out" "${TEXTURES:-low high}" <<'PY'
 import json, sys
 out = sys.argv[1]
-for tex in ("low", "high"):
+for tex in sys.argv[2].split():
     truth = found = matched = right = 0
     heights, centres = [], []
     for seed in range(1, 11):

@@ -169,11 +169,14 @@ void SplitBrighterPart(const cv::Mat& blob,
 
 // What stands off the table (`off`, from the plane's parallax) with the
 // colour model's outlines where the two agree: each blob of `off` takes
-// the colour foreground near it when that covers at least 80 % of the blob
+// the colour foreground near it when that covers at least 60 % of the blob
 // and no more than 120 % of its area (a coloured object: the colour
-// outline is the sharper; the parallax one is widened by its closing),
-// else keeps its own (a white object on a white table, whose colour says
-// nothing, or one with its shadow, whose colour says too much).
+// outline is the sharper; the parallax one is widened by its closing and
+// by the other view's occlusions beside it, which take a cylinder's blob
+// past 80 %: on the 10 rendered flat-colour stages, class accuracy 0.815
+// at 80 %, 1.000 at 60 %), else keeps its own (a white object on a white
+// table, whose colour says nothing, or one with its shadow, whose colour
+// says too much).
 cv::Mat FuseForegrounds(const cv::Mat& off, const cv::Mat& colour) {
   cv::Mat labels, stats, centroids;
   const int n = cv::connectedComponentsWithStats(
@@ -193,7 +196,7 @@ cv::Mat FuseForegrounds(const cv::Mat& off, const cv::Mat& colour) {
     const double area = stats.at<int>(b, cv::CC_STAT_AREA);
     const double covered = cv::countNonZero(c & blob);
     const double colour_area = cv::countNonZero(c);
-    const bool agree = covered >= 0.8 * area && colour_area <= 1.2 * area;
+    const bool agree = covered >= 0.6 * area && colour_area <= 1.2 * area;
     out(roi) |= agree ? c : blob;
   }
   return out;

@@ -127,6 +127,44 @@ double AlignedDisparity(const cv::Mat& left,
   return d0 + kSearch - (best + offset);
 }
 
+// The share of a top's pixels (its outline eroded by 3 px) where the left
+// image has structure for a matcher: a grey-level gradient of at least
+// kTextureGrey per pixel. A flat-colour top has none: a matcher's values
+// inside it are its smoothness prior spreading in from the outline.
+double TopTexture(const cv::Mat& image, const Detection& top) {
+  constexpr double kTextureGrey = 4;
+  if (image.empty() || top.outline.size() < 3) return 0;
+  const cv::Rect box =
+      cv::boundingRect(top.outline) & cv::Rect(0, 0, image.cols, image.rows);
+  if (box.width < 8 || box.height < 8) return 0;
+  cv::Mat grey;
+  if (image.channels() == 3) {
+    cv::cvtColor(image(box), grey, cv::COLOR_BGR2GRAY);
+  } else {
+    grey = image(box);
+  }
+  cv::Mat gx, gy, mag;
+  cv::Sobel(grey, gx, CV_32F, 1, 0, 3, 1.0 / 8);
+  cv::Sobel(grey, gy, CV_32F, 0, 1, 3, 1.0 / 8);
+  cv::magnitude(gx, gy, mag);
+  cv::Mat mask = cv::Mat::zeros(box.size(), CV_8U);
+  std::vector<std::vector<cv::Point>> c = {top.outline};
+  cv::drawContours(mask,
+                   c,
+                   0,
+                   cv::Scalar(255),
+                   cv::FILLED,
+                   cv::LINE_8,
+                   cv::noArray(),
+                   0,
+                   -box.tl());
+  cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
+  const int inside = cv::countNonZero(mask);
+  if (inside == 0) return 0;
+  const cv::Mat textured = (mag >= kTextureGrey) & mask;
+  return cv::countNonZero(textured) / static_cast<double>(inside);
+}
+
 // The table frame: the one given with the plane, else the plane's.
 void TableFrame(const StageModel& stage,
                 const cloud::Plane& reference,
@@ -485,8 +523,13 @@ StageObjects LocateOnTable(const std::vector<Detection>& left,
     // between the views near that disparity, measures it best (on the
     // rendered stages with the true plane given: heights 0.90 / 1.29 mm
     // mean / max against 2.95 / 5.49 mm from the blob's highest pixels).
+    // So is a top without texture: what a matcher gives inside it is
+    // spread in from its outline (the 10 rendered flat-colour stages:
+    // heights 1.99 / 8.50 mm mean / max from the highest fifth, 1.75 /
+    // 4.99 mm aligned; the 18 real tables: the same heights, their tops
+    // have texture).
     const double aligned =
-        l.top_cut
+        l.top_cut || (dense && TopTexture(left_image, l) < 0.1)
             ? AlignedDisparity(left_image, right_image, l, sweep.disparity_px)
             : NAN;
     if (std::isfinite(aligned)) {
