@@ -311,11 +311,17 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
   // 2.06 / 3.49 mm mean / max against 3.55 / 6.17 mm, class accuracy 1.0
   // against 0.67, seed 1 of the low-texture stage.)
   if (r.table && plain) {
+    // The warps of the heights follow the plane the heights are measured
+    // from: a given distance wins over the pair's plane (and on the
+    // rendered flat-colour stages that plane, fitted to a table with next
+    // to nothing on it, is tilted by a degree where the table is not).
+    const stereo::DisparityPlane reference =
+        DescribeTablePlane(r.stage.Reference(), rig, "reference").disparity;
     r.objects = LocateOnTable(r.left,
                               r.right,
                               rig,
                               r.stage,
-                              r.table->disparity,
+                              reference,
                               r.disparity,
                               left_image,
                               right_image,
