@@ -25,6 +25,23 @@ cloud::Plane StageModel::Reference() const {
 
 namespace {
 
+// The inside of an outline (image pixels) as a mask of `box`'s size.
+cv::Mat FilledOutline(const std::vector<cv::Point>& outline,
+                      const cv::Rect& box) {
+  cv::Mat mask = cv::Mat::zeros(box.size(), CV_8U);
+  const std::vector<std::vector<cv::Point>> c = {outline};
+  cv::drawContours(mask,
+                   c,
+                   0,
+                   cv::Scalar(255),
+                   cv::FILLED,
+                   cv::LINE_8,
+                   cv::noArray(),
+                   0,
+                   -box.tl());
+  return mask;
+}
+
 // The median of the measured disparities inside the top (eroded), when
 // they cover at least 30 % of it; NaN otherwise.
 double DenseMedian(const cv::Mat& disparity, const Detection& d) {
@@ -77,17 +94,7 @@ double AlignedDisparity(const cv::Mat& left,
   const cv::Rect moved(
       box.x - d0 - kSearch, box.y, box.width + 2 * kSearch, box.height);
   if ((moved & image) != moved) return NAN;
-  cv::Mat mask = cv::Mat::zeros(box.size(), CV_8U);
-  std::vector<std::vector<cv::Point>> c = {top.outline};
-  cv::drawContours(mask,
-                   c,
-                   0,
-                   cv::Scalar(255),
-                   cv::FILLED,
-                   cv::LINE_8,
-                   cv::noArray(),
-                   0,
-                   -box.tl());
+  cv::Mat mask = FilledOutline(top.outline, box);
   cv::dilate(mask,
              mask,
              cv::getStructuringElement(cv::MORPH_ELLIPSE,
@@ -147,17 +154,7 @@ double TopTexture(const cv::Mat& image, const Detection& top) {
   cv::Sobel(grey, gx, CV_32F, 1, 0, 3, 1.0 / 8);
   cv::Sobel(grey, gy, CV_32F, 0, 1, 3, 1.0 / 8);
   cv::magnitude(gx, gy, mag);
-  cv::Mat mask = cv::Mat::zeros(box.size(), CV_8U);
-  std::vector<std::vector<cv::Point>> c = {top.outline};
-  cv::drawContours(mask,
-                   c,
-                   0,
-                   cv::Scalar(255),
-                   cv::FILLED,
-                   cv::LINE_8,
-                   cv::noArray(),
-                   0,
-                   -box.tl());
+  cv::Mat mask = FilledOutline(top.outline, box);
   cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {7, 7}));
   const int inside = cv::countNonZero(mask);
   if (inside == 0) return 0;
@@ -288,17 +285,7 @@ HeightSweep SweepTopHeight(const cv::Mat& left_image,
                  box.height + 2 * kRing) &
         image;
   if (box.area() < 16 || offset <= max_height_mm) return out;
-  cv::Mat mask = cv::Mat::zeros(box.size(), CV_8U);
-  std::vector<std::vector<cv::Point>> c = {top.outline};
-  cv::drawContours(mask,
-                   c,
-                   0,
-                   cv::Scalar(255),
-                   cv::FILLED,
-                   cv::LINE_8,
-                   cv::noArray(),
-                   0,
-                   -box.tl());
+  cv::Mat mask = FilledOutline(top.outline, box);
   cv::dilate(mask,
              mask,
              cv::getStructuringElement(cv::MORPH_ELLIPSE,
@@ -400,17 +387,7 @@ HeightSweep DenseTopHeight(const cv::Mat& disparity,
   const cv::Rect image(0, 0, disparity.cols, disparity.rows);
   const cv::Rect box = cv::boundingRect(d.blob_outline) & image;
   if (box.area() == 0) return out;
-  cv::Mat mask = cv::Mat::zeros(box.size(), CV_8U);
-  std::vector<std::vector<cv::Point>> c = {d.blob_outline};
-  cv::drawContours(mask,
-                   c,
-                   0,
-                   cv::Scalar(255),
-                   cv::FILLED,
-                   cv::LINE_8,
-                   cv::noArray(),
-                   0,
-                   -box.tl());
+  cv::Mat mask = FilledOutline(d.blob_outline, box);
   cv::erode(mask, mask, cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5}));
   if (!d.evidence.empty() && d.evidence.size() == box.size()) {
     // Only where the pixel itself stands off the table, or next to it.
