@@ -508,7 +508,8 @@ cv::Matx33d Matx33(const nlohmann::json& rows) {
 // the objects' shadows, one white object) tilted 15 and 20 degrees towards
 // the cameras, only the rig given: the plane of the pair against the
 // truth. Measured (seed 1 at 15, seed 3 at 20 degrees): 0.08 and 0.21 mm
-// at the image centre, 0.02 and 0.11 degrees.
+// at the image centre, 0.02 and 0.11 degrees; the heights of the objects
+// found 1.52 and 0.48 mm mean (5 and 6 of 6 found).
 TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
   for (const auto& [seed, tilt] :
        std::vector<std::pair<std::string, std::string>>{{"1", "15"},
@@ -561,6 +562,23 @@ TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
     const double ours_mm = -offset / n[2];
     const double true_mm = t.offset_mm / t.normal[2];
     EXPECT_NEAR(ours_mm, true_mm, 1.0);
+    // The heights of the objects found, against the truth: the tops
+    // aligned as planes parallel to the tilted table. (Not all are found
+    // yet: recall 0.83 and 1.0 here.)
+    ASSERT_EQ(testing::RunCli({"eval",
+                               "objects",
+                               dir / "objects.json",
+                               "--truth",
+                               dir / "truth.json",
+                               "--json",
+                               dir / "e.json",
+                               "--quiet"})
+                  .exit_code,
+              0);
+    const nlohmann::json e =
+        nlohmann::json::parse(std::ifstream(dir / "e.json"));
+    EXPECT_GE(e.at("matched").get<int>(), 4);
+    EXPECT_LE(e.at("mean_height_error_mm").get<double>(), 2.0);
   }
 }
 

@@ -76,10 +76,20 @@ double DenseMedian(const cv::Mat& disparity, const Detection& d) {
 // both views, while where a side face joins it can differ; the alignment
 // weighs the whole outline, the centroid lets one differently cut side
 // move it. NaN when the search runs out of the image or finds no minimum.
+//
+// Given the table's disparity plane, a second model is tried beside the
+// one shift: a top parallel to the table, whose disparity varies across
+// it as the table's does (scaled by the top's own disparity over the
+// table's, both with doffs); the model with the smaller SSD wins. On a
+// table tilted towards the cameras a box's top is the second, while the
+// visible top of a round object (an apple) faces the cameras and is the
+// first.
 double AlignedDisparity(const cv::Mat& left,
                         const cv::Mat& right,
                         const Detection& top,
-                        double start) {
+                        double start,
+                        const stereo::DisparityPlane* table = nullptr,
+                        double doffs = 0) {
   if (left.empty() || right.empty()) return NAN;
   constexpr int kSearch = 12, kRing = 3;
   constexpr double kTruncate = 24;  // grey levels
@@ -91,8 +101,22 @@ double AlignedDisparity(const cv::Mat& left,
   const int d0 = static_cast<int>(std::lround(start));
   const cv::Rect image(0, 0, left.cols, left.rows);
   if ((box & image) != box) return NAN;
-  const cv::Rect moved(
-      box.x - d0 - kSearch, box.y, box.width + 2 * kSearch, box.height);
+  // The parallel model's offset from the centroid's disparity at (x, y).
+  const cv::Point2d c = top.shape.centre;
+  double ka = 0, kb = 0;
+  if (table != nullptr) {
+    const double base = table->At(c.x, c.y) + doffs;
+    const double k = base > 0 ? (start + doffs) / base : 1;
+    ka = k * table->a;
+    kb = k * table->b;
+  }
+  const int margin = static_cast<int>(std::ceil(std::abs(ka) * box.width +
+                                                std::abs(kb) * box.height)) +
+                     1;
+  const cv::Rect moved(box.x - d0 - kSearch - margin,
+                       box.y,
+                       box.width + 2 * (kSearch + margin),
+                       box.height);
   if ((moved & image) != moved) return NAN;
   cv::Mat mask = FilledOutline(top.outline, box);
   cv::dilate(mask,
@@ -103,26 +127,48 @@ double AlignedDisparity(const cv::Mat& left,
   left(box).convertTo(l, CV_32F);
   right(moved).convertTo(r, CV_32F);
   const int ch = l.channels();
-  std::vector<double> ssd(2 * kSearch + 1, 0);
-  for (int k = 0; k <= 2 * kSearch; ++k) {
-    // Shift d = d0 + kSearch - k puts right column x - d at k + x here.
-    double sum = 0;
-    for (int y = 0; y < box.height; ++y) {
-      const float* lp = l.ptr<float>(y);
-      const float* rp = r.ptr<float>(y) + static_cast<std::ptrdiff_t>(k) * ch;
-      const uchar* m = mask.ptr<uchar>(y);
-      for (int x = 0; x < box.width; ++x) {
-        if (!m[x]) continue;
-        for (int q = 0; q < ch; ++q) {
-          // Truncated: where a side face borders the top in one view and
-          // the table in the other, the difference is large at every
-          // shift and must not pull the minimum.
-          const double diff = lp[x * ch + q] - rp[x * ch + q];
-          sum += std::min(diff * diff, kTruncate * kTruncate);
+  // SSD of shift d = d0 + kSearch - k, with the per-pixel offset of the
+  // model (0: one shift), right pixels sampled linearly.
+  const auto curve = [&](bool parallel) {
+    std::vector<double> ssd(2 * kSearch + 1, 0);
+    for (int k = 0; k <= 2 * kSearch; ++k) {
+      const double d = d0 + kSearch - k;
+      double sum = 0;
+      for (int y = 0; y < box.height; ++y) {
+        const float* lp = l.ptr<float>(y);
+        const float* rp = r.ptr<float>(y);
+        const uchar* m = mask.ptr<uchar>(y);
+        for (int x = 0; x < box.width; ++x) {
+          if (!m[x]) continue;
+          const double offset =
+              parallel ? ka * (x + box.x - c.x) + kb * (y + box.y - c.y) : 0;
+          // The right column, in `moved`'s coordinates.
+          const double xr = x + box.x - (d + offset) - moved.x;
+          const int x0 = static_cast<int>(std::floor(xr));
+          const float t = static_cast<float>(xr - x0);
+          if (x0 < 0 || x0 + 1 >= r.cols) continue;
+          for (int q = 0; q < ch; ++q) {
+            // Truncated: where a side face borders the top in one view
+            // and the table in the other, the difference is large at
+            // every shift and must not pull the minimum.
+            const double v =
+                (1 - t) * rp[x0 * ch + q] + t * rp[(x0 + 1) * ch + q];
+            const double diff = lp[x * ch + q] - v;
+            sum += std::min(diff * diff, kTruncate * kTruncate);
+          }
         }
       }
+      ssd[k] = sum;
     }
-    ssd[k] = sum;
+    return ssd;
+  };
+  std::vector<double> ssd = curve(false);
+  if (table != nullptr && margin > 2) {
+    std::vector<double> tilted = curve(true);
+    if (*std::min_element(tilted.begin(), tilted.end()) <
+        *std::min_element(ssd.begin(), ssd.end())) {
+      ssd.swap(tilted);
+    }
   }
   const int best =
       static_cast<int>(std::min_element(ssd.begin(), ssd.end()) - ssd.begin());
@@ -507,7 +553,12 @@ StageObjects LocateOnTable(const std::vector<Detection>& left,
     // have texture).
     const double aligned =
         l.top_cut || (dense && TopTexture(left_image, l) < 0.1)
-            ? AlignedDisparity(left_image, right_image, l, sweep.disparity_px)
+            ? AlignedDisparity(left_image,
+                               right_image,
+                               l,
+                               sweep.disparity_px,
+                               &dp,
+                               rig.rectification.doffs_px())
             : NAN;
     if (std::isfinite(aligned)) {
       o.disparity_px = aligned;
