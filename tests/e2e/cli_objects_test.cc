@@ -20,6 +20,33 @@
 namespace stereocell {
 namespace {
 
+// The truth's table plane in the left rectified frame of objects.json or
+// table.yaml: n . X = o, n towards the cameras.
+struct TruthPlane {
+  cv::Vec3d normal;
+  double offset_mm = 0;
+};
+TruthPlane TruthPlaneInRectified(const nlohmann::json& truth,
+                                 const cv::Matx33d& rect_left_from_left) {
+  const auto& p = truth["table_plane_in_left"];
+  cv::Vec3d n(p["normal"][0].get<double>(),
+              p["normal"][1].get<double>(),
+              p["normal"][2].get<double>());
+  // Truth: n . X = offset with n pointing away from the cameras.
+  TruthPlane out;
+  out.normal = -(rect_left_from_left * n);
+  out.offset_mm = -p["offset_mm"].get<double>();
+  return out;
+}
+
+cv::Matx33d Matx33(const nlohmann::json& rows) {
+  cv::Matx33d m;
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) m(i, k) = rows[i][k].get<double>();
+  }
+  return m;
+}
+
 // Measured on this stage (seed 1, 6 objects, stage distance given):
 // recall, precision and class accuracy 1, height error mean 2.06 mm and
 // max 3.49 mm, centre error mean 0.93 mm. The limits leave room for
@@ -86,18 +113,11 @@ TEST(CliObjects, LowTextureStageObjectsAndTheirHeights) {
         nlohmann::json::parse(std::ifstream(dir / "truth.json"));
     const nlohmann::json found =
         nlohmann::json::parse(std::ifstream(dir / "objects.json"));
-    const auto& r1 = found["frames"]["rect_left_from_left"];
-    const auto& n = truth["table_plane_in_left"]["normal"];
-    nlohmann::json normal = nlohmann::json::array();
-    for (int i = 0; i < 3; ++i) {
-      double v = 0;
-      for (int k = 0; k < 3; ++k) {
-        v += r1[i][k].get<double>() * n[k].get<double>();
-      }
-      normal.push_back(v);
-    }
-    const double offset =
-        -truth["table_plane_in_left"]["offset_mm"].get<double>();
+    // Ours: n . X + offset = 0 with n away from the cameras.
+    const TruthPlane t = TruthPlaneInRectified(
+        truth, Matx33(found["frames"]["rect_left_from_left"]));
+    const nlohmann::json normal = {-t.normal[0], -t.normal[1], -t.normal[2]};
+    const double offset = t.offset_mm;
     std::ofstream(dir / "plane.json") << nlohmann::json{
         {"table_plane",
          {{"normal", normal},
@@ -475,35 +495,6 @@ TEST(CliTable, RealBoardOnTheFloorGivesItsPlaneAndFrame) {
                           {dir / "bad.yaml", dir / "bad.png"});
 }
 
-// The truth's table plane (or a plane parallel to it, `above_mm` higher)
-// in the left rectified frame of objects.json or table.yaml: n . X = o,
-// n towards the cameras.
-struct TruthPlane {
-  cv::Vec3d normal;
-  double offset_mm = 0;
-};
-TruthPlane TruthPlaneInRectified(const nlohmann::json& truth,
-                                 const cv::Matx33d& rect_left_from_left,
-                                 double above_mm) {
-  const auto& p = truth["table_plane_in_left"];
-  cv::Vec3d n(p["normal"][0].get<double>(),
-              p["normal"][1].get<double>(),
-              p["normal"][2].get<double>());
-  // Truth: n . X = offset with n pointing away from the cameras.
-  TruthPlane out;
-  out.normal = -(rect_left_from_left * n);
-  out.offset_mm = -p["offset_mm"].get<double>() - above_mm;
-  return out;
-}
-
-cv::Matx33d Matx33(const nlohmann::json& rows) {
-  cv::Matx33d m;
-  for (int i = 0; i < 3; ++i) {
-    for (int k = 0; k < 3; ++k) m(i, k) = rows[i][k].get<double>();
-  }
-  return m;
-}
-
 // A rendered plain table (white, no texture at all, a lamp's shading and
 // the objects' shadows, one white object) tilted 15 and 20 degrees towards
 // the cameras, only the rig given: the plane of the pair against the
@@ -548,7 +539,7 @@ TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
         nlohmann::json::parse(std::ifstream(dir / "truth.json"));
     EXPECT_EQ(found["table"]["method"], "pair");
     const TruthPlane t = TruthPlaneInRectified(
-        truth, Matx33(found["frames"]["rect_left_from_left"]), 0);
+        truth, Matx33(found["frames"]["rect_left_from_left"]));
     // Ours: n . X + offset = 0 with n away from the cameras.
     const cv::Vec3d n(found["table"]["normal"][0].get<double>(),
                       found["table"]["normal"][1].get<double>(),

@@ -257,12 +257,11 @@ RegisteredTable RegisterTable(const cv::Mat& left,
   if (row_error(reversed) < row_error(r)) r = reversed;
   // One numbering whichever the detector chose: corner 0 is the end of the
   // board nearer the left image's top-left corner.
-  std::vector<cv::Point2f> l = *lc;
+  std::vector<cv::Point2f>& l = *lc;
   if (l.back().x + l.back().y < l.front().x + l.front().y) {
     std::reverse(l.begin(), l.end());
     std::reverse(r.begin(), r.end());
   }
-  lc = l;
   std::vector<cv::Vec3d> points;
   for (std::size_t i = 0; i < r.size(); ++i) {
     const double d = (*lc)[i].x - r[i].x;

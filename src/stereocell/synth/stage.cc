@@ -44,9 +44,8 @@ std::vector<cv::Point2f> ViewOnTable(const CameraModel& camera,
                              {size.width - 1.0, 0},
                              {size.width - 1.0, size.height - 1.0},
                              {0, size.height - 1.0}}) {
-    const cv::Vec3d ray((cx + keep * (u - cx) - cx) / camera.fx(),
-                        (cy + keep * (v - cy) - cy) / camera.fy(),
-                        1);
+    const cv::Vec3d ray(
+        keep * (u - cx) / camera.fx(), keep * (v - cy) / camera.fy(), 1);
     const cv::Vec3d d = table_from_camera * ray;
     const double t = d[2] < -1e-9 ? -centre[2] / d[2] : 1e6;
     quad.emplace_back(static_cast<float>(centre[0] + t * d[0]),
