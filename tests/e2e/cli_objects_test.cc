@@ -496,15 +496,19 @@ TEST(CliTable, RealBoardOnTheFloorGivesItsPlaneAndFrame) {
 }
 
 // A rendered plain table (white, no texture at all, a lamp's shading and
-// the objects' shadows, one white object) tilted 15 and 20 degrees towards
+// the objects' shadows, one white object) tilted 10 to 20 degrees towards
 // the cameras, only the rig given: the plane of the pair against the
-// truth. Measured (seed 1 at 15, seed 3 at 20 degrees): 0.08 and 0.21 mm
-// at the image centre, 0.02 and 0.11 degrees; the heights of the objects
-// found 1.52 and 0.48 mm mean (5 and 6 of 6 found).
+// truth. Measured (seed 1 at 15, seed 3 at 20 degrees, 6 objects): 0.08
+// and 0.21 mm at the image centre, 0.02 and 0.11 degrees; the heights of
+// the objects found 1.52 and 0.48 mm mean (5 and 6 of 6 found). Seed 4 at
+// 10 degrees with 7 objects, most on one side: 1.5 degrees off until the
+// RANSAC candidate with nothing behind it, 0.03 since.
 TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
-  for (const auto& [seed, tilt] :
-       std::vector<std::pair<std::string, std::string>>{{"1", "15"},
-                                                        {"3", "20"}}) {
+  struct Case {
+    std::string seed, tilt, objects;
+  };
+  for (const auto& [seed, tilt, objects] : std::vector<Case>{
+           {"1", "15", "6"}, {"3", "20", "6"}, {"4", "10", "7"}}) {
     SCOPED_TRACE("seed " + seed + ", tilt " + tilt);
     testing::TempDir dir;
     ASSERT_EQ(testing::RunCli({"synth",
@@ -520,7 +524,7 @@ TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
                                "--white-objects",
                                "1",
                                "--objects",
-                               "6",
+                               objects,
                                "--quiet"})
                   .exit_code,
               0);

@@ -232,9 +232,22 @@ bool SolvePlane(const std::vector<const Match*>& m, DisparityPlane* p) {
 }
 
 // Sequential RANSAC: the best plane of the matches, then the best of those
-// left, up to `count` planes.
+// left, up to `count` planes. With `back_most`, each match more than the
+// inlier band behind a plane counts against it as much as kBehindCost
+// matches on it: nothing is seen through a table. On a plain table most
+// matches are the objects' outlines, fattened onto the table beside them
+// and a little in front of it; the most matches lie on a plane tilted
+// through those, while the table's own (its shadows' edges, the contact
+// lines) have nothing behind them. A rendered plain table tilted 15
+// degrees with its objects on one side: the plane 5 degrees off without
+// this candidate, 1 with it; at 10 degrees, 1.5 -> 0.03.
+constexpr int kBehindCost = 5;
+
 std::vector<std::pair<DisparityPlane, int>> RansacPlanes(
-    std::vector<Match> matches, const DisparityPlaneOptions& o, int count) {
+    std::vector<Match> matches,
+    const DisparityPlaneOptions& o,
+    int count,
+    bool back_most = false) {
   std::vector<std::pair<DisparityPlane, int>> out;
   std::mt19937 rng(o.seed);
   constexpr std::size_t kMinMatches = 30;
@@ -248,10 +261,13 @@ std::vector<std::pair<DisparityPlane, int>> RansacPlanes(
       DisparityPlane p;
       if (!SolvePlane(s, &p)) continue;
       if (std::abs(p.a) > o.max_slope || std::abs(p.b) > o.max_slope) continue;
-      int inliers = 0;
+      int inliers = 0, behind = 0;
       for (const Match& m : matches) {
-        inliers += std::abs(p.At(m.x, m.y) - m.d) < o.ransac_inlier_px;
+        const double r = m.d - p.At(m.x, m.y);
+        inliers += std::abs(r) < o.ransac_inlier_px;
+        behind += r < -o.ransac_inlier_px;
       }
+      if (back_most) inliers -= kBehindCost * behind;
       if (inliers > best_count) {
         best_count = inliers;
         best = p;
@@ -480,6 +496,10 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   DisparityPlaneOptions loose = o;
   loose.ransac_inlier_px = 3 * o.ransac_inlier_px;
   for (const auto& c : RansacPlanes(matches, loose, o.candidates)) {
+    candidates.push_back(c);
+  }
+  // And the plane with the most matches and the fewest behind it.
+  for (const auto& c : RansacPlanes(matches, o, 1, true)) {
     candidates.push_back(c);
   }
   if (candidates.empty()) {
