@@ -497,12 +497,14 @@ TEST(CliTable, RealBoardOnTheFloorGivesItsPlaneAndFrame) {
 
 // A rendered plain table (white, no texture at all, a lamp's shading and
 // the objects' shadows, one white object) tilted 10 to 20 degrees towards
-// the cameras, only the rig given: the plane of the pair against the
-// truth. Measured (seed 1 at 15, seed 3 at 20 degrees, 6 objects): 0.08
-// and 0.21 mm at the image centre, 0.02 and 0.11 degrees; the heights of
-// the objects found 1.52 and 0.48 mm mean (5 and 6 of 6 found). Seed 4 at
-// 10 degrees with 7 objects, most on one side: 1.5 degrees off until the
-// RANSAC candidate with nothing behind it, 0.03 since.
+// the cameras, only the rig given: the plane of the pair and the objects
+// against the truth. Measured (seed 1 at 15, seed 3 at 20 degrees with 6
+// objects, seed 4 at 10 with 7): the plane 0.08, 0.21 and 0.35 mm off at
+// the image centre, 0.02, 0.11 and 0.03 degrees; every object found
+// (the white one since its outline is closed by the image's edges: 5 of
+// 6 before), none extra; heights 1.28, 0.48 and 0.62 mm mean. Seed 4 at
+// 10 degrees has its objects on one side: 1.5 degrees off until the
+// RANSAC candidate with nothing behind it.
 TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
   struct Case {
     std::string seed, tilt, objects;
@@ -557,9 +559,8 @@ TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
     const double ours_mm = -offset / n[2];
     const double true_mm = t.offset_mm / t.normal[2];
     EXPECT_NEAR(ours_mm, true_mm, 1.0);
-    // The heights of the objects found, against the truth: the tops
-    // aligned as planes parallel to the tilted table. (Not all are found
-    // yet: recall 0.83 and 1.0 here.)
+    // The objects, the white one included, and their heights: the tops
+    // aligned as planes parallel to the tilted table.
     ASSERT_EQ(testing::RunCli({"eval",
                                "objects",
                                dir / "objects.json",
@@ -572,7 +573,8 @@ TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
               0);
     const nlohmann::json e =
         nlohmann::json::parse(std::ifstream(dir / "e.json"));
-    EXPECT_GE(e.at("matched").get<int>(), 4);
+    EXPECT_GE(e.at("recall").get<double>(), 0.95);
+    EXPECT_GE(e.at("precision").get<double>(), 0.95);
     EXPECT_LE(e.at("mean_height_error_mm").get<double>(), 2.0);
   }
 }

@@ -8,3 +8,6 @@ stereocell_add_library(
 
 stereocell_add_test(NAME objects/objects_test SRCS objects_test.cc
                     LINK_LIBS stereocell_objects)
+stereocell_add_test(NAME objects/plane_parallax_test
+                    SRCS plane_parallax_test.cc
+                    LINK_LIBS stereocell_objects)

@@ -26,6 +26,10 @@ bool ParallaxOptions::Check(std::string* error) const {
                               "threshold_sigmas, table_sigmas and "
                               "texture_factor > 0");
   }
+  if (!(edge_sigmas > 0)) {
+    return ViolatedConstraint(
+        error, s, "edge_sigmas", edge_sigmas, "edge_sigmas > 0");
+  }
   if (!(closing_mm >= 0 && gain_window_mm > 0)) {
     return ViolatedConstraint(error,
                               s,
@@ -93,6 +97,36 @@ cv::Mat FillHoles(const cv::Mat& mask) {
   cv::Mat out = cv::Mat::zeros(mask.size(), CV_8U);
   cv::drawContours(out, contours, -1, cv::Scalar(255), cv::FILLED);
   return out;
+}
+
+// The components of `grow | seed` (8-connected) that hold a pixel of
+// `seed`.
+cv::Mat Touching(const cv::Mat& grow, const cv::Mat& seed) {
+  cv::Mat labels;
+  const int n = cv::connectedComponents(grow | seed, labels, 8, CV_32S);
+  std::vector<uint8_t> keep(static_cast<std::size_t>(n), 0);
+  for (int y = 0; y < seed.rows; ++y) {
+    const uchar* m = seed.ptr<uchar>(y);
+    const int* lb = labels.ptr<int>(y);
+    for (int x = 0; x < seed.cols; ++x) {
+      if (m[x]) keep[static_cast<std::size_t>(lb[x])] = 1;
+    }
+  }
+  keep[0] = 0;
+  cv::Mat out = cv::Mat::zeros(seed.size(), CV_8U);
+  for (int y = 0; y < seed.rows; ++y) {
+    const int* lb = labels.ptr<int>(y);
+    uchar* m = out.ptr<uchar>(y);
+    for (int x = 0; x < seed.cols; ++x) {
+      if (keep[static_cast<std::size_t>(lb[x])]) m[x] = 255;
+    }
+  }
+  return out;
+}
+
+// The median of `values` over `mask`, NaN when the mask is empty.
+double MedianOr(const cv::Mat& values, const cv::Mat& mask) {
+  return cv::countNonZero(mask) > 0 ? MaskedMedian(values, mask) : NAN;
 }
 
 struct ViewResult {
@@ -169,25 +203,72 @@ ViewResult OneView(const cv::Mat& self,
   const double chroma_sigma =
       std::max(0.5, 1.4826 * MaskedMedian(chroma, free));
   const cv::Mat coloured = (chroma > o.table_sigmas * chroma_sigma) & seen;
-  cv::Mat labels;
-  const int n = cv::connectedComponents(coloured | mask, labels, 8, CV_32S);
-  std::vector<uint8_t> touches(static_cast<std::size_t>(n), 0);
-  for (int y = 0; y < mask.rows; ++y) {
-    const uchar* m = mask.ptr<uchar>(y);
-    const int* lb = labels.ptr<int>(y);
-    for (int x = 0; x < mask.cols; ++x) {
-      if (m[x]) touches[static_cast<std::size_t>(lb[x])] = 1;
-    }
-  }
-  for (int y = 0; y < mask.rows; ++y) {
-    const uchar* c = coloured.ptr<uchar>(y);
-    const int* lb = labels.ptr<int>(y);
-    uchar* m = mask.ptr<uchar>(y);
-    for (int x = 0; x < mask.cols; ++x) {
-      if (c[x] && lb[x] > 0 && touches[static_cast<std::size_t>(lb[x])]) {
-        m[x] = 255;
+  mask |= Touching(coloured, mask) & coloured;
+  // 4b. Closed by the image's own edges where a top is lighter than the
+  // table: a white top on a white table shows parallax only where its
+  // outline has contrast (against its shadow) and not along it, so its
+  // outline stays open. Edges (Canny, thresholds at edge_sigmas times the
+  // table's median gradient) that touch what stands off the table may
+  // close it: each region they enclose that was open before is taken when
+  // it is lighter than the table around it by table_sigmas; a shadow
+  // enclosed by its own outline is darker, the table within a loop of
+  // cable the same.
+  cv::Mat closed_by_edges = cv::Mat::zeros(mask.size(), CV_8U);
+  {
+    cv::Mat gx, gy, magnitude;
+    cv::Sobel(grey, gx, CV_32F, 1, 0, 3);
+    cv::Sobel(grey, gy, CV_32F, 0, 1, 3);
+    cv::magnitude(gx, gy, magnitude);
+    const double table_gradient = std::max(1e-3, MaskedMedian(magnitude, free));
+    cv::Mat dx, dy, contour;
+    gx.convertTo(dx, CV_16S);
+    gy.convertTo(dy, CV_16S);
+    cv::Canny(dx,
+              dy,
+              contour,
+              o.edge_sigmas * table_gradient,
+              2 * o.edge_sigmas * table_gradient,
+              true);
+    // Touching within 2 px: Canny breaks its chains at T-junctions, where
+    // a top's outline meets its shadow's.
+    cv::Mat reach;
+    cv::dilate(mask, reach, Ellipse(5));
+    const cv::Mat chain = Touching(contour & seen, reach) & (contour | mask);
+    // The chains thickened by 2 px: the gap Canny leaves at such a
+    // junction is a few pixels.
+    cv::Mat wall;
+    cv::dilate(chain | mask, wall, Ellipse(5));
+    const cv::Mat before = FillHoles(mask);
+    const cv::Mat after = FillHoles(wall);
+    const cv::Mat enclosed = after & ~before & ~wall;
+    cv::Mat parts, stats, centroids;
+    const int np = cv::connectedComponentsWithStats(
+        enclosed, parts, stats, centroids, 4, CV_32S);
+    // The table around a region: 3 px beyond the wall (2 px on each side
+    // of its 1 px chain).
+    const cv::Mat ring_kernel = Ellipse(13);
+    const double min_area = closing.total() / 4.0;
+    for (int k = 1; k < np; ++k) {
+      if (stats.at<int>(k, cv::CC_STAT_AREA) < min_area) continue;
+      const cv::Rect box = cv::Rect(stats.at<int>(k, cv::CC_STAT_LEFT) - 8,
+                                    stats.at<int>(k, cv::CC_STAT_TOP) - 8,
+                                    stats.at<int>(k, cv::CC_STAT_WIDTH) + 16,
+                                    stats.at<int>(k, cv::CC_STAT_HEIGHT) + 16) &
+                           cv::Rect(0, 0, mask.cols, mask.rows);
+      const cv::Mat region = parts(box) == k;
+      cv::Mat ring;
+      cv::dilate(region, ring, ring_kernel);
+      ring &= ~after(box) & seen(box);
+      const double inside = MedianOr(grey(box), region);
+      const double outside = MedianOr(grey(box), ring);
+      if (inside > outside + o.table_sigmas * table_sigma) {
+        closed_by_edges(box) |= region;
       }
     }
+    cv::Mat grown;
+    cv::dilate(closed_by_edges, grown, cv::Mat::ones(5, 5, CV_8U));
+    closed_by_edges |= grown & wall;
+    mask |= closed_by_edges;
   }
   // 5. Holes filled, then what looks like the table and reaches the table
   // through such pixels peeled off again: the closings above fatten every
@@ -195,7 +276,8 @@ ViewResult OneView(const cv::Mat& self,
   // does not look like the table.
   r.evidence = mask & seen;
   cv::Mat filled = FillHoles(r.evidence);
-  const cv::Mat open_to_table = ~filled | (filled & like_table);
+  const cv::Mat open_to_table =
+      ~filled | (filled & like_table & ~closed_by_edges);
   cv::Mat parts;
   const int np = cv::connectedComponents(open_to_table, parts, 4, CV_32S);
   std::vector<uint8_t> outside(static_cast<std::size_t>(np), 0);

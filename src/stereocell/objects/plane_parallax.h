@@ -18,7 +18,13 @@
 // 4. Grown into what differs from the table in chroma (by table_sigmas)
 //    where it touches the above: a horizontal edge shows no parallax, so a
 //    coloured top's outline can stay open there; shadows differ in
-//    lightness, not chroma. Then holes filled: a mug's inside.
+//    lightness, not chroma.
+// 5. Closed by the image's own edges (Canny at edge_sigmas times the
+//    table's median gradient) that touch the above, where what they
+//    enclose is lighter than the table around it by table_sigmas: a white
+//    top on a white table, whose outline shows parallax only against its
+//    shadow. A shadow enclosed by its outline is darker.
+// Then holes filled: a mug's inside.
 #pragma once
 
 #include "stereocell/stereo/disparity_plane.h"
@@ -36,6 +42,7 @@ struct ParallaxOptions {
   double table_sigmas = 4;      // colour within this of the table's
   double texture_factor = 3;    // edges up to this times the table's
   double gain_window_mm = 15;   // the local gain's blur, on the table
+  double edge_sigmas = 3;       // Canny's low threshold: x the table's
   bool Check(std::string* error) const;
 };
 
