@@ -247,7 +247,8 @@ ViewResult OneView(const cv::Mat& self,
     // The table around a region: 3 px beyond the wall (2 px on each side
     // of its 1 px chain).
     const cv::Mat ring_kernel = Ellipse(13);
-    const double min_area = closing.total() / 4.0;
+    // A top is no smaller than the closing's disc.
+    const double min_area = cv::countNonZero(closing);
     for (int k = 1; k < np; ++k) {
       if (stats.at<int>(k, cv::CC_STAT_AREA) < min_area) continue;
       const cv::Rect box = cv::Rect(stats.at<int>(k, cv::CC_STAT_LEFT) - 8,
