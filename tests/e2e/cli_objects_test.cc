@@ -504,13 +504,18 @@ TEST(CliTable, RealBoardOnTheFloorGivesItsPlaneAndFrame) {
 // (the white one since its outline is closed by the image's edges: 5 of
 // 6 before), none extra; heights 1.28, 0.48 and 0.62 mm mean. Seed 4 at
 // 10 degrees has its objects on one side: 1.5 degrees off until the
-// RANSAC candidate with nothing behind it.
+// RANSAC candidate with nothing behind it. Seed 9 at 18 degrees: 2.5
+// degrees off until that candidate also at half the band, 0.11 since
+// (0.25 mm, heights 0.88 mm mean).
 TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
   struct Case {
     std::string seed, tilt, objects;
   };
-  for (const auto& [seed, tilt, objects] : std::vector<Case>{
-           {"1", "15", "6"}, {"3", "20", "6"}, {"4", "10", "7"}}) {
+  for (const auto& [seed, tilt, objects] :
+       std::vector<Case>{{"1", "15", "6"},
+                         {"3", "20", "6"},
+                         {"4", "10", "7"},
+                         {"9", "18", "6"}}) {
     SCOPED_TRACE("seed " + seed + ", tilt " + tilt);
     testing::TempDir dir;
     ASSERT_EQ(testing::RunCli({"synth",

@@ -498,9 +498,19 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   for (const auto& c : RansacPlanes(matches, loose, o.candidates)) {
     candidates.push_back(c);
   }
-  // And the plane with the most matches and the fewest behind it.
-  for (const auto& c : RansacPlanes(matches, o, 1, true)) {
-    candidates.push_back(c);
+  // And the plane with the most matches and the fewest behind it, at the
+  // matches' precision and at half of it: the outlines' matches fattened
+  // onto the table lie a few tenths of a coarse pixel in front of it, and
+  // a band that holds them tilts the plane towards them (a rendered plain
+  // table at 18 degrees, its objects spread: 2.5 degrees off at 0.35 px,
+  // 0.1 with the half band; at 15 degrees, objects on one side: 1.0 and
+  // 0.13).
+  DisparityPlaneOptions behind_free = o;
+  for (const double band : {o.ransac_inlier_px, o.ransac_inlier_px / 2}) {
+    behind_free.ransac_inlier_px = band;
+    for (const auto& c : RansacPlanes(matches, behind_free, 1, true)) {
+      candidates.push_back(c);
+    }
   }
   if (candidates.empty()) {
     throw NotConverged("no plane: " + std::to_string(matches.size()) +
