@@ -244,8 +244,9 @@ ViewResult OneView(const cv::Mat& self,
     cv::Mat parts, stats, centroids;
     const int np = cv::connectedComponentsWithStats(
         enclosed, parts, stats, centroids, 4, CV_32S);
-    // The table around a region: 3 px beyond the wall (2 px on each side
-    // of its 1 px chain).
+    // The table around a region: the first pixel beyond the wall (which
+    // reaches 2 px past the chain, the region starting a pixel past
+    // that), 3 px from the chain, where its blur (1 px) has faded.
     const cv::Mat ring_kernel = Ellipse(13);
     // A top is no smaller than the closing's disc.
     const double min_area = cv::countNonZero(closing);

@@ -19,12 +19,14 @@
 //    where it touches the above: a horizontal edge shows no parallax, so a
 //    coloured top's outline can stay open there; shadows differ in
 //    lightness, not chroma.
-// 5. Closed by the image's own edges (Canny at edge_sigmas times the
+// 4b. Closed by the image's own edges (Canny at edge_sigmas times the
 //    table's median gradient) that touch the above, where what they
 //    enclose is lighter than the table around it by table_sigmas: a white
 //    top on a white table, whose outline shows parallax only against its
 //    shadow. A shadow enclosed by its outline is darker.
-// Then holes filled: a mug's inside.
+// 5. Holes filled (a mug's inside), then what looks like the table and
+//    reaches the table through such pixels peeled off again (what 4b
+//    closed excepted).
 #pragma once
 
 #include "stereocell/stereo/disparity_plane.h"
@@ -42,15 +44,17 @@ struct ParallaxOptions {
   double table_sigmas = 4;      // colour within this of the table's
   double texture_factor = 3;    // edges up to this times the table's
   double gain_window_mm = 15;   // the local gain's blur, on the table
-  double edge_sigmas = 3;       // Canny's low threshold: x the table's
+  double edge_sigmas = 3;       // Canny's low threshold, x the table's
+                                // median gradient (the high one twice it)
   bool Check(std::string* error) const;
 };
 
 struct ParallaxForeground {
   cv::Mat left, right;  // CV_8U, full resolution: 255 off the table
   // The same before holes are filled: where the pixel itself differs from
-  // the table (its height can be measured there, not in a mug's inside or
-  // the table within a loop of cable).
+  // the table (by parallax, by chroma where touching such, or enclosed by
+  // edges and lighter, 4b), so not a mug's inside or the table within a
+  // loop of cable.
   cv::Mat left_evidence, right_evidence;
   // Where the other camera sees the pixel's table point (CV_8U, 255): the
   // foreground is only decided there.

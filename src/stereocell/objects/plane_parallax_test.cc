@@ -28,11 +28,17 @@ WhiteOnWhite Render() {
     return std::hypot(x - shadow_centre.x, y - shadow_centre.y) < radius &&
            !in_disc(x, y);
   };
+  // The table's colour at left pixel (x, y), under the disc too (the
+  // right camera sees some of that); the shadow reaches under the disc.
+  auto table_colour = [&](double x, double y) {
+    if (std::hypot(x - shadow_centre.x, y - shadow_centre.y) < radius) {
+      return 110.0;
+    }
+    return 198.0 + 4.0 * x / size.width;  // a lamp's gentle falloff
+  };
   // The left view's pixel (x, y); the right view sees it at x - d.
   auto colour = [&](double x, double y) {
-    if (in_disc(x, y)) return 207.0;
-    if (in_shadow(x, y)) return 110.0;
-    return 198.0 + 4.0 * x / size.width;  // a lamp's gentle falloff
+    return in_disc(x, y) ? 207.0 : table_colour(x, y);
   };
   cv::RNG rng(7);
   s.left.create(size, CV_8UC3);
@@ -46,7 +52,8 @@ WhiteOnWhite Render() {
       if (in_disc(x, y)) s.disc.at<uchar>(y, x) = 255;
       if (in_shadow(x, y)) s.shadow.at<uchar>(y, x) = 255;
       // Right pixel x: the disc when it covers it, else the table there.
-      const double v = in_disc(x + disc_d, y) ? 207.0 : colour(x + table_d, y);
+      const double v =
+          in_disc(x + disc_d, y) ? 207.0 : table_colour(x + table_d, y);
       s.right.at<cv::Vec3b>(y, x) =
           cv::Vec3b::all(cv::saturate_cast<uchar>(v + rng.gaussian(1.0)));
     }
