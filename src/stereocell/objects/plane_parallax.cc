@@ -219,15 +219,21 @@ ViewResult OneView(const cv::Mat& self,
     cv::Sobel(grey, gx, CV_32F, 1, 0, 3);
     cv::Sobel(grey, gy, CV_32F, 0, 1, 3);
     cv::magnitude(gx, gy, magnitude);
-    const double table_gradient = std::max(1e-3, MaskedMedian(magnitude, free));
+    // Canny takes 16-bit gradients: scaled by 8 so that a fraction of a
+    // Sobel unit still counts (|gx| of 8-bit grey is at most 1020, 8160
+    // scaled), the thresholds with them. The table's median at least 0.5
+    // (1/16 grey level a pixel): without noise every step would be an
+    // edge.
+    constexpr double kGradientScale = 8;
+    const double table_gradient = std::max(0.5, MaskedMedian(magnitude, free));
     cv::Mat dx, dy, contour;
-    gx.convertTo(dx, CV_16S);
-    gy.convertTo(dy, CV_16S);
+    gx.convertTo(dx, CV_16S, kGradientScale);
+    gy.convertTo(dy, CV_16S, kGradientScale);
     cv::Canny(dx,
               dy,
               contour,
-              o.edge_sigmas * table_gradient,
-              2 * o.edge_sigmas * table_gradient,
+              kGradientScale * o.edge_sigmas * table_gradient,
+              kGradientScale * 2 * o.edge_sigmas * table_gradient,
               true);
     // Touching within 2 px: Canny breaks its chains at T-junctions, where
     // a top's outline meets its shadow's.
