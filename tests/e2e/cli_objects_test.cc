@@ -20,6 +20,19 @@
 namespace stereocell {
 namespace {
 
+// `stereocell eval objects` of `found` against `truth`, its summary
+// written to `json` and read back; null (and a test failure) when the
+// command fails.
+nlohmann::json EvalObjects(const std::string& found,
+                           const std::string& truth,
+                           const std::string& json) {
+  const auto run = testing::RunCli(
+      {"eval", "objects", found, "--truth", truth, "--json", json, "--quiet"});
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  if (run.exit_code != 0) return nullptr;
+  return nlohmann::json::parse(std::ifstream(json));
+}
+
 // The truth's table plane in the left rectified frame of objects.json or
 // table.yaml: n . X = o, n towards the cameras.
 struct TruthPlane {
@@ -87,16 +100,9 @@ TEST(CliObjects, LowTextureStageObjectsAndTheirHeights) {
                         "debug/right_hough.png"}) {
     EXPECT_TRUE(std::filesystem::exists(dir / f)) << f;
   }
-  const auto eval = testing::RunCli({"eval",
-                                     "objects",
-                                     dir / "objects.json",
-                                     "--truth",
-                                     dir / "truth.json",
-                                     "--json",
-                                     dir / "e.json",
-                                     "--quiet"});
-  ASSERT_EQ(eval.exit_code, 0) << eval.err;
-  const nlohmann::json e = nlohmann::json::parse(std::ifstream(dir / "e.json"));
+  const nlohmann::json e =
+      EvalObjects(dir / "objects.json", dir / "truth.json", dir / "e.json");
+  ASSERT_FALSE(e.is_null());
   EXPECT_GE(e.at("recall").get<double>(), 0.99);
   EXPECT_GE(e.at("precision").get<double>(), 0.99);
   EXPECT_GE(e.at("class_accuracy").get<double>(), 0.99);
@@ -134,18 +140,9 @@ TEST(CliObjects, LowTextureStageObjectsAndTheirHeights) {
                                "--quiet"})
                   .exit_code,
               0);
-    ASSERT_EQ(testing::RunCli({"eval",
-                               "objects",
-                               dir / "planed.json",
-                               "--truth",
-                               dir / "truth.json",
-                               "--json",
-                               dir / "e_plane.json",
-                               "--quiet"})
-                  .exit_code,
-              0);
-    const nlohmann::json ep =
-        nlohmann::json::parse(std::ifstream(dir / "e_plane.json"));
+    const nlohmann::json ep = EvalObjects(
+        dir / "planed.json", dir / "truth.json", dir / "e_plane.json");
+    ASSERT_FALSE(ep.is_null());
     EXPECT_GE(ep.at("recall").get<double>(), 0.99);
     EXPECT_LE(ep.at("mean_height_error_mm").get<double>(), 1.5);
     EXPECT_LE(ep.at("max_height_error_mm").get<double>(), 2.5);
@@ -229,17 +226,9 @@ TEST(CliObjects, TexturedStageMeasuresItsOwnTable) {
   EXPECT_EQ(o.at("stage_distance_source").get<std::string>(),
             "fitted table plane");
   EXPECT_NEAR(o.at("stage_distance_mm").get<double>(), 650.0, 2.0);
-  ASSERT_EQ(testing::RunCli({"eval",
-                             "objects",
-                             dir / "objects.json",
-                             "--truth",
-                             dir / "truth.json",
-                             "--json",
-                             dir / "e.json",
-                             "--quiet"})
-                .exit_code,
-            0);
-  const nlohmann::json e = nlohmann::json::parse(std::ifstream(dir / "e.json"));
+  const nlohmann::json e =
+      EvalObjects(dir / "objects.json", dir / "truth.json", dir / "e.json");
+  ASSERT_FALSE(e.is_null());
   EXPECT_GE(e.at("recall").get<double>(), 0.99);
   EXPECT_GE(e.at("precision").get<double>(), 0.99);
   EXPECT_GE(e.at("class_accuracy").get<double>(), 0.8);
@@ -566,18 +555,9 @@ TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
     EXPECT_NEAR(ours_mm, true_mm, 1.0);
     // The objects, the white one included, and their heights: the tops
     // aligned as planes parallel to the tilted table.
-    ASSERT_EQ(testing::RunCli({"eval",
-                               "objects",
-                               dir / "objects.json",
-                               "--truth",
-                               dir / "truth.json",
-                               "--json",
-                               dir / "e.json",
-                               "--quiet"})
-                  .exit_code,
-              0);
     const nlohmann::json e =
-        nlohmann::json::parse(std::ifstream(dir / "e.json"));
+        EvalObjects(dir / "objects.json", dir / "truth.json", dir / "e.json");
+    ASSERT_FALSE(e.is_null());
     EXPECT_GE(e.at("recall").get<double>(), 0.95);
     EXPECT_GE(e.at("precision").get<double>(), 0.95);
     EXPECT_LE(e.at("mean_height_error_mm").get<double>(), 2.0);

@@ -99,11 +99,14 @@ cv::Mat FillHoles(const cv::Mat& mask) {
   return out;
 }
 
-// The components of `grow | seed` (8-connected) that hold a pixel of
-// `seed`.
-cv::Mat Touching(const cv::Mat& grow, const cv::Mat& seed) {
+// The components of `grow | seed` (`connectivity` 8 or 4) that hold a
+// pixel of `seed`.
+cv::Mat Touching(const cv::Mat& grow,
+                 const cv::Mat& seed,
+                 int connectivity = 8) {
   cv::Mat labels;
-  const int n = cv::connectedComponents(grow | seed, labels, 8, CV_32S);
+  const int n =
+      cv::connectedComponents(grow | seed, labels, connectivity, CV_32S);
   std::vector<uint8_t> keep(static_cast<std::size_t>(n), 0);
   for (int y = 0; y < seed.rows; ++y) {
     const uchar* m = seed.ptr<uchar>(y);
@@ -284,25 +287,9 @@ ViewResult OneView(const cv::Mat& self,
   // does not look like the table.
   r.evidence = mask & seen;
   cv::Mat filled = FillHoles(r.evidence);
-  const cv::Mat open_to_table =
-      ~filled | (filled & like_table & ~closed_by_edges);
-  cv::Mat parts;
-  const int np = cv::connectedComponents(open_to_table, parts, 4, CV_32S);
-  std::vector<uint8_t> outside(static_cast<std::size_t>(np), 0);
-  for (int y = 0; y < filled.rows; ++y) {
-    const uchar* f = filled.ptr<uchar>(y);
-    const int* p = parts.ptr<int>(y);
-    for (int x = 0; x < filled.cols; ++x) {
-      if (!f[x]) outside[static_cast<std::size_t>(p[x])] = 1;
-    }
-  }
-  for (int y = 0; y < filled.rows; ++y) {
-    uchar* f = filled.ptr<uchar>(y);
-    const int* p = parts.ptr<int>(y);
-    for (int x = 0; x < filled.cols; ++x) {
-      if (f[x] && outside[static_cast<std::size_t>(p[x])]) f[x] = 0;
-    }
-  }
+  // Peeled: what reaches the outside (4-connected) through pixels that
+  // look like the table.
+  filled &= ~Touching(filled & like_table & ~closed_by_edges, ~filled, 4);
   r.evidence &= filled;
   r.mask = filled;
   r.seen = seen;
