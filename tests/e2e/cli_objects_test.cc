@@ -499,12 +499,19 @@ TEST(CliTable, RealBoardOnTheFloorGivesItsPlaneAndFrame) {
 TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
   struct Case {
     std::string seed, tilt, objects;
+    double max_angle_deg = 0.3, max_height_error_mm = 2.0;
   };
-  for (const auto& [seed, tilt, objects] :
+  // Seed 12 at 19 degrees: nothing on the table matches at the coarse
+  // level but the objects' outlines, and the plane with the best coarse
+  // sigma is tilted the other way through them (33.6 degrees off, heights
+  // 59 mm off); compared at the finer levels' structure, 1.3 degrees and
+  // 2.6 mm. Its bounds say so (the 0.3 degrees are not met there).
+  for (const auto& [seed, tilt, objects, max_angle_deg, max_height_error_mm] :
        std::vector<Case>{{"1", "15", "6"},
                          {"3", "20", "6"},
                          {"4", "10", "7"},
-                         {"9", "18", "6"}}) {
+                         {"9", "18", "6"},
+                         {"12", "19", "3", 2.0, 3.5}}) {
     SCOPED_TRACE("seed " + seed + ", tilt " + tilt);
     testing::TempDir dir;
     ASSERT_EQ(testing::RunCli({"synth",
@@ -548,7 +555,7 @@ TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
     const double angle_deg =
         std::acos(std::min(1.0, std::abs(n.dot(t.normal)) / cv::norm(n))) *
         180 / M_PI;
-    EXPECT_LT(angle_deg, 0.3);
+    EXPECT_LT(angle_deg, max_angle_deg);
     // Along the optical axis: where each plane crosses it.
     const double ours_mm = -offset / n[2];
     const double true_mm = t.offset_mm / t.normal[2];
@@ -560,7 +567,7 @@ TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
     ASSERT_FALSE(e.is_null());
     EXPECT_GE(e.at("recall").get<double>(), 0.95);
     EXPECT_GE(e.at("precision").get<double>(), 0.95);
-    EXPECT_LE(e.at("mean_height_error_mm").get<double>(), 2.0);
+    EXPECT_LE(e.at("mean_height_error_mm").get<double>(), max_height_error_mm);
   }
 }
 

@@ -469,6 +469,69 @@ Alignment Align(const std::vector<const Level*>& levels,
   return out;
 }
 
+// Planes that differ by at most this at every corner of the image (px,
+// full resolution) are one candidate.
+constexpr double kSamePlanePx = 1.0;
+// Candidates whose coarse sigmas agree to this share are ones the coarse
+// level cannot tell apart (on the rendered plain tables they agree to
+// 0.1-1 %; a plane behind a textured table, with nothing on it, is off by
+// tens of per cent).
+constexpr double kSameSigma = 0.02;
+// At most this many distinct candidates are refined to the comparison
+// level (each costs about a tenth of the fit).
+constexpr std::size_t kRefined = 3;
+// The share of a level's pixels where the left image has the most
+// structure along x: where a plane's residual depends on the plane.
+constexpr double kStructureShare = 0.05;
+
+std::vector<int> StructurePixels(const Level& lv) {
+  cv::Mat gx;
+  cv::Sobel(lv.left, gx, CV_32F, 1, 0, 3, 1.0 / 8);
+  gx = cv::abs(gx);
+  std::vector<float> all(gx.begin<float>(), gx.end<float>());
+  const std::size_t k = static_cast<std::size_t>(
+      (1 - kStructureShare) * static_cast<double>(all.size()));
+  std::nth_element(all.begin(), all.begin() + k, all.end());
+  const float threshold = all[k];
+  std::vector<int> out;
+  for (int i = 0; i < static_cast<int>(gx.total()); ++i) {
+    if (gx.at<float>(i / gx.cols, i % gx.cols) >= threshold) out.push_back(i);
+  }
+  return out;
+}
+
+// The mean squared difference between the left image and the right one
+// warped by the plane `p` (this level's), truncated at `cutoff`, over
+// `pixels`: on a plain table nearly every other pixel is noise for every
+// candidate plane, and the robust sigma over the whole image tells them
+// apart by a per cent at most. Where the warp leaves the image, cutoff^2.
+// Rendered plain tables (scripts/eval_plain_tables.sh): seed 12 at 19
+// degrees, 33.6 -> 1.3 degrees off (the best coarse sigma was a plane
+// tilted the other way through the objects' outlines); the 26 stages of
+// seeds 1-10 the same as with the coarse sigma alone.
+double StructureCost(const Level& lv,
+                     const std::vector<int>& pixels,
+                     const DisparityPlane& p,
+                     double cutoff) {
+  const int w = lv.left.cols;
+  const double c2 = cutoff * cutoff;
+  double sum = 0;
+  for (const int i : pixels) {
+    const int x = i % w, y = i / w;
+    const double xr = x - p.At(x, y);
+    if (!(xr >= 0) || xr > w - 1.001) {
+      sum += c2;
+      continue;
+    }
+    const int x0 = static_cast<int>(xr);
+    const double t = xr - x0;
+    const float* rp = lv.right.ptr<float>(y);
+    const double r =
+        lv.left.at<float>(y, x) - ((1 - t) * rp[x0] + t * rp[x0 + 1]);
+    sum += std::min(r * r, c2);
+  }
+  return pixels.empty() ? 0 : sum / static_cast<double>(pixels.size());
+}
 }  // namespace
 
 DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
@@ -517,51 +580,126 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
                        " confident matches at the coarse level, and no 30 "
                        "of them on one plane");
   }
-  // 2. Each refined by direct alignment. The table is the plane with
-  // (almost) nothing behind it: objects stand on it, so a plane through
-  // their tops has the table's own matches (its stains, the objects'
-  // contact lines) behind it. Of the planes with at most max_behind of the
-  // matches more than 2 px behind, the one that explains most of the image
-  // wins: the smallest median difference (the robust sigma), since a plane
-  // that holds more of the pixels has more of them at the noise level.
-  Alignment best;
-  double best_behind = HUGE_VAL;
-  best.sigma = HUGE_VAL;
+  // 2. Each refined by direct alignment at the coarse level. The table is
+  // the plane with (almost) nothing behind it: objects stand on it, so a
+  // plane through their tops has the table's own matches (its stains, the
+  // objects' contact lines) behind it. The planes with at most max_behind
+  // of the matches more than 2 px behind (or, when none has, the one with
+  // the fewest) are the table's candidates, ordered by the median
+  // difference (the robust sigma: a plane that holds more of the pixels
+  // has more of them at the noise level).
+  struct Candidate {
+    Alignment coarse;
+    double behind = 0;
+    int inliers = 0;
+  };
+  std::vector<Candidate> scored;
   for (const auto& [plane, inliers] : candidates) {
-    const Alignment a = Align({&top}, ToFull(plane, coarse), 10);
-    const DisparityPlane at_top = ToLevel(a.plane, coarse);
+    Candidate c;
+    c.coarse = Align({&top}, ToFull(plane, coarse), 10);
+    const DisparityPlane at_top = ToLevel(c.coarse.plane, coarse);
     int behind_count = 0;
     for (const Match& m : matches) {
       behind_count += m.d < at_top.At(m.x, m.y) - 2 * o.ransac_inlier_px;
     }
-    const double behind =
-        std::max(o.max_behind, behind_count / double(matches.size()));
-    if (behind < best_behind ||
-        (behind == best_behind && a.sigma < best.sigma)) {
-      best = a;
-      best_behind = behind;
-      fit.coarse_inliers = inliers;
-    }
+    c.behind = std::max(o.max_behind, behind_count / double(matches.size()));
+    c.inliers = inliers;
+    scored.push_back(c);
   }
-  // 3. Coarse to fine, then every level at once: the coarser levels (down
-  // to about 80 px wide) carry the table's smooth shading, the finer its
-  // stains and the objects' contact lines.
+  std::stable_sort(
+      scored.begin(), scored.end(), [](const Candidate& p, const Candidate& q) {
+        return p.behind < q.behind ||
+               (p.behind == q.behind && p.coarse.sigma < q.coarse.sigma);
+      });
+  // The distinct ones of the first tier whose sigmas agree with the best
+  // (kSameSigma), at most kRefined: on a plain table the coarse level
+  // cannot tell them apart (nearly every pixel is plain table, noise for
+  // any plane).
+  const double w = left.cols, h = left.rows;
+  auto same = [&](const DisparityPlane& p, const DisparityPlane& q) {
+    for (const double x : {0.0, w - 1}) {
+      for (const double y : {0.0, h - 1}) {
+        if (std::abs(p.At(x, y) - q.At(x, y)) > kSamePlanePx) return false;
+      }
+    }
+    return true;
+  };
+  std::vector<const Candidate*> tier;
+  for (const Candidate& c : scored) {
+    if (c.behind != scored.front().behind || tier.size() == kRefined ||
+        c.coarse.sigma > (1 + kSameSigma) * scored.front().coarse.sigma) {
+      break;
+    }
+    bool seen = false;
+    for (const Candidate* t : tier) {
+      seen = seen || same(t->coarse.plane, c.coarse.plane);
+    }
+    if (!seen) tier.push_back(&c);
+  }
+  // 3. Coarse to fine, each of them: the finer levels carry the table's
+  // stains, the shadows' edges and the objects' contact lines, the only
+  // pixels where a plain table's planes differ. The one with the smallest
+  // difference at its structure wins (StructureCost).
   std::vector<Level> pyramid;
   for (int s = coarse * 4; s > coarse; s /= 2) {
     if (left.cols / s >= 64) pyramid.push_back(MakeLevel(lg, rg, s));
   }
   pyramid.push_back(top);
-  DisparityPlane full = best.plane;
+  const std::size_t first_fine = pyramid.size();
   for (int s = coarse / 2; s >= finest; s /= 2) {
     pyramid.push_back(MakeLevel(lg, rg, s));
-    // Each finer level starts within a fraction of its pixel: few steps.
-    full = Align({&pyramid.back()}, full, 15).plane;
     if (s == 1) break;
   }
+  // The candidates are compared at the last level but one (a quarter of
+  // the pixels of the finest, and the same choice on the stages above),
+  // the winner alone refined further.
+  const std::size_t compare_at =
+      pyramid.size() - (pyramid.size() - first_fine >= 2 ? 2 : 1);
+  std::vector<DisparityPlane> refined;
+  double noise = HUGE_VAL;
+  for (const Candidate* c : tier) {
+    DisparityPlane full = c->coarse.plane;
+    double sigma = c->coarse.sigma;
+    for (std::size_t k = first_fine; k <= compare_at; ++k) {
+      // Each finer level starts within a fraction of its pixel: few steps.
+      const Alignment a = Align({&pyramid[k]}, full, 15);
+      full = a.plane;
+      sigma = a.sigma;
+    }
+    refined.push_back(full);
+    noise = std::min(noise, sigma);
+  }
+  std::size_t winner = 0;
+  if (refined.size() > 1) {
+    const Level& lv = pyramid[compare_at];
+    const std::vector<int> pixels = StructurePixels(lv);
+    double best_cost = HUGE_VAL;
+    for (std::size_t k = 0; k < refined.size(); ++k) {
+      // Refined into one plane: the first (the better coarse sigma) stands.
+      bool seen = false;
+      for (std::size_t j = 0; j < k; ++j) {
+        seen = seen || same(refined[j], refined[k]);
+      }
+      if (seen) continue;
+      const double cost = StructureCost(
+          lv, pixels, ToLevel(refined[k], lv.scale), kTukey * noise);
+      if (cost < best_cost) {
+        best_cost = cost;
+        winner = k;
+      }
+    }
+  }
+  DisparityPlane start = refined[winner];
+  for (std::size_t k = compare_at + 1; k < pyramid.size(); ++k) {
+    start = Align({&pyramid[k]}, start, 15).plane;
+  }
+  fit.coarse_inliers = tier[winner]->inliers;
+  // 4. Every level at once: the coarser levels (down to about 80 px wide)
+  // carry the table's smooth shading.
   std::vector<const Level*> all;
   for (const Level& lv : pyramid) all.push_back(&lv);
-  best = Align(all, full, 20);
-  full = best.plane;
+  const Alignment best = Align(all, start, 20);
+  const DisparityPlane full = best.plane;
   fit.plane = full;
   fit.support = best.support;
   fit.residual_sigma = best.sigma;

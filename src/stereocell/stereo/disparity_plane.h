@@ -15,12 +15,16 @@
 // 2. The few best distinct planes are each refined by direct alignment
 //    (Gauss-Newton on the band-passed intensity difference under Tukey's
 //    loss, so objects and highlights, which do not lie on the plane, drop
-//    out). The table is the one with (almost) nothing behind it, and of
-//    those the one that explains most of the image (the smallest median
-//    difference): not the flat top of a large object.
-// 3. That plane is refined again at twice and four times the resolution
-//    (coarse to fine), its covariance taken from the curvature of the cost
-//    at the optimum, and its spread from fits to the left and right halves.
+//    out). The table is one with (almost) nothing behind it (not the flat
+//    top of a large object), those ordered by the smallest median
+//    difference.
+// 3. Up to three distinct ones of them are refined again at finer levels
+//    (coarse to fine), and compared where the left image has structure
+//    (the top 5 % of its gradient: on a plain table every other pixel is
+//    noise for any plane); the best is refined to the finest level and
+//    then over all levels at once, its covariance taken from the
+//    curvature of the cost at the optimum, and its spread from fits to
+//    the left and right halves.
 //
 // Knows nothing about cameras: the caller turns the plane into millimetres
 // with the rig (cloud::PlaneOfDisparity).
