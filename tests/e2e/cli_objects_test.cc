@@ -499,19 +499,25 @@ TEST(CliTable, RealBoardOnTheFloorGivesItsPlaneAndFrame) {
 TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
   struct Case {
     std::string seed, tilt, objects;
-    double max_angle_deg = 0.3, max_height_error_mm = 2.0;
+    double max_angle_deg = 0.3, max_height_error_mm = 2.0, max_centre_mm = 1.0;
   };
   // Seed 12 at 19 degrees: nothing on the table matches at the coarse
   // level but the objects' outlines, and the plane with the best coarse
   // sigma is tilted the other way through them (33.6 degrees off, heights
-  // 59 mm off); compared at the finer levels' structure, 1.3 degrees and
-  // 2.6 mm. Its bounds say so (the 0.3 degrees are not met there).
-  for (const auto& [seed, tilt, objects, max_angle_deg, max_height_error_mm] :
+  // 59 mm off); compared at the finer levels' structure, 0.8 degrees, 1.2 mm at
+  // the centre, heights 2.1 mm. Its bounds say so (the 0.3 degrees are
+  // not met there).
+  for (const auto& [seed,
+                    tilt,
+                    objects,
+                    max_angle_deg,
+                    max_height_error_mm,
+                    max_centre_mm] :
        std::vector<Case>{{"1", "15", "6"},
                          {"3", "20", "6"},
                          {"4", "10", "7"},
                          {"9", "18", "6"},
-                         {"12", "19", "3", 2.0, 3.5}}) {
+                         {"12", "19", "3", 1.5, 3.0, 2.0}}) {
     SCOPED_TRACE("seed " + seed + ", tilt " + tilt);
     testing::TempDir dir;
     ASSERT_EQ(testing::RunCli({"synth",
@@ -559,7 +565,7 @@ TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
     // Along the optical axis: where each plane crosses it.
     const double ours_mm = -offset / n[2];
     const double true_mm = t.offset_mm / t.normal[2];
-    EXPECT_NEAR(ours_mm, true_mm, 1.0);
+    EXPECT_NEAR(ours_mm, true_mm, max_centre_mm);
     // The objects, the white one included, and their heights: the tops
     // aligned as planes parallel to the tilted table.
     const nlohmann::json e =

@@ -232,15 +232,20 @@ bool SolvePlane(const std::vector<const Match*>& m, DisparityPlane* p) {
 }
 
 // Sequential RANSAC: the best plane of the matches, then the best of those
-// left, up to `count` planes. With `back_most`, each match more than the
-// inlier band behind a plane counts against it as much as kBehindCost
-// matches on it: nothing is seen through a table. On a plain table most
+// left, up to `count` planes. With `back_most`, each match more than twice
+// the inlier band behind a plane (behind as the comparison of the
+// candidates counts it: the band alone holds only some of the table's own
+// matches, and a plane slightly behind the table then scores better)
+// counts against it as much as kBehindCost matches on it: nothing is seen
+// through a table. On a plain table most
 // matches are the objects' outlines, fattened onto the table beside them
 // and a little in front of it; the most matches lie on a plane tilted
 // through those, while the table's own (its shadows' edges, the contact
 // lines) have nothing behind them. A rendered plain table tilted 15
 // degrees with its objects on one side: the plane 5 degrees off without
-// this candidate, 1 with it; at 10 degrees, 1.5 -> 0.03.
+// this candidate, 1 with it; at 10 degrees, 1.5 -> 0.03. Behind at twice
+// the band instead of once: seed 15 at 11 degrees 11.5 -> 0.16 degrees
+// off, at 16 degrees 8.3 -> 2.5.
 constexpr int kBehindCost = 5;
 
 std::vector<std::pair<DisparityPlane, int>> RansacPlanes(
@@ -265,7 +270,7 @@ std::vector<std::pair<DisparityPlane, int>> RansacPlanes(
       for (const Match& m : matches) {
         const double r = m.d - p.At(m.x, m.y);
         inliers += std::abs(r) < o.ransac_inlier_px;
-        behind += r < -o.ransac_inlier_px;
+        behind += r < -2 * o.ransac_inlier_px;
       }
       if (back_most) inliers -= kBehindCost * behind;
       if (inliers > best_count) {
@@ -477,6 +482,9 @@ constexpr double kSamePlanePx = 1.0;
 // 0.1-1 %; a plane behind a textured table, with nothing on it, is off by
 // tens of per cent).
 constexpr double kSameSigma = 0.02;
+// Another candidate wins over the first (the best coarse sigma) only when
+// its structure cost is lower by this share.
+constexpr double kClearlyBetter = 0.03;
 // At most this many distinct candidates are refined to the comparison
 // level (each costs about a tenth of the fit).
 constexpr std::size_t kRefined = 3;
@@ -683,7 +691,9 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
       if (seen) continue;
       const double cost = StructureCost(
           lv, pixels, ToLevel(refined[k], lv.scale), kTukey * noise);
-      if (cost < best_cost) {
+      if (k == 0) {
+        best_cost = cost;
+      } else if (cost < (1 - kClearlyBetter) * best_cost) {
         best_cost = cost;
         winner = k;
       }
