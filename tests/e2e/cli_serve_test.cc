@@ -225,7 +225,16 @@ TEST(CliServe, SoakOf1000MixedRequestsFrom8Clients) {
   EXPECT_EQ(failed.load(), 0);
   EXPECT_EQ(good_ok.load() + bad_ok.load(), 1000);
   // Memory stays bounded: 1000 more requests (167 disparities) add at
-  // most 32 MB to what the warm-up left.
+  // most 32 MB to what the warm-up left. Under AddressSanitizer freed
+  // memory waits in its quarantine (256 MB by default) before it is
+  // reused, so there the resident size grows with the requests whether
+  // anything leaks or not (33 MB measured once): the release build holds
+  // the bound, the sanitizer build the quarantine on top.
+#if defined(__SANITIZE_ADDRESS__)
+  constexpr long kMaxGrowthKb = (32 + 256) * 1024;
+#else
+  constexpr long kMaxGrowthKb = 32 * 1024;
+#endif
   const long rss_after = RssKb(server.pid());
   std::printf(
       "server memory: %ld kB after the warm-up, %ld kB after the "
@@ -233,7 +242,7 @@ TEST(CliServe, SoakOf1000MixedRequestsFrom8Clients) {
       rss_before,
       rss_after);
   EXPECT_GT(rss_before, 0);
-  EXPECT_LT(rss_after - rss_before, 32 * 1024)
+  EXPECT_LT(rss_after - rss_before, kMaxGrowthKb)
       << rss_before << " kB -> " << rss_after << " kB";
   httplib::Client c("127.0.0.1", server.port());
   EXPECT_EQ(c.Get("/api/run")->status, 200);  // still serving

@@ -106,7 +106,7 @@ struct Level {
   cv::Mat left, right, right_gx;  // band-passed CV_32F; d/dx of right
   // Buffers of Accumulate, kept between its calls: allocated anew each
   // time, their page faults cost a tenth of the fit.
-  mutable std::vector<float> residual, gradient;
+  mutable std::vector<float> residual, gradient, abs_residual;
   mutable std::vector<uint8_t> valid;
 };
 
@@ -348,7 +348,8 @@ LevelSums Accumulate(const Level& lv,
   });
   // The robust sigma from every third pixel (a median of 400 000 is as
   // good as one of 1.2 million, at a third of the time).
-  std::vector<float> abs_res;
+  std::vector<float>& abs_res = lv.abs_residual;
+  abs_res.clear();
   abs_res.reserve(residual.size() / 3 + 1);
   for (std::size_t i = 0; i < residual.size(); i += 3) {
     if (valid[i]) abs_res.push_back(std::abs(residual[i]));
@@ -707,6 +708,7 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   // 4. Every level at once: the coarser levels (down to about 80 px wide)
   // carry the table's smooth shading.
   std::vector<const Level*> all;
+  all.reserve(pyramid.size());
   for (const Level& lv : pyramid) all.push_back(&lv);
   const Alignment best = Align(all, start, 20);
   const DisparityPlane full = best.plane;
