@@ -316,6 +316,16 @@ struct LevelSums {
   bool ok = false;     // enough pixels
 };
 
+// Where x - d(x, y) = xr falls in a row of w samples: its left neighbour
+// x0 and the weight t of x0 + 1 for linear interpolation; false where it
+// falls outside the row (or xr is not a number).
+bool WarpedSample(double xr, int w, int* x0, double* t) {
+  if (!(xr >= 0) || xr > w - 1.001) return false;
+  *x0 = static_cast<int>(xr);
+  *t = xr - *x0;
+  return true;
+}
+
 LevelSums Accumulate(const Level& lv,
                      const DisparityPlane& p,
                      int x_begin,
@@ -338,9 +348,12 @@ LevelSums Accumulate(const Level& lv,
       const std::size_t i = static_cast<std::size_t>(y) * w + x;
       const double xr = x - p.At(x, y);
       valid[i] = 0;
-      if (x < x_begin || x >= x_end || !(xr >= 0) || xr > w - 1.001) continue;
-      const int x0 = static_cast<int>(xr);
-      const float t = static_cast<float>(xr - x0);
+      int x0 = 0;
+      double td = 0;
+      if (x < x_begin || x >= x_end || !WarpedSample(xr, w, &x0, &td)) {
+        continue;
+      }
+      const float t = static_cast<float>(td);
       residual[i] = lp[x] - ((1 - t) * rp[x0] + t * rp[x0 + 1]);
       gradient[i] = (1 - t) * gp[x0] + t * gp[x0 + 1];
       valid[i] = 1;
@@ -516,8 +529,9 @@ std::vector<int> StructurePixels(const Level& lv) {
 // apart by a per cent at most. Where the warp leaves the image, cutoff^2.
 // Rendered plain tables (scripts/eval_plain_tables.sh): seed 12 at 19
 // degrees, 33.6 -> 1.3 degrees off (the best coarse sigma was a plane
-// tilted the other way through the objects' outlines); the 26 stages of
-// seeds 1-10 the same as with the coarse sigma alone.
+// tilted the other way through the objects' outlines; 0.8 with the
+// RANSAC's behind at twice the band); the 26 stages of seeds 1-10 the
+// same as with the coarse sigma alone.
 double StructureCost(const Level& lv,
                      const std::vector<int>& pixels,
                      const DisparityPlane& p,
@@ -527,13 +541,12 @@ double StructureCost(const Level& lv,
   double sum = 0;
   for (const int i : pixels) {
     const int x = i % w, y = i / w;
-    const double xr = x - p.At(x, y);
-    if (!(xr >= 0) || xr > w - 1.001) {
+    int x0 = 0;
+    double t = 0;
+    if (!WarpedSample(x - p.At(x, y), w, &x0, &t)) {
       sum += c2;
       continue;
     }
-    const int x0 = static_cast<int>(xr);
-    const double t = xr - x0;
     const float* rp = lv.right.ptr<float>(y);
     const double r =
         lv.left.at<float>(y, x) - ((1 - t) * rp[x0] + t * rp[x0 + 1]);
@@ -633,17 +646,26 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
     }
     return true;
   };
+  // Whether one of the first `n` of `planes` is the same plane as q.
+  auto seen = [&](const std::vector<DisparityPlane>& planes,
+                  std::size_t n,
+                  const DisparityPlane& q) {
+    for (std::size_t j = 0; j < n; ++j) {
+      if (same(planes[j], q)) return true;
+    }
+    return false;
+  };
   std::vector<const Candidate*> tier;
+  std::vector<DisparityPlane> tier_planes;
   for (const Candidate& c : scored) {
     if (c.behind != scored.front().behind || tier.size() == kRefined ||
         c.coarse.sigma > (1 + kSameSigma) * scored.front().coarse.sigma) {
       break;
     }
-    bool seen = false;
-    for (const Candidate* t : tier) {
-      seen = seen || same(t->coarse.plane, c.coarse.plane);
+    if (!seen(tier_planes, tier_planes.size(), c.coarse.plane)) {
+      tier.push_back(&c);
+      tier_planes.push_back(c.coarse.plane);
     }
-    if (!seen) tier.push_back(&c);
   }
   // 3. Coarse to fine, each of them: the finer levels carry the table's
   // stains, the shadows' edges and the objects' contact lines, the only
@@ -664,18 +686,24 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   // the winner alone refined further.
   const std::size_t compare_at =
       pyramid.size() - (pyramid.size() - first_fine >= 2 ? 2 : 1);
+  // One level after the other, levels [begin, end) of the pyramid; the
+  // robust sigma of the last one into *sigma.
+  auto coarse_to_fine =
+      [&](DisparityPlane p, std::size_t begin, std::size_t end, double* sigma) {
+        for (std::size_t k = begin; k < end; ++k) {
+          // Each finer level starts within a fraction of its pixel: few steps.
+          const Alignment a = Align({&pyramid[k]}, p, 15);
+          p = a.plane;
+          *sigma = a.sigma;
+        }
+        return p;
+      };
   std::vector<DisparityPlane> refined;
   double noise = HUGE_VAL;
   for (const Candidate* c : tier) {
-    DisparityPlane full = c->coarse.plane;
     double sigma = c->coarse.sigma;
-    for (std::size_t k = first_fine; k <= compare_at; ++k) {
-      // Each finer level starts within a fraction of its pixel: few steps.
-      const Alignment a = Align({&pyramid[k]}, full, 15);
-      full = a.plane;
-      sigma = a.sigma;
-    }
-    refined.push_back(full);
+    refined.push_back(
+        coarse_to_fine(c->coarse.plane, first_fine, compare_at + 1, &sigma));
     noise = std::min(noise, sigma);
   }
   std::size_t winner = 0;
@@ -685,11 +713,7 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
     double best_cost = HUGE_VAL;
     for (std::size_t k = 0; k < refined.size(); ++k) {
       // Refined into one plane: the first (the better coarse sigma) stands.
-      bool seen = false;
-      for (std::size_t j = 0; j < k; ++j) {
-        seen = seen || same(refined[j], refined[k]);
-      }
-      if (seen) continue;
+      if (seen(refined, k, refined[k])) continue;
       const double cost = StructureCost(
           lv, pixels, ToLevel(refined[k], lv.scale), kTukey * noise);
       if (k == 0) {
@@ -700,10 +724,9 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
       }
     }
   }
-  DisparityPlane start = refined[winner];
-  for (std::size_t k = compare_at + 1; k < pyramid.size(); ++k) {
-    start = Align({&pyramid[k]}, start, 15).plane;
-  }
+  double sigma = 0;
+  const DisparityPlane start =
+      coarse_to_fine(refined[winner], compare_at + 1, pyramid.size(), &sigma);
   fit.coarse_inliers = tier[winner]->inliers;
   // 4. Every level at once: the coarser levels (down to about 80 px wide)
   // carry the table's smooth shading.
