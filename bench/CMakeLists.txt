@@ -13,6 +13,7 @@ endfunction()
 
 stereocell_add_bench(calib_bench calib/calib_bench.cc bench_data.cc)
 stereocell_add_bench(rectify_bench rectify/rectify_bench.cc bench_data.cc)
+stereocell_add_bench(select_bench core/select_bench.cc)
 stereocell_add_bench(sgm_bench stereo/sgm_bench.cc)
 stereocell_add_bench(cloud_bench cloud/cloud_bench.cc)
 target_link_libraries(cloud_bench PRIVATE stereocell_cloud stereocell_synth

@@ -8,6 +8,7 @@
 // load, and for how many matcher runs the whole job costs.
 #include "stereocell/io/rig_file.h"
 #include "stereocell/objects/stage_pipeline.h"
+#include "stereocell/objects/table_plane.h"
 #include "stereocell/pipeline/chain.h"
 
 #include <benchmark/benchmark.h>
@@ -99,6 +100,18 @@ void BM_RealTableObjectsOurs(benchmark::State& state) {
 BENCHMARK(BM_RealTableObjectsOurs)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
+
+// The table plane of each pair alone (objects::FitTablePlaneOfPair, the
+// whole-image direct alignment of stereo::FitDisparityPlane), the largest
+// part of the objects' time.
+void BM_RealTablePlaneOurs(benchmark::State& state) {
+  OverScenes(state, [](const StereoRig& rig, const Scene& s) {
+    const objects::TablePlaneOptions options;
+    benchmark::DoNotOptimize(
+        objects::FitTablePlaneOfPair(s.left, s.right, rig, options, "bench"));
+  });
+}
+BENCHMARK(BM_RealTablePlaneOurs)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 // `stereocell run L R --rig calib.txt`: the whole chain down to the cube
 // model and its assembly plan.

@@ -3,12 +3,14 @@
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
 #include "stereocell/core/parallel.h"
+#include "stereocell/core/select.h"
 
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <random>
 #include <vector>
@@ -106,8 +108,9 @@ struct Level {
   cv::Mat left, right, right_gx;  // band-passed CV_32F; d/dx of right
   // Buffers of Accumulate, kept between its calls: allocated anew each
   // time, their page faults cost a tenth of the fit.
-  mutable std::vector<float> residual, gradient, abs_residual;
+  mutable std::vector<float> residual, gradient, abs_residual, select_scratch;
   mutable std::vector<uint8_t> valid;
+  mutable std::vector<std::size_t> sampled;
 };
 
 Level MakeLevel(const cv::Mat& left, const cv::Mat& right, int scale) {
@@ -258,24 +261,44 @@ std::vector<std::pair<DisparityPlane, int>> RansacPlanes(
   constexpr std::size_t kMinMatches = 30;
   for (int round = 0; round < count && matches.size() >= kMinMatches; ++round) {
     std::uniform_int_distribution<std::size_t> pick(0, matches.size() - 1);
+    // The samples drawn in order, the hypotheses scored in parallel over
+    // the matches' columns (the same planes and counts as one at a time,
+    // in half the time on 2 cores).
+    const std::size_t iterations =
+        static_cast<std::size_t>(std::max(0, o.ransac_iterations));
+    std::vector<std::array<std::size_t, 3>> draws(iterations);
+    for (auto& d : draws) d = {pick(rng), pick(rng), pick(rng)};
+    std::vector<double> xs, ys, ds;
+    for (const Match& m : matches) {
+      xs.push_back(m.x);
+      ys.push_back(m.y);
+      ds.push_back(m.d);
+    }
+    std::vector<DisparityPlane> planes(iterations);
+    std::vector<int> score(iterations, 0);
+    const double band = o.ransac_inlier_px;
+    ParallelFor(iterations, [&](std::size_t it) {
+      const auto& d = draws[it];
+      const std::vector<const Match*> s = {
+          &matches[d[0]], &matches[d[1]], &matches[d[2]]};
+      DisparityPlane& p = planes[it];
+      if (!SolvePlane(s, &p)) return;
+      if (std::abs(p.a) > o.max_slope || std::abs(p.b) > o.max_slope) return;
+      int inliers = 0, behind = 0;
+      for (std::size_t j = 0; j < xs.size(); ++j) {
+        const double r = ds[j] - p.At(xs[j], ys[j]);
+        inliers += std::abs(r) < band;
+        behind += r < -2 * band;
+      }
+      score[it] = back_most ? inliers - kBehindCost * behind : inliers;
+    });
+    // The first of the best scores, as a sequential search keeps it.
     DisparityPlane best;
     int best_count = 0;
-    for (int it = 0; it < o.ransac_iterations; ++it) {
-      const std::vector<const Match*> s = {
-          &matches[pick(rng)], &matches[pick(rng)], &matches[pick(rng)]};
-      DisparityPlane p;
-      if (!SolvePlane(s, &p)) continue;
-      if (std::abs(p.a) > o.max_slope || std::abs(p.b) > o.max_slope) continue;
-      int inliers = 0, behind = 0;
-      for (const Match& m : matches) {
-        const double r = m.d - p.At(m.x, m.y);
-        inliers += std::abs(r) < o.ransac_inlier_px;
-        behind += r < -2 * o.ransac_inlier_px;
-      }
-      if (back_most) inliers -= kBehindCost * behind;
-      if (inliers > best_count) {
-        best_count = inliers;
-        best = p;
+    for (std::size_t it = 0; it < iterations; ++it) {
+      if (score[it] > best_count) {
+        best_count = score[it];
+        best = planes[it];
       }
     }
     if (best_count < static_cast<int>(kMinMatches)) break;
@@ -339,38 +362,51 @@ LevelSums Accumulate(const Level& lv,
   residual.resize(static_cast<std::size_t>(w) * h);
   gradient.resize(residual.size());
   valid.resize(residual.size());
+  const int xb = std::max(0, x_begin), xe = std::min(w, x_end);
+  // The robust sigma from every third pixel (a median of 400 000 is as
+  // good as one of 1.2 million, at a third of the time): sample j is
+  // pixel 3 j, +inf where that pixel is not valid (it sorts past them all).
+  std::vector<float>& sample = lv.abs_residual;
+  sample.resize((residual.size() + 2) / 3);
+  std::vector<std::size_t>& sampled = lv.sampled;
+  sampled.assign(static_cast<std::size_t>(h), 0);
   ParallelFor(static_cast<std::size_t>(h), [&](std::size_t yy) {
     const int y = static_cast<int>(yy);
     const float* lp = l.ptr<float>(y);
     const float* rp = lv.right.ptr<float>(y);
     const float* gp = lv.right_gx.ptr<float>(y);
-    for (int x = 0; x < w; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * w + x;
+    const std::size_t row = static_cast<std::size_t>(y) * w;
+    float* res = residual.data() + row;
+    float* grad = gradient.data() + row;
+    uint8_t* ok = valid.data() + row;
+    std::fill(ok, ok + w, uint8_t{0});
+    for (int x = xb; x < xe; ++x) {
       const double xr = x - p.At(x, y);
-      valid[i] = 0;
       int x0 = 0;
       double td = 0;
-      if (x < x_begin || x >= x_end || !WarpedSample(xr, w, &x0, &td)) {
-        continue;
-      }
+      if (!WarpedSample(xr, w, &x0, &td)) continue;
       const float t = static_cast<float>(td);
-      residual[i] = lp[x] - ((1 - t) * rp[x0] + t * rp[x0 + 1]);
-      gradient[i] = (1 - t) * gp[x0] + t * gp[x0 + 1];
-      valid[i] = 1;
+      res[x] = lp[x] - ((1 - t) * rp[x0] + t * rp[x0 + 1]);
+      grad[x] = (1 - t) * gp[x0] + t * gp[x0 + 1];
+      ok[x] = 1;
     }
+    std::size_t n = 0;
+    for (std::size_t i = (row + 2) / 3 * 3; i < row + w; i += 3) {
+      const std::size_t x = i - row;
+      sample[i / 3] =
+          ok[x] ? std::abs(res[x]) : std::numeric_limits<float>::infinity();
+      n += ok[x];
+    }
+    sampled[yy] = n;
   });
-  // The robust sigma from every third pixel (a median of 400 000 is as
-  // good as one of 1.2 million, at a third of the time).
-  std::vector<float>& abs_res = lv.abs_residual;
-  abs_res.clear();
-  abs_res.reserve(residual.size() / 3 + 1);
-  for (std::size_t i = 0; i < residual.size(); i += 3) {
-    if (valid[i]) abs_res.push_back(std::abs(residual[i]));
-  }
-  if (abs_res.size() < 100) return out;
-  std::nth_element(
-      abs_res.begin(), abs_res.begin() + abs_res.size() / 2, abs_res.end());
-  const double sigma = std::max(1e-3, 1.4826 * abs_res[abs_res.size() / 2]);
+  std::size_t samples = 0;
+  for (const std::size_t n : sampled) samples += n;
+  if (samples < 100) return out;
+  const double sigma = std::max(
+      1e-3,
+      1.4826 *
+          KthSmallestNonNegative(
+              sample.data(), sample.size(), samples / 2, &lv.select_scratch));
   const double cutoff = kTukey * sigma;
   struct Sums {
     std::array<double, 11> s{};  // J^T W J (6), J^T W r (3), W r^2, W
@@ -378,32 +414,41 @@ LevelSums Accumulate(const Level& lv,
   };
   std::vector<Sums> rows(static_cast<std::size_t>(h));
   ParallelFor(static_cast<std::size_t>(h), [&](std::size_t yy) {
-    Sums& row = rows[yy];
-    auto& s = row.s;
     const int y = static_cast<int>(yy);
-    for (int x = 0; x < w; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * w + x;
-      if (!valid[i]) continue;
-      row.pixels += 1;
-      const double r = residual[i];
+    const std::size_t row = static_cast<std::size_t>(y) * w;
+    const float* res = residual.data() + row;
+    const float* grad = gradient.data() + row;
+    const uint8_t* ok = valid.data() + row;
+    // Local sums: stores through the row's struct would alias the byte
+    // loads of `ok` and be kept in memory (3x slower).
+    double s0 = 0, s1 = 0, s2 = 0, s3 = 0, s4 = 0, s5 = 0, s6 = 0, s7 = 0,
+           s8 = 0, s9 = 0, s10 = 0, pixels = 0, supported = 0;
+    const double dy = y;
+    for (int x = xb; x < xe; ++x) {
+      if (!ok[x]) continue;
+      pixels += 1;
+      const double r = res[x];
       const double u = r / cutoff;
       if (std::abs(u) >= 1) continue;
       const double wt = (1 - u * u) * (1 - u * u);
-      row.supported += wt > 0.5;
-      const double g = gradient[i];
-      const double j[3] = {g * x, g * y, g};
-      s[0] += wt * j[0] * j[0];
-      s[1] += wt * j[0] * j[1];
-      s[2] += wt * j[0] * j[2];
-      s[3] += wt * j[1] * j[1];
-      s[4] += wt * j[1] * j[2];
-      s[5] += wt * j[2] * j[2];
-      s[6] += wt * j[0] * r;
-      s[7] += wt * j[1] * r;
-      s[8] += wt * j[2] * r;
-      s[9] += wt * r * r;
-      s[10] += wt;
+      supported += wt > 0.5;
+      const double g = grad[x];
+      const double j0 = g * x, j1 = g * dy, j2 = g;
+      s0 += wt * j0 * j0;
+      s1 += wt * j0 * j1;
+      s2 += wt * j0 * j2;
+      s3 += wt * j1 * j1;
+      s4 += wt * j1 * j2;
+      s5 += wt * j2 * j2;
+      s6 += wt * j0 * r;
+      s7 += wt * j1 * r;
+      s8 += wt * j2 * r;
+      s9 += wt * r * r;
+      s10 += wt;
     }
+    rows[yy].s = {s0, s1, s2, s3, s4, s5, s6, s7, s8, s9, s10};
+    rows[yy].pixels = pixels;
+    rows[yy].supported = supported;
   });
   std::array<double, 11> sum{};
   double supported = 0, total = 0;
