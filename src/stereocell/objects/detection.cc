@@ -116,6 +116,90 @@ cv::Mat LargestFilled(const cv::Mat& mask, std::vector<cv::Point>* outline) {
   return out;
 }
 
+// `mask` with its holes filled: the background not 4-connected to the
+// image's border.
+cv::Mat WithHolesFilled(const cv::Mat& mask) {
+  cv::Mat outside;
+  cv::copyMakeBorder(mask, outside, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
+  cv::floodFill(outside,
+                cv::Point(0, 0),
+                cv::Scalar(255),
+                nullptr,
+                cv::Scalar(),
+                cv::Scalar(),
+                4);
+  const cv::Mat reached = outside(cv::Rect(1, 1, mask.cols, mask.rows));
+  return mask | ~reached;
+}
+
+// A piece of foreground of at least `min_area` with at least this share
+// of its pixels inside a larger one's convex hull is part of it.
+constexpr double kNestedShare = 0.9;
+
+// The blobs of `foreground` (8-connected, holes filled) into *labels
+// (CV_32S, 0 the table) and their bounding boxes into (*boxes)[label]:
+// what lies within a blob's outline is, seen from above, on that object.
+// A blob takes the pieces inside its holes and those of at least min_area
+// lying within its convex hull (their labels become its own, their boxes
+// empty). A mug lying on its side stands off the table as an open ring
+// around its glossy highlight, which stands off by itself: without this,
+// two objects. Returns the number of labels.
+int GroupNested(const cv::Mat& foreground,
+                double min_area,
+                cv::Mat* labels,
+                std::vector<cv::Rect>* boxes) {
+  cv::Mat stats, centroids;
+  const int n = cv::connectedComponentsWithStats(
+      WithHolesFilled(foreground), *labels, stats, centroids, 8, CV_32S);
+  boxes->assign(static_cast<std::size_t>(n), cv::Rect());
+  std::vector<int> large;
+  for (int b = 1; b < n; ++b) {
+    (*boxes)[static_cast<std::size_t>(b)] =
+        cv::Rect(stats.at<int>(b, cv::CC_STAT_LEFT),
+                 stats.at<int>(b, cv::CC_STAT_TOP),
+                 stats.at<int>(b, cv::CC_STAT_WIDTH),
+                 stats.at<int>(b, cv::CC_STAT_HEIGHT));
+    if (stats.at<int>(b, cv::CC_STAT_AREA) >= min_area) large.push_back(b);
+  }
+  // Largest first: a piece goes to the largest blob whose hull holds it.
+  std::sort(large.begin(), large.end(), [&](int p, int q) {
+    return stats.at<int>(p, cv::CC_STAT_AREA) >
+           stats.at<int>(q, cv::CC_STAT_AREA);
+  });
+  for (std::size_t i = 0; i < large.size(); ++i) {
+    const int b = large[i];
+    cv::Rect& box = (*boxes)[static_cast<std::size_t>(b)];
+    if (box.empty()) continue;  // itself taken
+    std::vector<std::vector<cv::Point>> contours;
+    cv::findContours((*labels)(box) == b,
+                     contours,
+                     cv::RETR_EXTERNAL,
+                     cv::CHAIN_APPROX_SIMPLE,
+                     box.tl());
+    std::vector<cv::Point> points;
+    for (const auto& c : contours)
+      points.insert(points.end(), c.begin(), c.end());
+    std::vector<cv::Point> hull;
+    cv::convexHull(points, hull);
+    cv::Mat inside = cv::Mat::zeros(foreground.size(), CV_8U);
+    cv::fillConvexPoly(inside, hull, cv::Scalar(255));
+    for (std::size_t j = i + 1; j < large.size(); ++j) {
+      const int c = large[j];
+      cv::Rect& piece = (*boxes)[static_cast<std::size_t>(c)];
+      if (piece.empty() || (piece & box).empty()) continue;
+      const cv::Mat own = (*labels)(piece) == c;
+      const int pixels = cv::countNonZero(own);
+      if (cv::countNonZero(own & inside(piece)) < kNestedShare * pixels) {
+        continue;
+      }
+      (*labels)(piece).setTo(b, own);
+      box |= piece;
+      piece = cv::Rect();
+    }
+  }
+  return n;
+}
+
 // The top of a blob seen under overhead light: its brighter part, when
 // an Otsu split of its lightness gives two parts that differ clearly
 // (by top_contrast levels or by a quarter), cut along the Canny edges
@@ -287,10 +371,10 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
   const cv::Mat k5 = cv::getStructuringElement(cv::MORPH_ELLIPSE, {5, 5});
   cv::morphologyEx(foreground, foreground, cv::MORPH_OPEN, k3);
   cv::morphologyEx(foreground, foreground, cv::MORPH_CLOSE, k5);
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(
-      foreground, labels, stats, centroids, 8, CV_32S);
   const double min_area = o.min_area_share * work.total();
+  cv::Mat labels;
+  std::vector<cv::Rect> boxes;
+  const int n = GroupNested(foreground, min_area, &labels, &boxes);
   // HoughCircles on the filtered image: the paper's circle detector,
   // here the confirmation of round tops.
   std::vector<cv::Vec3f> circles;
@@ -306,17 +390,17 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
   std::vector<Detection> out;
   cv::Mat tops_debug = filtered.clone();
   for (int b = 1; b < n; ++b) {
-    if (stats.at<int>(b, cv::CC_STAT_AREA) < min_area) continue;
-    const cv::Rect roi(stats.at<int>(b, cv::CC_STAT_LEFT),
-                       stats.at<int>(b, cv::CC_STAT_TOP),
-                       stats.at<int>(b, cv::CC_STAT_WIDTH),
-                       stats.at<int>(b, cv::CC_STAT_HEIGHT));
+    const cv::Rect roi = boxes[static_cast<std::size_t>(b)];
+    if (roi.empty()) continue;  // taken by the blob around it
+    // The blob: its foreground and that of the pieces it took.
+    const cv::Mat blob = (labels(roi) == b) & foreground(roi);
+    const int area = cv::countNonZero(blob);
+    if (area < min_area) continue;
     // A blob touching the border may be cut off: not a whole top.
     if (roi.x == 0 || roi.y == 0 || roi.br().x == work.cols ||
         roi.br().y == work.rows) {
       continue;
     }
-    const cv::Mat blob = labels(roi) == b;
     if (!unseen.empty() && cv::countNonZero(blob & unseen(roi)) > 0) continue;
     // 3. The top: the brighter part, when it stands out. (Cutting it by
     // height instead, where the matcher covered the blob, gave worse
@@ -329,13 +413,12 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
     // A split that leaves less than a quarter of the blob took the top
     // apart (a patterned or dark top, edges everywhere): the whole blob.
     bool top_cut = true;
-    if (cv::countNonZero(filled) < stats.at<int>(b, cv::CC_STAT_AREA) / 4) {
+    if (cv::countNonZero(filled) < area / 4) {
       filled = LargestFilled(blob, &outline);
       top_cut = false;
     }
     // A top cut out of its blob: clearly less than the whole of it.
-    top_cut = top_cut && cv::countNonZero(filled) <
-                             0.9 * stats.at<int>(b, cv::CC_STAT_AREA);
+    top_cut = top_cut && cv::countNonZero(filled) < 0.9 * area;
     if (outline.size() < 5 || cv::contourArea(outline) < min_area) continue;
     // Close again what the edge cut opened, then the final outline.
     cv::dilate(filled, filled, k3);

@@ -169,5 +169,24 @@ TEST(Detection, FindsAndMatchesShiftedTops) {
   EXPECT_EQ(none.unmatched_right.size(), 3u);
 }
 
+// Seen from above, what lies within an object's outline is on it: a
+// piece of foreground inside an open ring's convex hull (a lying mug's
+// highlight inside the ring of its rim and sides) joins the ring; the
+// same piece outside it stays an object of its own, as does a disc
+// beside the ring.
+TEST(Detection, APieceWithinAnOpenRingIsPartOfIt) {
+  auto scene = [](cv::Point piece) {
+    cv::Mat im(480, 640, CV_8UC3, cv::Scalar(140, 145, 150));
+    const cv::Scalar red(40, 50, 200);
+    cv::ellipse(im, {220, 240}, {110, 110}, 0, 40, 320, red, 28);
+    cv::rectangle(
+        im, cv::Rect(piece.x - 20, piece.y - 45, 40, 90), red, cv::FILLED);
+    cv::circle(im, {520, 120}, 45, cv::Scalar(200, 60, 30), cv::FILLED);
+    return im;
+  };
+  EXPECT_EQ(DetectObjects(scene({215, 240}), {}).size(), 2u);  // inside
+  EXPECT_EQ(DetectObjects(scene({520, 360}), {}).size(), 3u);  // apart
+}
+
 }  // namespace
 }  // namespace stereocell::objects
