@@ -6,11 +6,13 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core/persistence.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
 #include "tests/testing/top_down_rig.h"
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -384,6 +386,153 @@ TEST(CliObjects, RealPlainTableOnlyTheRigGiven) {
     ASSERT_TRUE(s.at("tallest_mm").is_number());
     EXPECT_GE(s.at("tallest_mm").get<double>(), b->second.first);
     EXPECT_LE(s.at("tallest_mm").get<double>(), b->second.second);
+  }
+}
+
+// `stereocell objects` of a pair, its objects.json read back (null, and a
+// test failure, when the command fails).
+nlohmann::json ObjectsOf(const std::string& left,
+                         const std::string& right,
+                         const std::string& rig,
+                         const std::string& out) {
+  const auto run =
+      testing::RunCli({"objects", left, right, "--rig", rig, "-o", out, "-q"});
+  EXPECT_EQ(run.exit_code, 0) << run.err;
+  if (run.exit_code != 0) return nullptr;
+  return nlohmann::json::parse(std::ifstream(out));
+}
+
+// Several real objects on one real table: four objects cut out of their
+// own scenes of the cell (one rig over one table: the same cameras, plane
+// and light) and pasted onto the apple's scene at free places, each with
+// its shadow. The right image's patch is shifted by the table's disparity
+// change between the two places (the plane is linear in the pixel, so the
+// table in the patch lands where the table is), keeping the object's
+// parallax over the table. That parallax means a height scaled by the
+// table's disparity there against at home (nearer, less high): the height
+// expected. Each object is found within 25 px of where it was pasted, at
+// that height within 5 mm relative to the composite's own table (measured:
+// 1.9 mm at most, the mug), and the table within 3 mm of the apple scene's
+// (measured 2.0 mm nearer). Before dark tops were grown into (plane
+// parallax step 4c) the black mouse was not found here.
+TEST(CliObjects, RealObjectsFromFiveScenesOnOneTable) {
+  STEREOCELL_REQUIRE_DATA(data, "real-tables/lattermann-dev");
+  testing::TempDir dir;
+  const std::string rig = data + "/calib.txt";
+  auto pair = [&](const std::string& scene, const char* side) {
+    return data + "/" + scene + "/" + scene + "_" + side + "_img.png";
+  };
+  struct Paste {
+    std::string scene;
+    cv::Point shift;  // px, in the left image
+  };
+  const std::vector<Paste> pastes = {{"mouse", {-150, -230}},
+                                     {"red_box_closed", {330, -180}},
+                                     {"cup_upright", {-120, 230}},
+                                     {"hammer_flat", {330, 250}}};
+  const nlohmann::json base = ObjectsOf(
+      pair("apple", "left"), pair("apple", "right"), rig, dir / "apple.json");
+  ASSERT_FALSE(base.is_null());
+  ASSERT_EQ(base["objects"].size(), 1u);
+  const auto& plane = base["table"]["disparity"];
+  const double a = plane["a"], b = plane["b"], c = plane["c"];
+  cv::Mat left, right;
+  cv::imread(pair("apple", "left")).convertTo(left, CV_32FC3);
+  cv::imread(pair("apple", "right")).convertTo(right, CV_32FC3);
+  struct Expected {
+    cv::Point2d centre;
+    double height_mm = 0, table_px = 0;
+  };
+  std::vector<Expected> expected;
+  const auto& apple = base["objects"][0];
+  expected.push_back({{apple["left"]["centre_px"][0].get<double>(),
+                       apple["left"]["centre_px"][1].get<double>()},
+                      apple["height_mm"].get<double>(),
+                      1.0});
+  for (const Paste& p : pastes) {
+    SCOPED_TRACE(p.scene);
+    const nlohmann::json own = ObjectsOf(pair(p.scene, "left"),
+                                         pair(p.scene, "right"),
+                                         rig,
+                                         dir / (p.scene + ".json"));
+    ASSERT_FALSE(own.is_null());
+    ASSERT_EQ(own["objects"].size(), 1u);
+    const auto& o = own["objects"][0];
+    const cv::Point2d at(o["left"]["centre_px"][0].get<double>(),
+                         o["left"]["centre_px"][1].get<double>());
+    const double size = std::max(o["left"]["size_px"][0].get<double>(),
+                                 o["left"]["size_px"][1].get<double>());
+    const int radius = static_cast<int>(size / 2 + 45);  // with its shadow
+    const double table_d = a * at.x + b * at.y + c;
+    const double top_d = o["disparity_px"];
+    cv::Mat mask_l = cv::Mat::zeros(left.size(), CV_32F);
+    cv::Mat mask_r = mask_l.clone();
+    cv::circle(mask_l, at, radius, cv::Scalar(1), cv::FILLED);
+    for (int k = 0; k <= 12; ++k) {
+      const double d = table_d + (top_d - table_d) * k / 12;
+      cv::circle(mask_r,
+                 cv::Point(cvRound(at.x - d), cvRound(at.y)),
+                 radius,
+                 cv::Scalar(1),
+                 cv::FILLED);
+    }
+    cv::GaussianBlur(mask_l, mask_l, cv::Size(), 6);
+    cv::GaussianBlur(mask_r, mask_r, cv::Size(), 6);
+    const double dx = p.shift.x, dy = p.shift.y;
+    const cv::Matx23d to_l(1, 0, dx, 0, 1, dy);
+    const cv::Matx23d to_r(1, 0, dx - a * dx - b * dy, 0, 1, dy);
+    for (int side = 0; side < 2; ++side) {
+      cv::Mat image;
+      cv::imread(pair(p.scene, side == 0 ? "left" : "right"))
+          .convertTo(image, CV_32FC3);
+      cv::Mat moved, weight;
+      const cv::Matx23d& m = side == 0 ? to_l : to_r;
+      cv::warpAffine(image, moved, m, image.size());
+      cv::warpAffine(side == 0 ? mask_l : mask_r, weight, m, image.size());
+      cv::Mat w3;
+      cv::merge(std::vector<cv::Mat>{weight, weight, weight}, w3);
+      cv::Mat& target = side == 0 ? left : right;
+      target = target.mul(cv::Scalar::all(1) - w3) + moved.mul(w3);
+    }
+    const cv::Point2d now = at + cv::Point2d(dx, dy);
+    expected.push_back({now,
+                        o["height_mm"].get<double>(),
+                        table_d / (a * now.x + b * now.y + c)});
+  }
+  cv::Mat l8, r8;
+  left.convertTo(l8, CV_8UC3);
+  right.convertTo(r8, CV_8UC3);
+  ASSERT_TRUE(cv::imwrite(dir / "composite_left.png", l8));
+  ASSERT_TRUE(cv::imwrite(dir / "composite_right.png", r8));
+  const nlohmann::json five = ObjectsOf(dir / "composite_left.png",
+                                        dir / "composite_right.png",
+                                        rig,
+                                        dir / "five.json");
+  ASSERT_FALSE(five.is_null());
+  EXPECT_EQ(five["status"], "ok");
+  EXPECT_EQ(five["objects"].size(), expected.size());
+  const double shift_mm = five["table"]["distance_mm"].get<double>() -
+                          base["table"]["distance_mm"].get<double>();
+  EXPECT_LT(std::abs(shift_mm), 3);
+  for (const Expected& e : expected) {
+    SCOPED_TRACE("at (" + std::to_string(e.centre.x) + ", " +
+                 std::to_string(e.centre.y) + ")");
+    const nlohmann::json* found = nullptr;
+    for (const auto& o : five["objects"]) {
+      const cv::Point2d at(o["left"]["centre_px"][0].get<double>(),
+                           o["left"]["centre_px"][1].get<double>());
+      if (cv::norm(at - e.centre) < 25) found = &o;
+    }
+    ASSERT_NE(found, nullptr);
+    // The heights over a table found nearer by shift_mm are that much
+    // lower.
+    const double height = (*found)["height_mm"].get<double>() - shift_mm;
+    EXPECT_NEAR(height, e.height_mm * e.table_px, 5);
+    std::printf("pasted object at (%.0f, %.0f): %.1f mm, expected %.1f\n",
+                e.centre.x,
+                e.centre.y,
+                height,
+                e.height_mm * e.table_px);
   }
 }
 

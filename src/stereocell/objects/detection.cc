@@ -135,6 +135,9 @@ cv::Mat WithHolesFilled(const cv::Mat& mask) {
 // A piece of foreground of at least `min_area` with at least this share
 // of its pixels inside a larger one's convex hull is part of it.
 constexpr double kNestedShare = 0.9;
+// A top stands off the table: at least this share of its pixels do so
+// themselves (the parallax's evidence), where that is known.
+constexpr double kTopEvidence = 0.5;
 
 // The blobs of `foreground` (8-connected, holes filled) into *labels
 // (CV_32S, 0 the table) and their bounding boxes into (*boxes)[label]:
@@ -340,8 +343,8 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
     return m;
   };
   cv::Mat foreground(work.size(), CV_8U);
+  const cv::Vec3f table = DominantColour(lab);
   {
-    const cv::Vec3f table = DominantColour(lab);
     for (int y = 0; y < lab.rows; ++y) {
       const auto* l = lab.ptr<cv::Vec3f>(y);
       auto* f = foreground.ptr<uchar>(y);
@@ -353,6 +356,8 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
   if (!cues.foreground.empty()) {
     foreground = FuseForegrounds(to_work(cues.foreground), foreground);
   }
+  const cv::Mat evidence =
+      cues.evidence.empty() ? cv::Mat() : to_work(cues.evidence);
   // Outside what was seen, and a pixel into it: a blob there is cut off.
   cv::Mat unseen;
   if (!cues.seen.empty()) {
@@ -412,8 +417,24 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
     cv::Mat filled = LargestFilled(top, &outline);
     // A split that leaves less than a quarter of the blob took the top
     // apart (a patterned or dark top, edges everywhere): the whole blob.
+    // So did one of the table's colour whose pixels mostly do not stand
+    // off the table themselves (cues.evidence): the table seen within a
+    // loop of cable, not a top. (A flat-colour top stands off along its
+    // outline only: its colour tells it from the table.)
+    auto table_within = [&] {
+      if (evidence.empty()) return false;
+      const int pixels = cv::countNonZero(filled);
+      if (cv::countNonZero(evidence(roi) & filled) >= kTopEvidence * pixels) {
+        return false;
+      }
+      const cv::Scalar m = cv::mean(lab(roi), filled);
+      const cv::Vec3f colour(static_cast<float>(m[0]),
+                             static_cast<float>(m[1]),
+                             static_cast<float>(m[2]));
+      return ColourDistance(colour, table) < o.table_colour_distance;
+    };
     bool top_cut = true;
-    if (cv::countNonZero(filled) < area / 4) {
+    if (cv::countNonZero(filled) < area / 4 || table_within()) {
       filled = LargestFilled(blob, &outline);
       top_cut = false;
     }

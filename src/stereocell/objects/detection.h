@@ -11,9 +11,13 @@
 //    dominant colour; lightness counts half, so table texture and shading
 //    stay table); or, given heights, higher than min_height_mm.
 // 3. Each foreground blob is one object: its top plus the sides the camera
-//    sees. The top is the brighter part under overhead light: an Otsu
-//    split of the blob's lightness when the two parts differ clearly,
-//    cut along Canny edges. Largest piece, holes filled.
+//    sees, and what lies within its outline seen from above (the pieces in
+//    its holes, and those mostly inside its convex hull). The top is the
+//    brighter part under overhead light: an Otsu split of the blob's
+//    lightness when the two parts differ clearly, cut along Canny edges.
+//    Largest piece, holes filled. Not a top: a part of the table's colour
+//    that does not stand off the table itself (the table within a loop of
+//    cable); the whole blob is then the object.
 // 4. The top's outline (at full resolution) is classified (shape.h);
 //    HoughCircles confirms round tops.
 #pragma once

@@ -188,5 +188,36 @@ TEST(Detection, APieceWithinAnOpenRingIsPartOfIt) {
   EXPECT_EQ(DetectObjects(scene({520, 360}), {}).size(), 3u);  // apart
 }
 
+// A top cut out of its blob must stand off the table: a coil of black
+// cable on a white table stands off as a ring (its evidence), the
+// foreground filled within it; the brighter part inside is the table seen
+// within the loop, of the table's colour and not standing off itself, so
+// the object is the whole coil. A flat-colour disc stands off along its
+// outline only as well, but its colour is not the table's: its top is the
+// disc.
+TEST(Detection, TheTableWithinALoopIsNotItsTop) {
+  const cv::Scalar table(200, 200, 205);
+  cv::Mat im(480, 640, CV_8UC3, table);
+  cv::circle(im, {200, 240}, 80, cv::Scalar(25, 25, 25), 24);  // the coil
+  cv::circle(im, {470, 240}, 70, cv::Scalar(180, 70, 160), cv::FILLED);
+  DetectCues cues;
+  cues.foreground = cv::Mat::zeros(im.size(), CV_8U);
+  cv::circle(cues.foreground, {200, 240}, 92, cv::Scalar(255), cv::FILLED);
+  cv::circle(cues.foreground, {470, 240}, 70, cv::Scalar(255), cv::FILLED);
+  cues.evidence = cv::Mat::zeros(im.size(), CV_8U);
+  cv::circle(cues.evidence, {200, 240}, 80, cv::Scalar(255), 24);
+  cv::circle(cues.evidence, {470, 240}, 66, cv::Scalar(255), 8);
+  const auto found = DetectObjects(im, {}, cues);
+  ASSERT_EQ(found.size(), 2u);
+  const Detection& coil = found[0].shape.centre.x < 300 ? found[0] : found[1];
+  const Detection& disc = found[0].shape.centre.x < 300 ? found[1] : found[0];
+  // The coil's outline is the coil's (radius 92), not the loop's inside
+  // (radius 68).
+  EXPECT_NEAR(std::sqrt(cv::contourArea(coil.outline) / CV_PI), 92, 6);
+  EXPECT_FALSE(coil.top_cut);
+  EXPECT_NEAR(std::sqrt(cv::contourArea(disc.outline) / CV_PI), 70, 5);
+  EXPECT_EQ(disc.shape.shape, ShapeClass::kCircle);
+}
+
 }  // namespace
 }  // namespace stereocell::objects

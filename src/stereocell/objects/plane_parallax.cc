@@ -30,6 +30,10 @@ bool ParallaxOptions::Check(std::string* error) const {
     return ViolatedConstraint(
         error, s, "edge_sigmas", edge_sigmas, "edge_sigmas > 0");
   }
+  if (!(shadow_floor >= 0 && shadow_floor < 1)) {
+    return ViolatedConstraint(
+        error, s, "shadow_floor", shadow_floor, "0 <= shadow_floor < 1");
+  }
   if (!(closing_mm >= 0 && gain_window_mm > 0)) {
     return ViolatedConstraint(error,
                               s,
@@ -73,6 +77,37 @@ cv::Mat MaskedBlur(const cv::Mat& image, const cv::Mat& mask, double sigma) {
   }
   cv::Mat out;
   cv::merge(ch, out);
+  return out;
+}
+
+// The table's light varies over this (a lamp's falloff, vignetting), mm.
+constexpr double kLightWindowMm = 60;
+
+// `values` (CV_32F) where `mask` is set, smoothed over `sigma` px and
+// filled in where it is not (`fallback` far from any), computed at an
+// eighth of the size: the light of the table under an object.
+cv::Mat SmoothFill(const cv::Mat& values,
+                   const cv::Mat& mask,
+                   double sigma,
+                   double fallback) {
+  const cv::Size small(std::max(1, values.cols / 8),
+                       std::max(1, values.rows / 8));
+  cv::Mat weight, v, w, num, den;
+  mask.convertTo(weight, CV_32F, 1 / 255.0);
+  cv::resize(values.mul(weight), v, small, 0, 0, cv::INTER_AREA);
+  cv::resize(weight, w, small, 0, 0, cv::INTER_AREA);
+  const double s = std::max(1.0, sigma / 8);
+  cv::GaussianBlur(v, num, cv::Size(), s);
+  cv::GaussianBlur(w, den, cv::Size(), s);
+  cv::Mat out(small, CV_32F);
+  for (int y = 0; y < small.height; ++y) {
+    for (int x = 0; x < small.width; ++x) {
+      const float d = den.at<float>(y, x);
+      out.at<float>(y, x) =
+          d > 0.01f ? num.at<float>(y, x) / d : static_cast<float>(fallback);
+    }
+  }
+  cv::resize(out, out, values.size(), 0, 0, cv::INTER_LINEAR);
   return out;
 }
 
@@ -207,6 +242,21 @@ ViewResult OneView(const cv::Mat& self,
       std::max(0.5, 1.4826 * MaskedMedian(chroma, free));
   const cv::Mat coloured = (chroma > o.table_sigmas * chroma_sigma) & seen;
   mask |= Touching(coloured, mask) & coloured;
+  // 4c. Darker than any shadow, where it touches what stands off. The
+  // table's light there from its lit pixels around (not from the object
+  // itself: its inside is 'free' where its outline is open).
+  {
+    const double lit = MaskedMedian(grey, free);
+    const cv::Mat light = free & (grey >= o.shadow_floor * lit);
+    const cv::Mat table_light =
+        SmoothFill(grey, light, kLightWindowMm * px_per_mm, lit);
+    // Opened by the closing's disc: a dark cable leading off to the
+    // image's border is not grown along (it is thinner than that), the
+    // black top it plugs into is.
+    cv::Mat dark = (grey < o.shadow_floor * table_light) & seen;
+    cv::morphologyEx(dark, dark, cv::MORPH_OPEN, closing);
+    mask |= Touching(dark, mask) & dark;
+  }
   // 4b. Closed by the image's own edges where a top is lighter than the
   // table: a white top on a white table shows parallax only where its
   // outline has contrast (against its shadow) and not along it, so its

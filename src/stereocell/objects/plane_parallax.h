@@ -24,6 +24,10 @@
 //    enclose is lighter than the table around it by table_sigmas: a white
 //    top on a white table, whose outline shows parallax only against its
 //    shadow. A shadow enclosed by its outline is darker.
+// 4c. Grown into what is darker than any shadow (below shadow_floor of the
+//    table's local lightness) where it touches the above: a black top
+//    (a mouse, a laptop's screen) shows parallax only along its outline,
+//    and differs from the table in lightness alone.
 // 5. Holes filled (a mug's inside), then what looks like the table and
 //    reaches the table through such pixels peeled off again (what 4b
 //    closed excepted).
@@ -46,6 +50,10 @@ struct ParallaxOptions {
   double gain_window_mm = 15;   // the local gain's blur, on the table
   double edge_sigmas = 3;       // Canny's low threshold, x the table's
                                 // median gradient (the high one twice it)
+  // A shadow keeps at least this share of the table's light around it
+  // (the room's light reaches it): what is darker and touches what stands
+  // off the table is an object's (step 4c).
+  double shadow_floor = 0.4;
   bool Check(std::string* error) const;
 };
 

@@ -16,7 +16,8 @@ struct WhiteOnWhite {
   cv::Mat disc, shadow;  // masks over the left image
 };
 
-WhiteOnWhite Render() {
+// `top`: the disc's grey level (207: white on the white table).
+WhiteOnWhite Render(double top = 207) {
   const cv::Size size(640, 480);
   const cv::Point2d centre(330, 250), shadow_centre(285, 220);
   const double radius = 60, table_d = 40, disc_d = 46;
@@ -38,7 +39,7 @@ WhiteOnWhite Render() {
   };
   // The left view's pixel (x, y); the right view sees it at x - d.
   auto colour = [&](double x, double y) {
-    return in_disc(x, y) ? 207.0 : table_colour(x, y);
+    return in_disc(x, y) ? top : table_colour(x, y);
   };
   cv::RNG rng(7);
   s.left.create(size, CV_8UC3);
@@ -53,7 +54,7 @@ WhiteOnWhite Render() {
       if (in_shadow(x, y)) s.shadow.at<uchar>(y, x) = 255;
       // Right pixel x: the disc when it covers it, else the table there.
       const double v =
-          in_disc(x + disc_d, y) ? 207.0 : table_colour(x + table_d, y);
+          in_disc(x + disc_d, y) ? top : table_colour(x + table_d, y);
       s.right.at<cv::Vec3b>(y, x) =
           cv::Vec3b::all(cv::saturate_cast<uchar>(v + rng.gaussian(1.0)));
     }
@@ -90,12 +91,39 @@ TEST(PlaneParallax, WhiteTopOnWhiteTableClosedByItsEdgesShadowLeftOut) {
   EXPECT_LT(Share(without.left, s.disc), 0.6);
 }
 
+// A black disc (a mouse, a laptop's screen) shows parallax along its
+// outline only, and is not lighter than the table: it is taken because it
+// is darker than any shadow (below shadow_floor of the table's light,
+// here 30 against 198; its shadow is 110, 0.56 of it, and stays table).
+// Without that step (shadow_floor 0) only its outline is found.
+TEST(PlaneParallax, BlackTopDarkerThanAnyShadowShadowLeftOut) {
+  const WhiteOnWhite s = Render(30);
+  const stereo::DisparityPlane table{0, 0, 40};
+  ParallaxOptions o;
+  const ParallaxForeground f =
+      PlaneParallaxForeground(s.left, s.right, table, 1.0, o);
+  cv::Mat beside, near;
+  cv::dilate(s.disc, beside, cv::Mat::ones(25, 25, CV_8U));
+  cv::dilate(s.disc | s.shadow, near, cv::Mat::ones(25, 25, CV_8U));
+  EXPECT_GT(Share(f.left, s.disc), 0.9);
+  EXPECT_LT(Share(f.left, s.shadow & ~beside), 0.05);
+  EXPECT_LT(Share(f.left, ~near), 0.001);
+  o.shadow_floor = 0;
+  const ParallaxForeground without =
+      PlaneParallaxForeground(s.left, s.right, table, 1.0, o);
+  EXPECT_LT(Share(without.left, s.disc), 0.6);
+}
+
 TEST(PlaneParallax, OptionsCheckNamesTheField) {
   ParallaxOptions o;
   o.edge_sigmas = 0;
   std::string error;
   EXPECT_FALSE(o.Check(&error));
   EXPECT_NE(error.find("edge_sigmas"), std::string::npos) << error;
+  o = ParallaxOptions();
+  o.shadow_floor = 1;
+  EXPECT_FALSE(o.Check(&error));
+  EXPECT_NE(error.find("shadow_floor"), std::string::npos) << error;
 }
 
 }  // namespace
