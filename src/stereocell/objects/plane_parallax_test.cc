@@ -66,15 +66,13 @@ double Share(const cv::Mat& found, const cv::Mat& of) {
   return cv::countNonZero(found & of) / double(cv::countNonZero(of));
 }
 
-// The disc's parallax shows only where its outline has contrast against
-// the shadow and across the parallax (not along its horizontal tangents);
-// the image's own edges close it, and the shadow, darker than the table,
-// stays table. Without the edges (edge_sigmas too high for any) the disc
-// is the crescent along its shadow.
-TEST(PlaneParallax, WhiteTopOnWhiteTableClosedByItsEdgesShadowLeftOut) {
-  const WhiteOnWhite s = Render();
+// The disc of `s` found (90 % of it) and its shadow left out, with the
+// options `o`; without the step that `off` turns off, at most 60 % of
+// the disc.
+void ExpectTheDiscNotItsShadow(const WhiteOnWhite& s,
+                               const ParallaxOptions& o,
+                               const ParallaxOptions& off) {
   const stereo::DisparityPlane table{0, 0, 40};
-  ParallaxOptions o;
   const ParallaxForeground f =
       PlaneParallaxForeground(s.left, s.right, table, 1.0, o);
   // Beside the disc (within the closing, 12 px here) the shadow is what
@@ -85,10 +83,20 @@ TEST(PlaneParallax, WhiteTopOnWhiteTableClosedByItsEdgesShadowLeftOut) {
   EXPECT_GT(Share(f.left, s.disc), 0.9);
   EXPECT_LT(Share(f.left, s.shadow & ~beside), 0.05);
   EXPECT_LT(Share(f.left, ~near), 0.001);
-  o.edge_sigmas = 1e4;
   const ParallaxForeground without =
-      PlaneParallaxForeground(s.left, s.right, table, 1.0, o);
+      PlaneParallaxForeground(s.left, s.right, table, 1.0, off);
   EXPECT_LT(Share(without.left, s.disc), 0.6);
+}
+
+// The disc's parallax shows only where its outline has contrast against
+// the shadow and across the parallax (not along its horizontal tangents);
+// the image's own edges close it, and the shadow, darker than the table,
+// stays table. Without the edges (edge_sigmas too high for any) the disc
+// is the crescent along its shadow.
+TEST(PlaneParallax, WhiteTopOnWhiteTableClosedByItsEdgesShadowLeftOut) {
+  ParallaxOptions off;
+  off.edge_sigmas = 1e4;
+  ExpectTheDiscNotItsShadow(Render(), ParallaxOptions(), off);
 }
 
 // A black disc (a mouse, a laptop's screen) shows parallax along its
@@ -97,21 +105,9 @@ TEST(PlaneParallax, WhiteTopOnWhiteTableClosedByItsEdgesShadowLeftOut) {
 // here 30 against 198; its shadow is 110, 0.56 of it, and stays table).
 // Without that step (shadow_floor 0) only its outline is found.
 TEST(PlaneParallax, BlackTopDarkerThanAnyShadowShadowLeftOut) {
-  const WhiteOnWhite s = Render(30);
-  const stereo::DisparityPlane table{0, 0, 40};
-  ParallaxOptions o;
-  const ParallaxForeground f =
-      PlaneParallaxForeground(s.left, s.right, table, 1.0, o);
-  cv::Mat beside, near;
-  cv::dilate(s.disc, beside, cv::Mat::ones(25, 25, CV_8U));
-  cv::dilate(s.disc | s.shadow, near, cv::Mat::ones(25, 25, CV_8U));
-  EXPECT_GT(Share(f.left, s.disc), 0.9);
-  EXPECT_LT(Share(f.left, s.shadow & ~beside), 0.05);
-  EXPECT_LT(Share(f.left, ~near), 0.001);
-  o.shadow_floor = 0;
-  const ParallaxForeground without =
-      PlaneParallaxForeground(s.left, s.right, table, 1.0, o);
-  EXPECT_LT(Share(without.left, s.disc), 0.6);
+  ParallaxOptions off;
+  off.shadow_floor = 0;
+  ExpectTheDiscNotItsShadow(Render(30), ParallaxOptions(), off);
 }
 
 TEST(PlaneParallax, OptionsCheckNamesTheField) {
