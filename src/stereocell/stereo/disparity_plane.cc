@@ -207,9 +207,9 @@ std::vector<Match> CoarseMatches(const Level& lv,
       }
       if (best_z - second < o.min_margin) continue;
       const float zm =
-          volume[static_cast<std::size_t>(best - 1)].at<float>(y, x);
+          volume[static_cast<std::size_t>(best) - 1].at<float>(y, x);
       const float zp =
-          volume[static_cast<std::size_t>(best + 1)].at<float>(y, x);
+          volume[static_cast<std::size_t>(best) + 1].at<float>(y, x);
       const float denom = zm - 2 * best_z + zp;
       const float offset = denom < 0 ? 0.5f * (zm - zp) / denom : 0.f;
       out.push_back({static_cast<float>(x),
