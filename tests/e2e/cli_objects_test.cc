@@ -408,13 +408,16 @@ nlohmann::json ObjectsOf(const std::string& left,
 // its shadow. The right image's patch is shifted by the table's disparity
 // change between the two places (the plane is linear in the pixel, so the
 // table in the patch lands where the table is), keeping the object's
-// parallax over the table. That parallax means a height scaled by the
-// table's disparity there against at home (nearer, less high): the height
-// expected. Each object is found within 25 px of where it was pasted, at
-// that height within 5 mm relative to the composite's own table (measured:
-// 1.9 mm at most, the mug), and the table within 3 mm of the apple scene's
-// (measured 2.0 mm nearer). Before dark tops were grown into (plane
-// parallax step 4c) the black mouse was not found here.
+// parallax over the table. A point of disparity d + p on the ray of a
+// table pixel of disparity d lies offset p / (d + p) above the table
+// (offset: the table plane's distance from the left camera), so the
+// height expected at the new place is the one at home scaled by
+// (d_home + p) / (d_new + p). Each object is found within 25 px of where
+// it was pasted, at that height within 5 mm relative to the composite's
+// own table (measured: 1.3 mm at most, the mug), and the table within
+// 3 mm of the apple scene's (measured 2.0 mm nearer). Before dark tops
+// were grown into (plane parallax step 4c) the black mouse was not found
+// here.
 TEST(CliObjects, RealObjectsFromFiveScenesOnOneTable) {
   STEREOCELL_REQUIRE_DATA(data, "real-tables/lattermann-dev");
   testing::TempDir dir;
@@ -464,7 +467,7 @@ TEST(CliObjects, RealObjectsFromFiveScenesOnOneTable) {
                                  o["left"]["size_px"][1].get<double>());
     const int radius = static_cast<int>(size / 2 + 45);  // with its shadow
     const double table_d = a * at.x + b * at.y + c;
-    const double top_d = o["disparity_px"];
+    const double top_d = o.at("disparity_px");
     cv::Mat mask_l = cv::Mat::zeros(left.size(), CV_32F);
     cv::Mat mask_r = mask_l.clone();
     cv::circle(mask_l, at, radius, cv::Scalar(1), cv::FILLED);
@@ -495,9 +498,11 @@ TEST(CliObjects, RealObjectsFromFiveScenesOnOneTable) {
       target = target.mul(cv::Scalar::all(1) - w3) + moved.mul(w3);
     }
     const cv::Point2d now = at + cv::Point2d(dx, dy);
+    const double parallax = top_d - table_d;
+    const double new_d = a * now.x + b * now.y + c;
     expected.push_back({now,
-                        o["height_mm"].get<double>(),
-                        table_d / (a * now.x + b * now.y + c)});
+                        o.at("height_mm").get<double>(),
+                        (table_d + parallax) / (new_d + parallax)});
   }
   cv::Mat l8, r8;
   left.convertTo(l8, CV_8UC3);

@@ -15,10 +15,11 @@ namespace {
 constexpr int kShift = 20;
 constexpr std::size_t kBins = std::size_t{1} << (32 - kShift);
 
+// The sign bit dropped: -0 is binned with +0 (they compare equal).
 uint32_t Bits(float v) {
   uint32_t u = 0;
   std::memcpy(&u, &v, sizeof u);
-  return u;
+  return u & 0x7FFFFFFFu;
 }
 
 }  // namespace

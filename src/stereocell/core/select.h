@@ -14,7 +14,8 @@
 namespace stereocell {
 
 // The k-th smallest (0-based) of values[0, n); every value must be
-// non-negative or +inf (no NaN, no negative numbers, not checked) and
+// non-negative (-0 included) or +inf (no NaN, no negative numbers, not
+// checked) and
 // k < n. `scratch` holds one bin's values; the input is not modified.
 float KthSmallestNonNegative(const float* values,
                              std::size_t n,

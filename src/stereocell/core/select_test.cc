@@ -55,9 +55,10 @@ TEST(KthSmallestNonNegative, AgreesWithNthElementOnOddSizesAndSpreads) {
   }
 }
 
+// -0 and +0, a denormal, infinities: in the order of their values.
 TEST(KthSmallestNonNegative, ZerosAndInfinitiesOrderAsValues) {
   const float inf = std::numeric_limits<float>::infinity();
-  const std::vector<float> v = {inf, 0.f, 3.5f, inf, 0.f, 1e-40f, 2.f};
+  const std::vector<float> v = {inf, 0.f, 3.5f, inf, -0.f, 1e-40f, 2.f};
   std::vector<float> scratch;
   std::vector<float> sorted = v;
   std::sort(sorted.begin(), sorted.end());

@@ -146,14 +146,41 @@ constexpr double kTopEvidence = 0.5;
 // lying within its convex hull (their labels become its own, their boxes
 // empty). A mug lying on its side stands off the table as an open ring
 // around its glossy highlight, which stands off by itself: without this,
-// two objects. Returns the number of labels.
+// two objects. A blob reaching `cut_off` (CV_8U: the image's border, what
+// the other view does not see) is cut off, not an object: it takes
+// nothing in, its holes stay open, and it is not taken in. Returns the
+// number of labels.
 int GroupNested(const cv::Mat& foreground,
+                const cv::Mat& cut_off,
                 double min_area,
                 cv::Mat* labels,
                 std::vector<cv::Rect>* boxes) {
+  cv::Mat pieces;
+  const int np = cv::connectedComponents(foreground, pieces, 8, CV_32S);
+  std::vector<uint8_t> is_cut(static_cast<std::size_t>(np), 0);
+  for (int y = 0; y < pieces.rows; ++y) {
+    const int* p = pieces.ptr<int>(y);
+    const uchar* c = cut_off.ptr<uchar>(y);
+    for (int x = 0; x < pieces.cols; ++x) {
+      if (c[x] && p[x] > 0) is_cut[static_cast<std::size_t>(p[x])] = 1;
+    }
+  }
+  cv::Mat cut = cv::Mat::zeros(foreground.size(), CV_8U);
+  for (int y = 0; y < pieces.rows; ++y) {
+    const int* p = pieces.ptr<int>(y);
+    uchar* c = cut.ptr<uchar>(y);
+    for (int x = 0; x < pieces.cols; ++x) {
+      if (is_cut[static_cast<std::size_t>(p[x])] && p[x] > 0) c[x] = 255;
+    }
+  }
   cv::Mat stats, centroids;
-  const int n = cv::connectedComponentsWithStats(
-      WithHolesFilled(foreground), *labels, stats, centroids, 8, CV_32S);
+  const int n =
+      cv::connectedComponentsWithStats(WithHolesFilled(foreground & ~cut) | cut,
+                                       *labels,
+                                       stats,
+                                       centroids,
+                                       8,
+                                       CV_32S);
   boxes->assign(static_cast<std::size_t>(n), cv::Rect());
   std::vector<int> large;
   for (int b = 1; b < n; ++b) {
@@ -162,12 +189,18 @@ int GroupNested(const cv::Mat& foreground,
                  stats.at<int>(b, cv::CC_STAT_TOP),
                  stats.at<int>(b, cv::CC_STAT_WIDTH),
                  stats.at<int>(b, cv::CC_STAT_HEIGHT));
-    if (stats.at<int>(b, cv::CC_STAT_AREA) >= min_area) large.push_back(b);
+    const cv::Rect& box = (*boxes)[static_cast<std::size_t>(b)];
+    const bool reaches_cut =
+        cv::countNonZero(((*labels)(box) == b) & cut(box)) > 0;
+    if (stats.at<int>(b, cv::CC_STAT_AREA) >= min_area && !reaches_cut) {
+      large.push_back(b);
+    }
   }
   // Largest first: a piece goes to the largest blob whose hull holds it.
   std::sort(large.begin(), large.end(), [&](int p, int q) {
-    return stats.at<int>(p, cv::CC_STAT_AREA) >
-           stats.at<int>(q, cv::CC_STAT_AREA);
+    const int ap = stats.at<int>(p, cv::CC_STAT_AREA),
+              aq = stats.at<int>(q, cv::CC_STAT_AREA);
+    return ap > aq || (ap == aq && p < q);
   });
   for (std::size_t i = 0; i < large.size(); ++i) {
     const int b = large[i];
@@ -377,9 +410,16 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
   cv::morphologyEx(foreground, foreground, cv::MORPH_OPEN, k3);
   cv::morphologyEx(foreground, foreground, cv::MORPH_CLOSE, k5);
   const double min_area = o.min_area_share * work.total();
+  // Where a blob is cut off: the image's border, and what was not seen.
+  cv::Mat cut_off =
+      unseen.empty() ? cv::Mat::zeros(work.size(), CV_8U) : unseen.clone();
+  cut_off.row(0).setTo(255);
+  cut_off.row(cut_off.rows - 1).setTo(255);
+  cut_off.col(0).setTo(255);
+  cut_off.col(cut_off.cols - 1).setTo(255);
   cv::Mat labels;
   std::vector<cv::Rect> boxes;
-  const int n = GroupNested(foreground, min_area, &labels, &boxes);
+  const int n = GroupNested(foreground, cut_off, min_area, &labels, &boxes);
   // HoughCircles on the filtered image: the paper's circle detector,
   // here the confirmation of round tops.
   std::vector<cv::Vec3f> circles;
@@ -433,13 +473,20 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
                              static_cast<float>(m[2]));
       return ColourDistance(colour, table) < o.table_colour_distance;
     };
+    // The blob's main piece, against which a top counts as cut: the
+    // pieces it took in through its hull lie beside it (the outline is
+    // the main piece's), those in its holes within it.
+    std::vector<cv::Point> main_outline;
+    const cv::Mat main = LargestFilled(blob, &main_outline);
+    const int main_area = cv::countNonZero(blob & main);
     bool top_cut = true;
-    if (cv::countNonZero(filled) < area / 4 || table_within()) {
-      filled = LargestFilled(blob, &outline);
+    if (cv::countNonZero(filled) < main_area / 4 || table_within()) {
+      filled = main;
+      outline = main_outline;
       top_cut = false;
     }
     // A top cut out of its blob: clearly less than the whole of it.
-    top_cut = top_cut && cv::countNonZero(filled) < 0.9 * area;
+    top_cut = top_cut && cv::countNonZero(filled) < 0.9 * main_area;
     if (outline.size() < 5 || cv::contourArea(outline) < min_area) continue;
     // Close again what the edge cut opened, then the final outline.
     cv::dilate(filled, filled, k3);

@@ -173,19 +173,27 @@ TEST(Detection, FindsAndMatchesShiftedTops) {
 // piece of foreground inside an open ring's convex hull (a lying mug's
 // highlight inside the ring of its rim and sides) joins the ring; the
 // same piece outside it stays an object of its own, as does a disc
-// beside the ring.
+// beside the ring. The ring's top is then not cut (it is the whole of its
+// main piece).
 TEST(Detection, APieceWithinAnOpenRingIsPartOfIt) {
-  auto scene = [](cv::Point piece) {
+  auto scene = [](cv::Point piece, cv::Point ring = {220, 240}) {
     cv::Mat im(480, 640, CV_8UC3, cv::Scalar(140, 145, 150));
     const cv::Scalar red(40, 50, 200);
-    cv::ellipse(im, {220, 240}, {110, 110}, 0, 40, 320, red, 28);
+    cv::ellipse(im, ring, {110, 110}, 0, 40, 320, red, 28);
     cv::rectangle(
         im, cv::Rect(piece.x - 20, piece.y - 45, 40, 90), red, cv::FILLED);
     cv::circle(im, {520, 120}, 45, cv::Scalar(200, 60, 30), cv::FILLED);
     return im;
   };
-  EXPECT_EQ(DetectObjects(scene({215, 240}), {}).size(), 2u);  // inside
+  const auto inside = DetectObjects(scene({215, 240}), {});
+  ASSERT_EQ(inside.size(), 2u);
+  for (const Detection& d : inside) {
+    EXPECT_FALSE(d.top_cut);  // the ring's top is the ring: nothing cut
+  }
   EXPECT_EQ(DetectObjects(scene({520, 360}), {}).size(), 3u);  // apart
+  // A ring cut off by the image's border is no object and takes nothing
+  // in: the piece within it stays an object of its own.
+  EXPECT_EQ(DetectObjects(scene({100, 240}, {60, 240}), {}).size(), 2u);
 }
 
 // A top cut out of its blob must stand off the table: a coil of black
