@@ -1,6 +1,6 @@
 stereocell_add_library(
   NAME stereocell_objects
-  SRCS assignment.cc detection.cc matching.cc plane_parallax.cc shape.cc
+  SRCS assignment.cc detection.cc masks.cc matching.cc plane_parallax.cc shape.cc
        stage_objects.cc table_plane.cc
        score.cc stage_pipeline.cc
   PUBLIC_LINK_LIBS stereocell_calib stereocell_cloud stereocell_stereo

@@ -2,6 +2,7 @@
 
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
+#include "stereocell/objects/masks.h"
 
 #include <opencv2/imgproc.hpp>
 
@@ -116,22 +117,6 @@ cv::Mat LargestFilled(const cv::Mat& mask, std::vector<cv::Point>* outline) {
   return out;
 }
 
-// `mask` with its holes filled: the background not 4-connected to the
-// image's border.
-cv::Mat WithHolesFilled(const cv::Mat& mask) {
-  cv::Mat outside;
-  cv::copyMakeBorder(mask, outside, 1, 1, 1, 1, cv::BORDER_CONSTANT, 0);
-  cv::floodFill(outside,
-                cv::Point(0, 0),
-                cv::Scalar(255),
-                nullptr,
-                cv::Scalar(),
-                cv::Scalar(),
-                4);
-  const cv::Mat reached = outside(cv::Rect(1, 1, mask.cols, mask.rows));
-  return mask | ~reached;
-}
-
 // A piece of foreground of at least `min_area` with at least this share
 // of its pixels inside a larger one's convex hull is part of it.
 constexpr double kNestedShare = 0.9;
@@ -147,40 +132,19 @@ constexpr double kTopEvidence = 0.5;
 // empty). A mug lying on its side stands off the table as an open ring
 // around its glossy highlight, which stands off by itself: without this,
 // two objects. A blob reaching `cut_off` (CV_8U: the image's border, what
-// the other view does not see) is cut off, not an object: it takes
-// nothing in, its holes stay open, and it is not taken in. Returns the
-// number of labels.
+// the other view does not see) may be cut off: it is no object (its box
+// empty), takes nothing in, its holes stay open, and it is not taken in.
+// Returns the number of labels.
 int GroupNested(const cv::Mat& foreground,
                 const cv::Mat& cut_off,
                 double min_area,
                 cv::Mat* labels,
                 std::vector<cv::Rect>* boxes) {
-  cv::Mat pieces;
-  const int np = cv::connectedComponents(foreground, pieces, 8, CV_32S);
-  std::vector<uint8_t> is_cut(static_cast<std::size_t>(np), 0);
-  for (int y = 0; y < pieces.rows; ++y) {
-    const int* p = pieces.ptr<int>(y);
-    const uchar* c = cut_off.ptr<uchar>(y);
-    for (int x = 0; x < pieces.cols; ++x) {
-      if (c[x] && p[x] > 0) is_cut[static_cast<std::size_t>(p[x])] = 1;
-    }
-  }
-  cv::Mat cut = cv::Mat::zeros(foreground.size(), CV_8U);
-  for (int y = 0; y < pieces.rows; ++y) {
-    const int* p = pieces.ptr<int>(y);
-    uchar* c = cut.ptr<uchar>(y);
-    for (int x = 0; x < pieces.cols; ++x) {
-      if (is_cut[static_cast<std::size_t>(p[x])] && p[x] > 0) c[x] = 255;
-    }
-  }
+  // The pieces of foreground holding a pixel of cut_off.
+  const cv::Mat cut = Touching(foreground, cut_off & foreground);
   cv::Mat stats, centroids;
-  const int n =
-      cv::connectedComponentsWithStats(WithHolesFilled(foreground & ~cut) | cut,
-                                       *labels,
-                                       stats,
-                                       centroids,
-                                       8,
-                                       CV_32S);
+  const int n = cv::connectedComponentsWithStats(
+      FillHoles(foreground & ~cut) | cut, *labels, stats, centroids, 8, CV_32S);
   boxes->assign(static_cast<std::size_t>(n), cv::Rect());
   std::vector<int> large;
   for (int b = 1; b < n; ++b) {
@@ -190,9 +154,9 @@ int GroupNested(const cv::Mat& foreground,
                  stats.at<int>(b, cv::CC_STAT_WIDTH),
                  stats.at<int>(b, cv::CC_STAT_HEIGHT));
     const cv::Rect& box = (*boxes)[static_cast<std::size_t>(b)];
-    const bool reaches_cut =
-        cv::countNonZero(((*labels)(box) == b) & cut(box)) > 0;
-    if (stats.at<int>(b, cv::CC_STAT_AREA) >= min_area && !reaches_cut) {
+    if (cv::countNonZero(((*labels)(box) == b) & cut(box)) > 0) {
+      (*boxes)[static_cast<std::size_t>(b)] = cv::Rect();  // cut off
+    } else if (stats.at<int>(b, cv::CC_STAT_AREA) >= min_area) {
       large.push_back(b);
     }
   }
@@ -410,7 +374,8 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
   cv::morphologyEx(foreground, foreground, cv::MORPH_OPEN, k3);
   cv::morphologyEx(foreground, foreground, cv::MORPH_CLOSE, k5);
   const double min_area = o.min_area_share * work.total();
-  // Where a blob is cut off: the image's border, and what was not seen.
+  // Where a blob may be cut off, not a whole top: the image's border, and
+  // what was not seen.
   cv::Mat cut_off =
       unseen.empty() ? cv::Mat::zeros(work.size(), CV_8U) : unseen.clone();
   cut_off.row(0).setTo(255);
@@ -436,17 +401,11 @@ std::vector<Detection> DetectObjects(const cv::Mat& image,
   cv::Mat tops_debug = filtered.clone();
   for (int b = 1; b < n; ++b) {
     const cv::Rect roi = boxes[static_cast<std::size_t>(b)];
-    if (roi.empty()) continue;  // taken by the blob around it
+    if (roi.empty()) continue;  // cut off, or taken by the blob around it
     // The blob: its foreground and that of the pieces it took.
     const cv::Mat blob = (labels(roi) == b) & foreground(roi);
     const int area = cv::countNonZero(blob);
     if (area < min_area) continue;
-    // A blob touching the border may be cut off: not a whole top.
-    if (roi.x == 0 || roi.y == 0 || roi.br().x == work.cols ||
-        roi.br().y == work.rows) {
-      continue;
-    }
-    if (!unseen.empty() && cv::countNonZero(blob & unseen(roi)) > 0) continue;
     // 3. The top: the brighter part, when it stands out. (Cutting it by
     // height instead, where the matcher covered the blob, gave worse
     // shapes: the matcher fattens edges. Measured on the 10 textured

@@ -3,6 +3,7 @@
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
 #include "stereocell/core/parallel.h"
+#include "stereocell/objects/masks.h"
 
 #include <opencv2/imgproc.hpp>
 
@@ -122,44 +123,6 @@ cv::Mat MaxOverChannels(const cv::Mat& image) {
 cv::Mat Ellipse(double diameter_px) {
   const int k = std::max(1, static_cast<int>(std::lround(diameter_px)) | 1);
   return cv::getStructuringElement(cv::MORPH_ELLIPSE, {k, k});
-}
-
-// Holes filled: every outer contour drawn filled.
-cv::Mat FillHoles(const cv::Mat& mask) {
-  std::vector<std::vector<cv::Point>> contours;
-  cv::findContours(
-      mask.clone(), contours, cv::RETR_EXTERNAL, cv::CHAIN_APPROX_SIMPLE);
-  cv::Mat out = cv::Mat::zeros(mask.size(), CV_8U);
-  cv::drawContours(out, contours, -1, cv::Scalar(255), cv::FILLED);
-  return out;
-}
-
-// The components of `grow | seed` (`connectivity` 8 or 4) that hold a
-// pixel of `seed`.
-cv::Mat Touching(const cv::Mat& grow,
-                 const cv::Mat& seed,
-                 int connectivity = 8) {
-  cv::Mat labels;
-  const int n =
-      cv::connectedComponents(grow | seed, labels, connectivity, CV_32S);
-  std::vector<uint8_t> keep(static_cast<std::size_t>(n), 0);
-  for (int y = 0; y < seed.rows; ++y) {
-    const uchar* m = seed.ptr<uchar>(y);
-    const int* lb = labels.ptr<int>(y);
-    for (int x = 0; x < seed.cols; ++x) {
-      if (m[x]) keep[static_cast<std::size_t>(lb[x])] = 1;
-    }
-  }
-  keep[0] = 0;
-  cv::Mat out = cv::Mat::zeros(seed.size(), CV_8U);
-  for (int y = 0; y < seed.rows; ++y) {
-    const int* lb = labels.ptr<int>(y);
-    uchar* m = out.ptr<uchar>(y);
-    for (int x = 0; x < seed.cols; ++x) {
-      if (keep[static_cast<std::size_t>(lb[x])]) m[x] = 255;
-    }
-  }
-  return out;
 }
 
 // The median of `values` over `mask`, NaN when the mask is empty.
