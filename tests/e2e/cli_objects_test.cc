@@ -661,6 +661,11 @@ TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
   // 59 mm off); compared at the finer levels' structure, 0.8 degrees, 1.2 mm at
   // the centre, heights 2.1 mm. Its bounds say so (the 0.3 degrees are
   // not met there).
+  // Seed 12 at 16 degrees and seed 14 at 11 (a 40 mm baseline): the
+  // coarse plane runs through the tops of the low objects, 1.1 and 4.5
+  // degrees off, until the finer level's matches behind it (the objects'
+  // contact lines) move it back: 0.08 and 0.20 degrees, 0.25 and 0.30 mm
+  // at the centre. Seed 14's low boxes' heights stay 3.0 mm off (mean).
   for (const auto& [seed,
                     tilt,
                     objects,
@@ -671,7 +676,9 @@ TEST(CliObjects, RenderedPlainTiltedTableItsPlaneFromThePair) {
                          {"3", "20", "6"},
                          {"4", "10", "7"},
                          {"9", "18", "6"},
-                         {"12", "19", "3", 1.5, 3.0, 2.0}}) {
+                         {"12", "19", "3", 1.5, 3.0, 2.0},
+                         {"12", "16", "3"},
+                         {"14", "11", "5", 0.3, 3.5, 1.0}}) {
     SCOPED_TRACE("seed " + seed + ", tilt " + tilt);
     testing::TempDir dir;
     ASSERT_EQ(testing::RunCli({"synth",

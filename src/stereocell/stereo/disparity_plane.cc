@@ -149,18 +149,23 @@ struct Match {
   float x, y, d;
 };
 
-// The confident block matches of the coarse level.
-std::vector<Match> CoarseMatches(const Level& lv,
-                                 const DisparityPlaneOptions& o) {
-  const cv::Mat& l = lv.left;
-  const cv::Mat& r = lv.right;
+// The confident block matches of one level against n shifted copies of
+// its right image: shifted(k) is the right image sampled at the disparity
+// disparity(k, x, y) (equal steps of one level pixel in k), the ZNCC over
+// window x window blocks at each k; a match is a clear, unique peak
+// (min_zncc, min_margin over any k more than one step away), its
+// disparity interpolated by a parabola through the peak.
+template <typename Shifted, typename DisparityOf>
+std::vector<Match> BlockMatches(const cv::Mat& l,
+                                int n,
+                                const Shifted& shifted,
+                                const DisparityOf& disparity,
+                                const DisparityPlaneOptions& o,
+                                cv::Mat* peak = nullptr) {
   const int w = l.cols, h = l.rows, half = o.window / 2;
-  const int d_lo = std::max(0, static_cast<int>(o.min_disparity / lv.scale));
-  const int d_hi =
-      std::min(w - o.window - 1,
-               static_cast<int>(std::ceil(o.max_disparity / lv.scale)));
   std::vector<Match> out;
-  if (d_hi < d_lo + 2) return out;
+  if (peak != nullptr) *peak = cv::Mat(l.size(), CV_32F, cv::Scalar(NAN));
+  if (n < 3) return out;
   const cv::Size box(o.window, o.window);
   cv::Mat ml, sl;
   cv::boxFilter(l, ml, CV_32F, box);
@@ -168,12 +173,10 @@ std::vector<Match> CoarseMatches(const Level& lv,
   sl = sl - ml.mul(ml);
   cv::max(sl, 1e-6, sl);
   cv::sqrt(sl, sl);
-  const int n = d_hi - d_lo + 1;
   std::vector<cv::Mat> volume(static_cast<std::size_t>(n));
   ParallelFor(static_cast<std::size_t>(n), [&](std::size_t k) {
-    const int d = d_lo + static_cast<int>(k);
-    cv::Mat rs = cv::Mat::zeros(r.size(), CV_32F);
-    r(cv::Rect(0, 0, w - d, h)).copyTo(rs(cv::Rect(d, 0, w - d, h)));
+    cv::Mat unseen;  // where the shifted right image has no sample
+    const cv::Mat rs = shifted(static_cast<int>(k), &unseen);
     cv::Mat mr, sr, lr;
     cv::boxFilter(rs, mr, CV_32F, box);
     cv::boxFilter(rs.mul(rs), sr, CV_32F, box);
@@ -182,8 +185,12 @@ std::vector<Match> CoarseMatches(const Level& lv,
     cv::max(sr, 1e-6, sr);
     cv::sqrt(sr, sr);
     cv::Mat z = (lr - ml.mul(mr)) / sl.mul(sr);
-    // Where the shifted window reaches past the right image's left edge.
-    z(cv::Rect(0, 0, std::min(w, d + half + 1), h)).setTo(-2);
+    // Where the window reaches past the right image's edge.
+    if (!unseen.empty()) {
+      cv::Mat grown;
+      cv::dilate(unseen, grown, cv::Mat::ones(box, CV_8U));
+      z.setTo(-2, grown);
+    }
     volume[k] = z;
   });
   for (int y = half; y < h - half; ++y) {
@@ -197,6 +204,9 @@ std::vector<Match> CoarseMatches(const Level& lv,
           best_z = z;
           best = k;
         }
+      }
+      if (peak != nullptr && best >= 0) {
+        peak->at<float>(y, x) = static_cast<float>(disparity(best, x, y));
       }
       if (best <= 0 || best >= n - 1 || best_z < o.min_zncc) continue;
       float second = -2;
@@ -214,8 +224,100 @@ std::vector<Match> CoarseMatches(const Level& lv,
       const float offset = denom < 0 ? 0.5f * (zm - zp) / denom : 0.f;
       out.push_back({static_cast<float>(x),
                      static_cast<float>(y),
-                     static_cast<float>(d_lo + best) + offset});
+                     static_cast<float>(disparity(best, x, y) + offset)});
     }
+  }
+  return out;
+}
+
+// The confident block matches of the coarse level over the whole range.
+std::vector<Match> CoarseMatches(const Level& lv,
+                                 const DisparityPlaneOptions& o,
+                                 cv::Mat* peak) {
+  const cv::Mat& r = lv.right;
+  const int w = r.cols, h = r.rows;
+  const int d_lo = std::max(0, static_cast<int>(o.min_disparity / lv.scale));
+  const int d_hi =
+      std::min(w - o.window - 1,
+               static_cast<int>(std::ceil(o.max_disparity / lv.scale)));
+  if (d_hi < d_lo + 2) return {};
+  auto shifted = [&](int k, cv::Mat* unseen) {
+    const int d = d_lo + k;
+    cv::Mat rs = cv::Mat::zeros(r.size(), CV_32F);
+    r(cv::Rect(0, 0, w - d, h)).copyTo(rs(cv::Rect(d, 0, w - d, h)));
+    *unseen = cv::Mat::zeros(r.size(), CV_8U);
+    (*unseen)(cv::Rect(0, 0, std::min(w, d + 1), h)).setTo(1);
+    return rs;
+  };
+  return BlockMatches(
+      lv.left,
+      d_hi - d_lo + 1,
+      shifted,
+      [&](int k, int, int) { return static_cast<double>(d_lo + k); },
+      o,
+      peak);
+}
+
+// The confident block matches of a level within `reach` of its pixels of
+// the plane p (this level's), behind it and in front of it: the right
+// image warped by the plane once, then shifted by whole pixels (a shift
+// by k samples the right image at x - k - p(x - k, y), the disparity
+// p(x, y) + k (1 - a), exactly, p being affine). So that a taller object's
+// blocks do not take a false peak inside the reach, the shifts go on in
+// steps of two up to `up`; matches found there are dropped.
+std::vector<Match> MatchesAbout(const Level& lv,
+                                const DisparityPlane& p,
+                                int reach,
+                                int up,
+                                const DisparityPlaneOptions& o) {
+  const cv::Mat& r = lv.right;
+  const int w = r.cols, h = r.rows;
+  cv::Mat map_x(r.size(), CV_32F), map_y(r.size(), CV_32F);
+  for (int y = 0; y < h; ++y) {
+    float* mx = map_x.ptr<float>(y);
+    float* my = map_y.ptr<float>(y);
+    for (int x = 0; x < w; ++x) {
+      mx[x] = static_cast<float>(x - p.At(x, y));
+      my[x] = static_cast<float>(y);
+    }
+  }
+  cv::Mat warped;
+  cv::remap(r,
+            warped,
+            map_x,
+            map_y,
+            cv::INTER_LINEAR,
+            cv::BORDER_CONSTANT,
+            cv::Scalar(0));
+  const cv::Mat outside = (map_x < 0) | (map_x > w - 1);
+  std::vector<int> shifts;
+  for (int k = -reach; k <= reach + 1; ++k) shifts.push_back(k);
+  for (int k = reach + 3; k <= up; k += 2) shifts.push_back(k);
+  auto shifted = [&](int i, cv::Mat* unseen) {
+    const int k = shifts[static_cast<std::size_t>(i)];
+    cv::Mat rs = cv::Mat::zeros(r.size(), CV_32F);
+    *unseen = cv::Mat::ones(r.size(), CV_8U);
+    const int n = w - std::abs(k);
+    if (n > 0) {
+      const cv::Rect from(std::max(0, -k), 0, n, h),
+          to(std::max(0, k), 0, n, h);
+      warped(from).copyTo(rs(to));
+      outside(from).copyTo((*unseen)(to));
+    }
+    return rs;
+  };
+  std::vector<Match> all = BlockMatches(
+      lv.left,
+      static_cast<int>(shifts.size()),
+      shifted,
+      [&](int i, int x, int y) {
+        const int k = shifts[static_cast<std::size_t>(i)];
+        return p.At(x, y) + k * (1 - p.a);
+      },
+      o);
+  std::vector<Match> out;
+  for (const Match& m : all) {
+    if (m.d - p.At(m.x, m.y) <= (reach + 1) * (1 - p.a)) out.push_back(m);
   }
   return out;
 }
@@ -323,6 +425,130 @@ std::vector<std::pair<DisparityPlane, int>> RansacPlanes(
     }
     out.emplace_back(best, inliers);
     matches.swap(rest);
+  }
+  return out;
+}
+
+// Matches more than twice the band behind the plane p (the same level).
+int Behind(const std::vector<Match>& matches,
+           const DisparityPlane& p,
+           double band) {
+  int n = 0;
+  for (const Match& m : matches) n += m.d - p.At(m.x, m.y) < -2 * band;
+  return n;
+}
+
+// Whether a count of `fewer` is below one of `more` by kSignificant
+// standard deviations of their difference (Poisson counts).
+constexpr double kSignificant = 3;
+bool SignificantlyFewer(int fewer, int more) {
+  return more - fewer >= kSignificant * std::sqrt(std::max(1, fewer + more));
+}
+
+// Of the planes through three matches within `limit` px of `near` at
+// every corner of a w x h image, and with at least kBackMostShare of the
+// most inliers any of them has: the one with the fewest matches behind
+// it (the most inliers among equals), refined by least squares on its
+// inliers.
+constexpr double kBackMostShare = 0.5;
+DisparityPlane BackMost(const std::vector<Match>& matches,
+                        const DisparityPlane& near,
+                        double limit,
+                        const cv::Size& size,
+                        double band,
+                        const DisparityPlaneOptions& o) {
+  std::mt19937 rng(o.seed);
+  std::uniform_int_distribution<std::size_t> pick(0, matches.size() - 1);
+  const std::size_t iterations =
+      2 * static_cast<std::size_t>(std::max(1, o.ransac_iterations));
+  std::vector<std::array<std::size_t, 3>> draws(iterations);
+  for (auto& d : draws) d = {pick(rng), pick(rng), pick(rng)};
+  std::vector<DisparityPlane> planes(iterations);
+  std::vector<int> inliers(iterations, -1), behind(iterations, 0);
+  ParallelFor(iterations, [&](std::size_t it) {
+    const auto& d = draws[it];
+    DisparityPlane& p = planes[it];
+    if (!SolvePlane({&matches[d[0]], &matches[d[1]], &matches[d[2]]}, &p)) {
+      return;
+    }
+    for (const double x : {0.0, size.width - 1.0}) {
+      for (const double y : {0.0, size.height - 1.0}) {
+        if (std::abs(p.At(x, y) - near.At(x, y)) > limit) return;
+      }
+    }
+    int in = 0, b = 0;
+    for (const Match& m : matches) {
+      const double r = m.d - p.At(m.x, m.y);
+      in += std::abs(r) < band;
+      b += r < -2 * band;
+    }
+    inliers[it] = in;
+    behind[it] = b;
+  });
+  const int most = *std::max_element(inliers.begin(), inliers.end());
+  std::size_t best = iterations;
+  for (std::size_t it = 0; it < iterations; ++it) {
+    if (inliers[it] < 0 || inliers[it] < kBackMostShare * most) continue;
+    if (best == iterations || behind[it] < behind[best] ||
+        (behind[it] == behind[best] && inliers[it] > inliers[best])) {
+      best = it;
+    }
+  }
+  if (best == iterations) return near;
+  DisparityPlane p = planes[best];
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<const Match*> in;
+    for (const Match& m : matches) {
+      if (std::abs(p.At(m.x, m.y) - m.d) < band) in.push_back(&m);
+    }
+    if (in.size() >= 3) SolvePlane(in, &p);
+  }
+  return p;
+}
+
+// The finer level's confident matches within kBehindReach of its pixels
+// of the plane `full` (full resolution) behind and in front of it, the
+// shifts going on above it as far as the tallest of the coarse matches
+// (their 99.5th percentile above the plane, at most kAboveReach); a match
+// where the coarse level's best disparity lies beyond the reach above the
+// plane is a taller object's, dropped.
+constexpr int kBehindReach = 6;  // px at the finer level
+constexpr int kAboveReach = 24;  // px at the finer level
+constexpr std::size_t kMinFineMatches = 30;
+std::vector<Match> MatchesNear(const Level& fine,
+                               const Level& top,
+                               const cv::Mat& coarse_peak,
+                               const std::vector<Match>& coarse_matches,
+                               const DisparityPlane& full,
+                               const DisparityPlaneOptions& o) {
+  const DisparityPlane at_top = ToLevel(full, top.scale);
+  const double f = static_cast<double>(fine.scale) / top.scale;
+  std::vector<float> above;
+  above.reserve(coarse_matches.size());
+  for (const Match& m : coarse_matches) {
+    above.push_back(static_cast<float>(m.d - at_top.At(m.x, m.y)));
+  }
+  double tallest = 0;
+  if (!above.empty()) {
+    const std::size_t k = static_cast<std::size_t>(0.995 * (above.size() - 1));
+    std::nth_element(above.begin(), above.begin() + k, above.end());
+    tallest = above[k];
+  }
+  const int up = std::clamp(
+      static_cast<int>(std::ceil(tallest / f)) + 2, kBehindReach, kAboveReach);
+  std::vector<Match> out;
+  for (const Match& m :
+       MatchesAbout(fine, ToLevel(full, fine.scale), kBehindReach, up, o)) {
+    const int cx =
+        std::clamp(cvRound((m.x + 0.5) * f - 0.5), 0, coarse_peak.cols - 1);
+    const int cy =
+        std::clamp(cvRound((m.y + 0.5) * f - 0.5), 0, coarse_peak.rows - 1);
+    const float peak = coarse_peak.at<float>(cy, cx);
+    if (std::isfinite(peak) &&
+        peak - at_top.At(cx, cy) > kBehindReach * f + 1) {
+      continue;
+    }
+    out.push_back(m);
   }
   return out;
 }
@@ -614,7 +840,8 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   const int finest = std::min(o.finest_level, coarse);
   // 1. The coarse level's confident matches and their planes.
   const Level top = MakeLevel(lg, rg, coarse);
-  const std::vector<Match> matches = CoarseMatches(top, o);
+  cv::Mat coarse_peak;
+  const std::vector<Match> matches = CoarseMatches(top, o, &coarse_peak);
   DisparityPlaneFit fit;
   fit.coarse_matches = static_cast<int>(matches.size());
   // Candidates at the matches' precision and at three times it: the tight
@@ -769,9 +996,42 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
       }
     }
   }
+  // 3b. Nothing is seen through a table. At the coarse level a plane
+  // through the tops of low objects lies within a pixel or two of the
+  // table there and leaves few matches behind it; at the finer level the
+  // objects' contact lines (where a side meets the table: no disparity
+  // step, so no fattening) stand clearly behind such a plane. Of the
+  // planes near the winner, the one with the fewest of that level's
+  // confident matches behind it (BackMost) replaces it when it has
+  // significantly fewer behind it (kSignificant). Rendered plain tables
+  // (scripts/eval_plain_tables.sh, 69 stages of seeds 1-26 at tilts of
+  // 10-20 degrees): the plane within 0.3 degrees and 1 mm on 56, 53
+  // without; a 40 mm baseline at 11 degrees (seed 14): 4.5 -> 0.2 degrees
+  // off. The 18 real tables: distances within 0.2 mm but the laptop's,
+  // 4.4 mm nearer the others (the spread over the 18: 4.5 -> 1.0 mm).
+  DisparityPlane chosen = refined[winner];
+  const int sf = std::max(finest, coarse / 2);
+  const Level* fine = nullptr;
+  for (const Level& lv : pyramid) {
+    if (lv.scale == sf) fine = &lv;
+  }
+  if (fine != nullptr) {
+    const double band = o.ransac_inlier_px;
+    const std::vector<Match> near =
+        MatchesNear(*fine, top, coarse_peak, matches, chosen, o);
+    if (near.size() >= kMinFineMatches) {
+      const DisparityPlane at = ToLevel(chosen, sf);
+      const DisparityPlane back =
+          BackMost(near, at, kBehindReach / 2.0, fine->left.size(), band, o);
+      if (SignificantlyFewer(Behind(near, back, band),
+                             Behind(near, at, band))) {
+        chosen = ToFull(back, sf);
+      }
+    }
+  }
   double sigma = 0;
   const DisparityPlane start =
-      coarse_to_fine(refined[winner], compare_at + 1, pyramid.size(), &sigma);
+      coarse_to_fine(chosen, compare_at + 1, pyramid.size(), &sigma);
   fit.coarse_inliers = tier[winner]->inliers;
   // 4. Every level at once: the coarser levels (down to about 80 px wide)
   // carry the table's smooth shading.
