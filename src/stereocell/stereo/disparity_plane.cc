@@ -174,58 +174,83 @@ std::vector<Match> BlockMatches(const cv::Mat& l,
   cv::max(sl, 1e-6, sl);
   cv::sqrt(sl, sl);
   std::vector<cv::Mat> volume(static_cast<std::size_t>(n));
-  ParallelFor(static_cast<std::size_t>(n), [&](std::size_t k) {
-    cv::Mat unseen;  // where the shifted right image has no sample
-    const cv::Mat rs = shifted(static_cast<int>(k), &unseen);
-    cv::Mat mr, sr, lr;
-    cv::boxFilter(rs, mr, CV_32F, box);
-    cv::boxFilter(rs.mul(rs), sr, CV_32F, box);
-    cv::boxFilter(l.mul(rs), lr, CV_32F, box);
-    sr = sr - mr.mul(mr);
-    cv::max(sr, 1e-6, sr);
-    cv::sqrt(sr, sr);
-    cv::Mat z = (lr - ml.mul(mr)) / sl.mul(sr);
-    // Where the window reaches past the right image's edge.
-    if (!unseen.empty()) {
-      cv::Mat grown;
-      cv::dilate(unseen, grown, cv::Mat::ones(box, CV_8U));
-      z.setTo(-2, grown);
-    }
-    volume[k] = z;
-  });
-  for (int y = half; y < h - half; ++y) {
-    for (int x = half; x < w - half; ++x) {
-      if (sl.at<float>(y, x) < kMinBlockContrast) continue;
-      int best = -1;
-      float best_z = -2;
-      for (int k = 0; k < n; ++k) {
-        const float z = volume[static_cast<std::size_t>(k)].at<float>(y, x);
-        if (z > best_z) {
-          best_z = z;
-          best = k;
+  // The shifts in one chunk a thread, each chunk's buffers reused from one
+  // shift to the next: fresh ones for each cost a fifth of the fit in page
+  // faults.
+  const std::size_t chunks =
+      std::min<std::size_t>(static_cast<std::size_t>(n),
+                            static_cast<std::size_t>(DefaultThreadCount()));
+  ParallelFor(chunks, [&](std::size_t chunk) {
+    cv::Mat rs, unseen, rr, lrs, mr, sr, lr, grown;
+    const cv::Mat grow = cv::Mat::ones(box, CV_8U);
+    for (std::size_t k = chunk; k < static_cast<std::size_t>(n); k += chunks) {
+      shifted(static_cast<int>(k), &rs, &unseen);
+      cv::multiply(rs, rs, rr);
+      cv::multiply(l, rs, lrs);
+      cv::boxFilter(rs, mr, CV_32F, box);
+      cv::boxFilter(rr, sr, CV_32F, box);
+      cv::boxFilter(lrs, lr, CV_32F, box);
+      // Where the window reaches past the right image's edge.
+      cv::dilate(unseen, grown, grow);
+      cv::Mat& z = volume[k];
+      z.create(l.size(), CV_32F);
+      for (int y = 0; y < h; ++y) {
+        const float* pm = mr.ptr<float>(y);
+        const float* ps = sr.ptr<float>(y);
+        const float* pc = lr.ptr<float>(y);
+        const float* pml = ml.ptr<float>(y);
+        const float* psl = sl.ptr<float>(y);
+        const uint8_t* pg = grown.ptr<uint8_t>(y);
+        float* pz = z.ptr<float>(y);
+        for (int x = 0; x < w; ++x) {
+          const float sd = std::sqrt(std::max(ps[x] - pm[x] * pm[x], 1e-6f));
+          pz[x] = pg[x] ? -2.f : (pc[x] - pml[x] * pm[x]) / (psl[x] * sd);
         }
       }
-      if (peak != nullptr && best >= 0) {
-        peak->at<float>(y, x) = static_cast<float>(disparity(best, x, y));
-      }
-      if (best <= 0 || best >= n - 1 || best_z < o.min_zncc) continue;
-      float second = -2;
-      for (int k = 0; k < n; ++k) {
-        if (std::abs(k - best) <= 1) continue;
-        second = std::max(second,
-                          volume[static_cast<std::size_t>(k)].at<float>(y, x));
-      }
-      if (best_z - second < o.min_margin) continue;
-      const float zm =
-          volume[static_cast<std::size_t>(best) - 1].at<float>(y, x);
-      const float zp =
-          volume[static_cast<std::size_t>(best) + 1].at<float>(y, x);
-      const float denom = zm - 2 * best_z + zp;
-      const float offset = denom < 0 ? 0.5f * (zm - zp) / denom : 0.f;
-      out.push_back({static_cast<float>(x),
-                     static_cast<float>(y),
-                     static_cast<float>(disparity(best, x, y) + offset)});
     }
+  });
+  // The rows scanned in parallel, their matches joined in row order.
+  std::vector<std::vector<Match>> rows(static_cast<std::size_t>(h));
+  ParallelFor(
+      static_cast<std::size_t>(std::max(0, h - 2 * half)),
+      [&](std::size_t row) {
+        const int y = half + static_cast<int>(row);
+        std::vector<Match>& found = rows[row];
+        for (int x = half; x < w - half; ++x) {
+          if (sl.at<float>(y, x) < kMinBlockContrast) continue;
+          int best = -1;
+          float best_z = -2;
+          for (int k = 0; k < n; ++k) {
+            const float z = volume[static_cast<std::size_t>(k)].at<float>(y, x);
+            if (z > best_z) {
+              best_z = z;
+              best = k;
+            }
+          }
+          if (peak != nullptr && best >= 0) {
+            peak->at<float>(y, x) = static_cast<float>(disparity(best, x, y));
+          }
+          if (best <= 0 || best >= n - 1 || best_z < o.min_zncc) continue;
+          float second = -2;
+          for (int k = 0; k < n; ++k) {
+            if (std::abs(k - best) <= 1) continue;
+            second = std::max(
+                second, volume[static_cast<std::size_t>(k)].at<float>(y, x));
+          }
+          if (best_z - second < o.min_margin) continue;
+          const float zm =
+              volume[static_cast<std::size_t>(best) - 1].at<float>(y, x);
+          const float zp =
+              volume[static_cast<std::size_t>(best) + 1].at<float>(y, x);
+          const float denom = zm - 2 * best_z + zp;
+          const float offset = denom < 0 ? 0.5f * (zm - zp) / denom : 0.f;
+          found.push_back({static_cast<float>(x),
+                           static_cast<float>(y),
+                           static_cast<float>(disparity(best, x, y) + offset)});
+        }
+      });
+  for (const std::vector<Match>& found : rows) {
+    out.insert(out.end(), found.begin(), found.end());
   }
   return out;
 }
@@ -241,13 +266,14 @@ std::vector<Match> CoarseMatches(const Level& lv,
       std::min(w - o.window - 1,
                static_cast<int>(std::ceil(o.max_disparity / lv.scale)));
   if (d_hi < d_lo + 2) return {};
-  auto shifted = [&](int k, cv::Mat* unseen) {
+  auto shifted = [&](int k, cv::Mat* rs, cv::Mat* unseen) {
     const int d = d_lo + k;
-    cv::Mat rs = cv::Mat::zeros(r.size(), CV_32F);
-    r(cv::Rect(0, 0, w - d, h)).copyTo(rs(cv::Rect(d, 0, w - d, h)));
-    *unseen = cv::Mat::zeros(r.size(), CV_8U);
+    rs->create(r.size(), CV_32F);
+    rs->setTo(0);
+    r(cv::Rect(0, 0, w - d, h)).copyTo((*rs)(cv::Rect(d, 0, w - d, h)));
+    unseen->create(r.size(), CV_8U);
+    unseen->setTo(0);
     (*unseen)(cv::Rect(0, 0, std::min(w, d + 1), h)).setTo(1);
-    return rs;
   };
   return BlockMatches(
       lv.left,
@@ -293,18 +319,19 @@ std::vector<Match> MatchesAbout(const Level& lv,
   std::vector<int> shifts;
   for (int k = -reach; k <= reach + 1; ++k) shifts.push_back(k);
   for (int k = reach + 3; k <= up; k += 2) shifts.push_back(k);
-  auto shifted = [&](int i, cv::Mat* unseen) {
+  auto shifted = [&](int i, cv::Mat* rs, cv::Mat* unseen) {
     const int k = shifts[static_cast<std::size_t>(i)];
-    cv::Mat rs = cv::Mat::zeros(r.size(), CV_32F);
-    *unseen = cv::Mat::ones(r.size(), CV_8U);
+    rs->create(r.size(), CV_32F);
+    rs->setTo(0);
+    unseen->create(r.size(), CV_8U);
+    unseen->setTo(1);
     const int n = w - std::abs(k);
     if (n > 0) {
       const cv::Rect from(std::max(0, -k), 0, n, h),
           to(std::max(0, k), 0, n, h);
-      warped(from).copyTo(rs(to));
+      warped(from).copyTo((*rs)(to));
       outside(from).copyTo((*unseen)(to));
     }
-    return rs;
   };
   std::vector<Match> all = BlockMatches(
       lv.left,
