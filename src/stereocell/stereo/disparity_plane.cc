@@ -363,6 +363,20 @@ bool SolvePlane(const std::vector<const Match*>& m, DisparityPlane* p) {
   return std::isfinite(s[0]) && std::isfinite(s[1]) && std::isfinite(s[2]);
 }
 
+// Least squares on the matches within `band` of *p, twice (the band
+// tightens about the refined plane).
+void RefineOnInliers(const std::vector<Match>& matches,
+                     double band,
+                     DisparityPlane* p) {
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<const Match*> in;
+    for (const Match& m : matches) {
+      if (std::abs(p->At(m.x, m.y) - m.d) < band) in.push_back(&m);
+    }
+    if (in.size() >= 3) SolvePlane(in, p);
+  }
+}
+
 // Sequential RANSAC: the best plane of the matches, then the best of those
 // left, up to `count` planes. With `back_most`, each match more than twice
 // the inlier band behind a plane (behind as the comparison of the
@@ -432,15 +446,7 @@ std::vector<std::pair<DisparityPlane, int>> RansacPlanes(
     }
     if (best_count < static_cast<int>(kMinMatches)) break;
     // Least squares on the inliers, twice (the band tightens).
-    for (int pass = 0; pass < 2; ++pass) {
-      std::vector<const Match*> in;
-      for (const Match& m : matches) {
-        if (std::abs(best.At(m.x, m.y) - m.d) < o.ransac_inlier_px) {
-          in.push_back(&m);
-        }
-      }
-      if (in.size() >= 3) SolvePlane(in, &best);
-    }
+    RefineOnInliers(matches, o.ransac_inlier_px, &best);
     std::vector<Match> rest;
     int inliers = 0;
     for (const Match& m : matches) {
@@ -523,13 +529,7 @@ DisparityPlane BackMost(const std::vector<Match>& matches,
   }
   if (best == iterations) return near;
   DisparityPlane p = planes[best];
-  for (int pass = 0; pass < 2; ++pass) {
-    std::vector<const Match*> in;
-    for (const Match& m : matches) {
-      if (std::abs(p.At(m.x, m.y) - m.d) < band) in.push_back(&m);
-    }
-    if (in.size() >= 3) SolvePlane(in, &p);
-  }
+  RefineOnInliers(matches, band, &p);
   return p;
 }
 
