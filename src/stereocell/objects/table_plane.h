@@ -37,7 +37,7 @@ struct TablePlane {
   // "board" (a registered table file), "given" (a plane or a distance).
   std::string method;
   double distance_mm = 0;       // along the optical axis at the image centre
-  double distance_sd_mm = 0;    // from the fit's covariance
+  double distance_sd_mm = 0;    // standard uncertainty at the centre
   double halves_spread_mm = 0;  // left and right image halves apart
   double tilt_deg = 0;          // normal against the optical axis
   double support = 0;           // share of the image the plane explains

@@ -151,10 +151,12 @@ struct Match {
 
 // The confident block matches of one level against n shifted copies of
 // its right image: shifted(k) is the right image sampled at the disparity
-// disparity(k, x, y) (equal steps of one level pixel in k), the ZNCC over
-// window x window blocks at each k; a match is a clear, unique peak
-// (min_zncc, min_margin over any k more than one step away), its
-// disparity interpolated by a parabola through the peak.
+// disparity(k, x, y), the ZNCC over window x window blocks at each k; a
+// match is a clear, unique peak (min_zncc, min_margin over any k more
+// than one step away), its disparity disparity(k + t, x, y) at the
+// fractional index k + t of a parabola through the peak (the disparity
+// function interpolates between the shifts). `peak`, when given, gets
+// every block's best disparity (NaN where the block has none).
 template <typename Shifted, typename DisparityOf>
 std::vector<Match> BlockMatches(const cv::Mat& l,
                                 int n,
@@ -228,7 +230,8 @@ std::vector<Match> BlockMatches(const cv::Mat& l,
             }
           }
           if (peak != nullptr && best >= 0) {
-            peak->at<float>(y, x) = static_cast<float>(disparity(best, x, y));
+            peak->at<float>(y, x) =
+                static_cast<float>(disparity(double(best), x, y));
           }
           if (best <= 0 || best >= n - 1 || best_z < o.min_zncc) continue;
           float second = -2;
@@ -246,7 +249,7 @@ std::vector<Match> BlockMatches(const cv::Mat& l,
           const float offset = denom < 0 ? 0.5f * (zm - zp) / denom : 0.f;
           found.push_back({static_cast<float>(x),
                            static_cast<float>(y),
-                           static_cast<float>(disparity(best, x, y) + offset)});
+                           static_cast<float>(disparity(best + offset, x, y))});
         }
       });
   for (const std::vector<Match>& found : rows) {
@@ -265,7 +268,11 @@ std::vector<Match> CoarseMatches(const Level& lv,
   const int d_hi =
       std::min(w - o.window - 1,
                static_cast<int>(std::ceil(o.max_disparity / lv.scale)));
-  if (d_hi < d_lo + 2) return {};
+  if (d_hi < d_lo + 2) {
+    if (peak != nullptr)
+      *peak = cv::Mat(lv.left.size(), CV_32F, cv::Scalar(NAN));
+    return {};
+  }
   auto shifted = [&](int k, cv::Mat* rs, cv::Mat* unseen) {
     const int d = d_lo + k;
     rs->create(r.size(), CV_32F);
@@ -279,7 +286,7 @@ std::vector<Match> CoarseMatches(const Level& lv,
       lv.left,
       d_hi - d_lo + 1,
       shifted,
-      [&](int k, int, int) { return static_cast<double>(d_lo + k); },
+      [&](double k, int, int) { return d_lo + k; },
       o,
       peak);
 }
@@ -337,8 +344,11 @@ std::vector<Match> MatchesAbout(const Level& lv,
       lv.left,
       static_cast<int>(shifts.size()),
       shifted,
-      [&](int i, int x, int y) {
-        const int k = shifts[static_cast<std::size_t>(i)];
+      [&](double i, int x, int y) {
+        // The shift at a fractional index: between its two neighbours.
+        const std::size_t i0 =
+            std::min(static_cast<std::size_t>(i), shifts.size() - 2);
+        const double k = shifts[i0] + (i - i0) * (shifts[i0 + 1] - shifts[i0]);
         return p.At(x, y) + k * (1 - p.a);
       },
       o);
@@ -722,11 +732,8 @@ LevelSums Accumulate(const Level& lv,
 
 struct Alignment {
   DisparityPlane plane;  // full resolution
-  // The information matrix of (a, b, c), full resolution: the sum over the
-  // levels of T^T (J^T W J / s2) T; its inverse is the covariance.
-  cv::Matx33d information = cv::Matx33d::zeros();
-  double sigma = 0;    // of the finest level
-  double support = 0;  // of the finest level
+  double sigma = 0;      // of the finest level
+  double support = 0;    // of the finest level
 };
 
 // Direct alignment over several levels at once (several bands of the
@@ -763,7 +770,6 @@ Alignment Align(const std::vector<const Level*>& levels,
       sigma = sums.sigma;  // levels go coarse to fine: the finest stays
       support = sums.support;
     }
-    out.information = info;
     out.sigma = sigma;
     out.support = support;
     cv::Vec3d step;
@@ -784,6 +790,88 @@ Alignment Align(const std::vector<const Level*>& levels,
     }
   }
   return out;
+}
+
+// Residuals of neighbouring pixels are not independent: every level is
+// band-passed over a few of its pixels (the coarsest, 80 px wide, over
+// about 60 px of the full image), and a stain or a shadow's edge is one
+// feature however many pixels it covers. The covariance taken from the
+// cost's curvature alone counts every pixel as a measurement of its own
+// (on the rendered plain tables 10-200 times too small). Tiles of this
+// size (px, full resolution), each one measurement, give the
+// cluster-robust ("sandwich") covariance H^-1 (sum_k u_k u_k^T) H^-1 with
+// u_k the score of tile k.
+constexpr int kClusterPx = 128;
+
+// What neither the tiles nor the halves see: pixels that lie within the
+// loss but off the plane (the tops of low objects a fraction of a pixel
+// above it, the outlines' blur) pull the whole fit by a few hundredths
+// of a pixel, the same way in every tile. On the rendered plain tables
+// where the plane was right (56 of 69 stages, seeds 1-26, scripts/
+// eval_plain_tables.sh) the error at the centre was 0.027 px on average,
+// 0.048 rms, the random part 0.002-0.008 px; with this floor 70 % of the
+// errors lie within one reported sigma and 96 % within two (as a normal
+// error would: 68 and 95).
+constexpr double kSystematicPx = 0.04;
+
+// The covariance of (a, b, c), full resolution, at the optimum p of Align
+// over `levels`: cluster-robust over kClusterPx tiles. Zero where the
+// information matrix is singular.
+cv::Matx33d ClusterCovariance(const std::vector<const Level*>& levels,
+                              const DisparityPlane& p,
+                              cv::Size full) {
+  const int ntx = (full.width + kClusterPx - 1) / kClusterPx;
+  const int nty = (full.height + kClusterPx - 1) / kClusterPx;
+  std::vector<cv::Vec3d> score(static_cast<std::size_t>(ntx) * nty,
+                               cv::Vec3d(0, 0, 0));
+  cv::Matx33d info = cv::Matx33d::zeros();
+  for (const Level* lv : levels) {
+    const int s = lv->scale;
+    const int w = lv->left.cols, h = lv->left.rows;
+    const LevelSums sums = Accumulate(*lv, ToLevel(p, s), 0, w);
+    if (!sums.ok || !(sums.s2 > 0)) continue;
+    cv::Matx33d t_inv;
+    cv::invert(ToFullJacobian(s), t_inv);
+    info += t_inv.t() * sums.normal * t_inv * (1 / sums.s2);
+    // Accumulate left each pixel's residual and gradient in the level's
+    // buffers; the same weights, summed a tile at a time.
+    const double cutoff = kTukey * sums.sigma;
+    auto tile = [s](int i, int tiles) {
+      return std::min(
+          tiles - 1,
+          std::max(0, static_cast<int>(((i + 0.5) * s - 0.5) / kClusterPx)));
+    };
+    std::vector<cv::Vec3d> level_score(score.size(), cv::Vec3d(0, 0, 0));
+    for (int y = 0; y < h; ++y) {
+      const std::size_t row = static_cast<std::size_t>(y) * w;
+      const int ty = tile(y, nty);
+      for (int x = 0; x < w; ++x) {
+        if (!lv->valid[row + x]) continue;
+        const double r = lv->residual[row + x];
+        const double u = r / cutoff;
+        if (std::abs(u) >= 1) continue;
+        const double wt = (1 - u * u) * (1 - u * u);
+        const double g = wt * r * lv->gradient[row + x];
+        level_score[static_cast<std::size_t>(ty) * ntx + tile(x, ntx)] +=
+            cv::Vec3d(g * x, g * y, g);
+      }
+    }
+    for (std::size_t k = 0; k < score.size(); ++k) {
+      score[k] += t_inv.t() * level_score[k] * (1 / sums.s2);
+    }
+  }
+  cv::Matx33d bread;
+  if (cv::invert(info, bread, cv::DECOMP_CHOLESKY) == 0) {
+    return cv::Matx33d::zeros();
+  }
+  cv::Matx33d meat = cv::Matx33d::zeros();
+  for (const cv::Vec3d& u : score) meat += u * u.t();
+  // The small-sample factor of the cluster-robust estimator: G / (G - 1)
+  // over the G tiles that carry any score.
+  int g = 0;
+  for (const cv::Vec3d& u : score) g += cv::norm(u) > 0;
+  const double factor = g > 1 ? g / (g - 1.0) : 1.0;
+  return bread * meat * bread * factor;
 }
 
 // Planes that differ by at most this at every corner of the image (px,
@@ -1042,7 +1130,9 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   for (const Level& lv : pyramid) {
     if (lv.scale == sf) fine = &lv;
   }
-  if (fine != nullptr) {
+  // Only at a level finer than the coarse one (an image under about
+  // 480 px wide has none).
+  if (fine != nullptr && sf < coarse) {
     const double band = o.ransac_inlier_px;
     const std::vector<Match> near =
         MatchesNear(*fine, top, coarse_peak, matches, chosen, o);
@@ -1059,7 +1149,6 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   double sigma = 0;
   const DisparityPlane start =
       coarse_to_fine(chosen, compare_at + 1, pyramid.size(), &sigma);
-  fit.coarse_inliers = tier[winner]->inliers;
   // 4. Every level at once: the coarser levels (down to about 80 px wide)
   // carry the table's smooth shading.
   std::vector<const Level*> all;
@@ -1068,21 +1157,32 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   const Alignment best = Align(all, start, 20);
   const DisparityPlane full = best.plane;
   fit.plane = full;
+  {
+    const DisparityPlane at_coarse = ToLevel(full, coarse);
+    fit.coarse_inliers = 0;
+    for (const Match& m : matches) {
+      fit.coarse_inliers +=
+          std::abs(at_coarse.At(m.x, m.y) - m.d) < o.ransac_inlier_px;
+    }
+  }
   fit.support = best.support;
   fit.residual_sigma = best.sigma;
-  cv::Matx33d cov;
-  if (cv::invert(best.information, cov, cv::DECOMP_CHOLESKY) != 0) {
-    fit.covariance = cov;
-  }
+  fit.covariance = ClusterCovariance(all, full, left.size());
   const double cx = (left.cols - 1) / 2.0, cy = (left.rows - 1) / 2.0;
   const cv::Vec3d at(cx, cy, 1);
   fit.centre_disparity_px = full.At(cx, cy);
-  fit.centre_sd_px = std::sqrt(std::max(0.0, at.dot(fit.covariance * at)));
   // The halves: the same fit over the left and over the right half.
   const int mid = left.cols / 2;
   const Alignment a = Align(all, full, 3, 0, mid);
   const Alignment b = Align(all, full, 3, mid, left.cols);
   fit.halves_spread_px = std::abs(a.plane.At(cx, cy) - b.plane.At(cx, cy));
+  // The uncertainty at the centre: the random part (the cluster-robust
+  // covariance), the halves' disagreement (two fits of half the pixels:
+  // the whole one's standard deviation is about half their difference)
+  // and the floor of kSystematicPx.
+  const double random = std::max(0.0, at.dot(fit.covariance * at));
+  fit.centre_sd_px = std::sqrt(random + std::pow(fit.halves_spread_px / 2, 2) +
+                               kSystematicPx * kSystematicPx);
   return fit;
 }
 

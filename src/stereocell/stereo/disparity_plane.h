@@ -21,10 +21,17 @@
 // 3. Up to three distinct ones of them are refined again at finer levels
 //    (coarse to fine), and compared where the left image has structure
 //    (the top 5 % of its gradient: on a plain table every other pixel is
-//    noise for any plane); the best is refined to the finest level and
-//    then over all levels at once, its covariance taken from the
-//    curvature of the cost at the optimum, and its spread from fits to
-//    the left and right halves.
+//    noise for any plane).
+// 3b. Nothing is seen through a table: at the next finer level, the
+//    confident matches of a sweep about the chosen plane; of the planes
+//    near it, the one with significantly fewer of them behind it replaces
+//    it (a plane through the tops of low objects leaves their contact
+//    lines behind it).
+// 4. The plane is refined to the finest level and then over all levels at
+//    once; its covariance is cluster-robust (the cost's curvature and the
+//    scores of 128 px tiles, each one measurement: neighbouring pixels'
+//    residuals are not independent), its spread the difference between
+//    fits to the left and right halves.
 //
 // Knows nothing about cameras: the caller turns the plane into millimetres
 // with the rig (cloud::PlaneOfDisparity).
@@ -73,11 +80,13 @@ struct DisparityPlaneOptions {
 
 struct DisparityPlaneFit {
   DisparityPlane plane;
-  cv::Matx33d covariance = cv::Matx33d::zeros();  // of (a, b, c), px^2
-  // The plane's disparity at the image centre, its standard deviation
-  // from the covariance, and the difference between fits to the left and
-  // right halves of the image (an honest bound where the pixels are not
-  // independent).
+  // Of (a, b, c), px^2: cluster-robust over tiles of the image.
+  cv::Matx33d covariance = cv::Matx33d::zeros();
+  // The plane's disparity at the image centre, its standard uncertainty
+  // (the covariance's, half the halves' spread and a floor of 0.04 px for
+  // the pull of pixels near the plane, in quadrature: calibrated on
+  // rendered tables, 96 % of the true errors within two of it), and the
+  // difference between fits to the left and right halves of the image.
   double centre_disparity_px = 0;
   double centre_sd_px = 0;
   double halves_spread_px = 0;

@@ -126,12 +126,56 @@ TEST(DisparityPlane, TiltedFaintPlaneOnAnOddSizeWithObjects) {
   EXPECT_LT(CentreError(fit, truth, size), 0.1)
       << fit.plane.a << " " << fit.plane.b << " " << fit.plane.c;
   EXPECT_GT(fit.support, 0.5);
-  // The uncertainty is reported and not absurd: the true error lies within
-  // a few of its sigmas or the halves' spread.
+  // The uncertainty is reported and not absurd (its calibration is
+  // checked below): the true error within three of its sigmas.
   EXPECT_GT(fit.centre_sd_px, 0);
-  EXPECT_LT(fit.centre_sd_px, 0.05);
+  EXPECT_LT(fit.centre_sd_px, 0.15);
   EXPECT_LT(std::abs(fit.centre_disparity_px - truth.At(320, 239)),
-            std::max(5 * fit.centre_sd_px, fit.halves_spread_px) + 0.01);
+            3 * fit.centre_sd_px);
+}
+
+TEST(DisparityPlane, TheReportedUncertaintyCoversTheTrueError) {
+  // Eight faint tilted tables (a pattern at the noise level, each its own
+  // pattern, noise, sub-pixel offset and a low box a pixel above the
+  // table): the true error at the centre within two reported sigmas on
+  // most of them, as for a normal error (95 %), and the sigma no larger
+  // than the errors warrant.
+  // (Coarse level at half resolution: at full resolution so faint a
+  // pattern gives too few confident matches to find the plane at all.)
+  const cv::Size size(561, 421);
+  int within = 0, fits = 0;
+  double sd_sum = 0, err2_sum = 0;
+  for (unsigned seed = 1; seed <= 8; ++seed) {
+    const DisparityPlane truth{
+        0.01 + 0.002 * seed, 0.04 - 0.001 * seed, 60.0 + 0.37 * seed};
+    const std::vector<Box> boxes = {
+        {{70 + 7 * static_cast<int>(seed), 60, 90, 75},
+         truth.At(115, 97) + 1.0,
+         150}};
+    const auto [l, r] = RenderPair(size, truth, boxes, 1.5, 1.0, 100 + seed);
+    DisparityPlaneOptions o;
+    o.min_disparity = 20;
+    o.max_disparity = 150;
+    o.ransac_iterations = 500;
+    o.seed = seed;
+    DisparityPlaneFit fit;
+    try {
+      fit = FitDisparityPlane(l, r, o);
+    } catch (const NotConverged&) {
+      continue;
+    }
+    ++fits;
+    const double cx = (size.width - 1) / 2.0, cy = (size.height - 1) / 2.0;
+    const double err = fit.centre_disparity_px - truth.At(cx, cy);
+    within += std::abs(err) <= 2 * fit.centre_sd_px;
+    sd_sum += fit.centre_sd_px;
+    err2_sum += err * err;
+  }
+  ASSERT_GE(fits, 7);
+  EXPECT_GE(within, fits - 1) << within << " of " << fits;
+  // Not covered by inflating it: the mean sigma at most three times the
+  // rms error (or the floor where the fits are exact).
+  EXPECT_LT(sd_sum / fits, std::max(3 * std::sqrt(err2_sum / fits), 0.05));
 }
 
 TEST(DisparityPlane, TheTableWinsOverALargeFlatTop) {
