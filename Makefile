@@ -53,7 +53,8 @@ bench: deps
 test-asan: deps
 	cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
-	  -DSTEREOCELL_ENABLE_ASAN=ON -DSTEREOCELL_BUILD_BENCH=OFF
+	  -DSTEREOCELL_ENABLE_ASAN=ON -DSTEREOCELL_BUILD_BENCH=OFF \
+	  -DSTEREOCELL_BUILD_PYTHON=OFF
 	cmake --build build-asan -j $(JOBS)
 	cd build-asan && ASAN_OPTIONS=detect_leaks=0 \
 	  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
@@ -62,7 +63,8 @@ test-asan: deps
 fuzz: deps
 	cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DCMAKE_CXX_COMPILER=clang++ -DSTEREOCELL_FUZZ=ON \
-	  -DSTEREOCELL_BUILD_TESTS=OFF -DSTEREOCELL_BUILD_BENCH=OFF
+	  -DSTEREOCELL_BUILD_TESTS=OFF -DSTEREOCELL_BUILD_BENCH=OFF \
+	  -DSTEREOCELL_BUILD_PYTHON=OFF
 	cmake --build build-fuzz -j $(JOBS) --target fuzz_all
 	bash scripts/fuzz.sh build-fuzz $(FUZZ_SECONDS)
 

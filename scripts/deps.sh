@@ -13,6 +13,8 @@ packages=(
   libcpp-httplib-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3-opencv python3-numpy
+  # The Python module (build/python) and its tests.
+  pybind11-dev python3-dev python3-pytest
   clang-format ccache
   # The tuner test runs under xvfb-run, which needs xauth: only a Recommends
   # of xvfb, and this script installs with --no-install-recommends.

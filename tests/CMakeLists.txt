@@ -32,3 +32,18 @@ set_tests_properties(deps/CheckDeps.FailsWhenAnNpmPackageNeedsNode20
 set_tests_properties(deps/CheckDeps.MakeDepsInstallsWhatTheTestsCall
   deps/CheckDeps.FailsWhenXauthIsLeftOut
   deps/CheckDeps.FailsWhenAnNpmPackageNeedsNode20 PROPERTIES LABELS deps)
+
+# Every command line of the README and the guides runs as written, on
+# ../shared/data (skipped without it). The Release build only: under the
+# sanitizers the same commands take several minutes and test nothing new.
+if(STEREOCELL_BUILD_PYTHON AND NOT STEREOCELL_ENABLE_ASAN)
+  add_test(NAME docs/CommandsInTheDocsRunAsWritten
+           COMMAND /usr/bin/python3
+                   ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_doc_commands.py
+                   --source ${PROJECT_SOURCE_DIR} --build ${PROJECT_BINARY_DIR}
+                   ${PROJECT_SOURCE_DIR}/README.md
+                   ${PROJECT_SOURCE_DIR}/docs/PYTHON.md
+                   ${PROJECT_SOURCE_DIR}/docs/REAL_TABLES.md)
+  set_tests_properties(docs/CommandsInTheDocsRunAsWritten PROPERTIES
+                       SKIP_RETURN_CODE 77 LABELS docs TIMEOUT 900)
+endif()

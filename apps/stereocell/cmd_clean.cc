@@ -94,7 +94,6 @@ void RunClean(CleanArgs args) {
                                   .c_str()
                             : "");
   text += line;
-  nlohmann::json steps = nlohmann::json::array();
   for (const auto& s : result.steps) {
     std::snprintf(line,
                   sizeof(line),
@@ -104,12 +103,7 @@ void RunClean(CleanArgs args) {
                   s.points_out,
                   s.ms);
     text += line;
-    steps.push_back({{"step", s.name},
-                     {"points_in", s.points_in},
-                     {"points_out", s.points_out},
-                     {"ms", s.ms}});
   }
-  nlohmann::json table = nullptr;
   if (result.table) {
     const cloud::Plane& p = *result.table;
     std::snprintf(line,
@@ -124,13 +118,7 @@ void RunClean(CleanArgs args) {
                   o.table.distance_mm,
                   p.rms_mm);
     text += line;
-    table = {{"normal", {p.normal[0], p.normal[1], p.normal[2]}},
-             {"offset_mm", p.offset_mm},
-             {"inliers", p.inliers},
-             {"rms_mm", p.rms_mm},
-             {"frame", input.frame}};
   }
-  nlohmann::json walls = nlohmann::json::array();
   for (const auto& w : result.walls) {
     std::snprintf(line,
                   sizeof(line),
@@ -142,9 +130,6 @@ void RunClean(CleanArgs args) {
                   w.normal[2],
                   w.inliers);
     text += line;
-    walls.push_back({{"normal", {w.normal[0], w.normal[1], w.normal[2]}},
-                     {"offset_mm", w.offset_mm},
-                     {"inliers", w.inliers}});
   }
   std::snprintf(line,
                 sizeof(line),
@@ -153,23 +138,12 @@ void RunClean(CleanArgs args) {
                 result.cloud.frame.c_str());
   text += line;
   if (!args.common.json_path.empty()) {
-    const cv::Matx33d& r = result.rotation;
-    const cv::Vec3d& t = result.translation_mm;
-    nlohmann::json json = {{"input", args.input},
-                           {"cloud", args.out},
-                           {"points_in", input.size()},
-                           {"points_out", written},
-                           {"non_finite_dropped", dropped},
-                           {"steps", steps},
-                           {"table_plane", table},
-                           {"walls", walls},
-                           {"frame", result.cloud.frame},
-                           {"final_from_input",
-                            {{"rotation",
-                              {{r(0, 0), r(0, 1), r(0, 2)},
-                               {r(1, 0), r(1, 1), r(1, 2)},
-                               {r(2, 0), r(2, 1), r(2, 2)}}},
-                             {"translation_mm", {t[0], t[1], t[2]}}}}};
+    nlohmann::json json = cloud::CleanResultJson(result, input.frame);
+    json["input"] = args.input;
+    json["cloud"] = args.out;
+    json["points_in"] = input.size();
+    json["points_out"] = written;
+    json["non_finite_dropped"] = dropped;
     WriteJson(&outputs, args.common.json_path, json);
   }
   CommitAndReport(&outputs);

@@ -77,11 +77,6 @@ void RunRun(const RunArgs& args) {
       pair.left, pair.right, rig, o, args.out, &outputs, args.left);
   nlohmann::json j = result.RunJson();
   j["inputs"] = {{"left", args.left}, {"right", args.right}, {"rig", args.rig}};
-  j["units"] = "mm";
-  j["frames"] = {{"camera", "left rectified camera: x right, y down, z ahead"},
-                 {"table",
-                  "z up, origin on the table under the left camera centre, "
-                  "x along the camera's x"}};
   WriteJson(&outputs, run_json, j);
   if (!args.common.json_path.empty()) {
     WriteJson(&outputs, args.common.json_path, j);

@@ -20,6 +20,19 @@ std::vector<StereoImagePair> LoadImagePairs(const std::string& left_glob,
                        std::to_string(right.size()) +
                        ": left and right images must pair up one to one");
   }
+  return LoadImagePairs(left, right, quiet);
+}
+
+std::vector<StereoImagePair> LoadImagePairs(
+    const std::vector<std::string>& left,
+    const std::vector<std::string>& right,
+    bool quiet) {
+  if (left.size() != right.size()) {
+    throw InvalidInput(std::to_string(left.size()) + " left images but " +
+                       std::to_string(right.size()) +
+                       " right ones: left and right images must pair up one "
+                       "to one");
+  }
   std::vector<StereoImagePair> pairs(left.size());
   Progress progress("reading images", 2 * left.size(), quiet);
   ParallelFor(2 * left.size(), [&](std::size_t job) {

@@ -16,4 +16,10 @@ std::vector<StereoImagePair> LoadImagePairs(const std::string& left_glob,
                                             const std::string& right_glob,
                                             bool quiet);
 
+// The same for two lists of files, paired in the order given.
+std::vector<StereoImagePair> LoadImagePairs(
+    const std::vector<std::string>& left,
+    const std::vector<std::string>& right,
+    bool quiet);
+
 }  // namespace stereocell::calib

@@ -327,4 +327,42 @@ CleanResult Clean(const PointSet& input, const CleanOptions& o) {
   return result;
 }
 
+nlohmann::json CleanResultJson(const CleanResult& result,
+                               const std::string& input_frame) {
+  nlohmann::json steps = nlohmann::json::array();
+  for (const auto& s : result.steps) {
+    steps.push_back({{"step", s.name},
+                     {"points_in", s.points_in},
+                     {"points_out", s.points_out},
+                     {"ms", s.ms}});
+  }
+  nlohmann::json table = nullptr;
+  if (result.table) {
+    const Plane& p = *result.table;
+    table = {{"normal", {p.normal[0], p.normal[1], p.normal[2]}},
+             {"offset_mm", p.offset_mm},
+             {"inliers", p.inliers},
+             {"rms_mm", p.rms_mm},
+             {"frame", input_frame}};
+  }
+  nlohmann::json walls = nlohmann::json::array();
+  for (const auto& w : result.walls) {
+    walls.push_back({{"normal", {w.normal[0], w.normal[1], w.normal[2]}},
+                     {"offset_mm", w.offset_mm},
+                     {"inliers", w.inliers}});
+  }
+  const cv::Matx33d& r = result.rotation;
+  const cv::Vec3d& t = result.translation_mm;
+  return {{"steps", steps},
+          {"table_plane", table},
+          {"walls", walls},
+          {"frame", result.cloud.frame},
+          {"final_from_input",
+           {{"rotation",
+             {{r(0, 0), r(0, 1), r(0, 2)},
+              {r(1, 0), r(1, 1), r(1, 2)},
+              {r(2, 0), r(2, 1), r(2, 2)}}},
+            {"translation_mm", {t[0], t[1], t[2]}}}}};
+}
+
 }  // namespace stereocell::cloud

@@ -12,6 +12,7 @@
 #include "stereocell/cloud/plane_fit.h"
 #include "stereocell/core/point_set.h"
 
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include <optional>
@@ -67,5 +68,12 @@ struct CleanResult {
 // same, NotConverged when the table is needed and not found, and
 // InvalidInput when a step leaves no point.
 CleanResult Clean(const PointSet& cloud, const CleanOptions& options);
+
+// What `clean --json` reports of a result: "steps" (step, points_in,
+// points_out, ms), "table_plane" (normal, offset_mm, inliers, rms_mm,
+// frame; null without one), "walls", "frame" and "final_from_input"
+// (rotation, translation_mm). `input_frame` names the input's frame.
+nlohmann::json CleanResultJson(const CleanResult& result,
+                               const std::string& input_frame);
 
 }  // namespace stereocell::cloud

@@ -47,7 +47,14 @@ nlohmann::json ChainResult::RunJson() const {
                            {"summary", s.summary},
                            {"outputs", s.outputs}});
   }
-  return {{"stages", stages_json}, {"total_ms", total_ms}};
+  return {{"stages", stages_json},
+          {"total_ms", total_ms},
+          {"units", "mm"},
+          {"frames",
+           {{"camera", "left rectified camera: x right, y down, z ahead"},
+            {"table",
+             "z up, origin on the table under the left camera centre, x "
+             "along the camera's x"}}}};
 }
 
 namespace {

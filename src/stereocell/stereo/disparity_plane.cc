@@ -1146,6 +1146,11 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
       }
     }
   }
+  // A replaced plane goes on from the level after the comparison, as the
+  // winner does. Aligned again at the comparison level first, it gained
+  // one rendered stage of 69 (57 within 0.3 degrees and 1 mm) but moved
+  // the real open laptop's table 2.1 mm nearer (the 18 real tables'
+  // spread 1.0 -> 2.2 mm): that level pulls it back towards the tops.
   double sigma = 0;
   const DisparityPlane start =
       coarse_to_fine(chosen, compare_at + 1, pyramid.size(), &sigma);
