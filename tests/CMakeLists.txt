@@ -43,7 +43,8 @@ if(STEREOCELL_BUILD_PYTHON AND NOT STEREOCELL_ENABLE_ASAN)
                    --source ${PROJECT_SOURCE_DIR} --build ${PROJECT_BINARY_DIR}
                    ${PROJECT_SOURCE_DIR}/README.md
                    ${PROJECT_SOURCE_DIR}/docs/PYTHON.md
-                   ${PROJECT_SOURCE_DIR}/docs/REAL_TABLES.md)
+                   ${PROJECT_SOURCE_DIR}/docs/REAL_TABLES.md
+                   ${PROJECT_SOURCE_DIR}/docs/CLI.md)
   set_tests_properties(docs/CommandsInTheDocsRunAsWritten PROPERTIES
                        SKIP_RETURN_CODE 77 LABELS docs TIMEOUT 900)
 endif()
