@@ -100,8 +100,16 @@ def clean(
     voxel_mm: float = 0.0,
     outlier_neighbours: int = 0,
     outlier_std: float = 2.0,
+    radius_points: int = 0,
+    radius_mm: float = 5.0,
+    table_band_mm: float = ...,
+    table_tilt_deg: float = ...,
+    remove_walls: int = 0,
     remove_table: bool = False,
+    table: Optional[str] = None,
+    no_table: bool = False,
     frame: str = "table",
+    crop: Optional[Tuple[float, float, float, float, float, float]] = None,
 ) -> Tuple[npt.NDArray[np.float32], npt.NDArray[np.uint8], Dict[str, Any]]:
     """As `stereocell clean`: (points, colours, report)."""
 
@@ -139,5 +147,8 @@ def run(
     cube_mm: float = 10.0,
     mode: str = "heightmap",
     max_cubes: int = 20000,
+    no_repair: bool = False,
+    build_overhang: int = 2,
+    release_interval: int = 1,
 ) -> Dict[str, Any]:
     """The whole chain: the dict of run.json (files only with out_dir)."""

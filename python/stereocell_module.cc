@@ -14,6 +14,7 @@
 #include "stereocell/io/rig_file.h"
 #include "stereocell/io/rig_yaml.h"
 #include "stereocell/objects/stage_pipeline.h"
+#include "stereocell/objects/table_plane.h"
 #include "stereocell/pipeline/chain.h"
 #include "stereocell/rectify/rectification.h"
 #include "stereocell/stereo/matcher.h"
@@ -22,6 +23,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "apps/stereocell/stereo_input.h"
+#include <array>
 #include <optional>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -137,6 +139,26 @@ py::array ToArray(const cv::Matx<double, R, C>& m) {
     for (int k = 0; k < C; ++k) r(i, k) = m(i, k);
   }
   return a;
+}
+
+// A cloud as (points (N, 3) float32, colours (N, 3) uint8 RGB; zeros
+// without colours).
+py::tuple ToArrays(const PointSet& points) {
+  const auto n = static_cast<py::ssize_t>(points.size());
+  py::array_t<float> xyz({n, py::ssize_t{3}});
+  py::array_t<uint8_t> rgb({n, py::ssize_t{3}});
+  auto x = xyz.mutable_unchecked<2>();
+  auto c = rgb.mutable_unchecked<2>();
+  for (py::ssize_t k = 0; k < n; ++k) {
+    const auto i = static_cast<std::size_t>(k);
+    x(k, 0) = points.points[i].x;
+    x(k, 1) = points.points[i].y;
+    x(k, 2) = points.points[i].z;
+    for (int ch = 0; ch < 3; ++ch) {
+      c(k, ch) = points.has_colours() ? points.colours[i][ch] : 0;
+    }
+  }
+  return py::make_tuple(xyz, rgb);
 }
 
 void CheckPair(const cv::Mat& left, const cv::Mat& right) {
@@ -456,22 +478,7 @@ PYBIND11_MODULE(stereocell, m) {
                   d, r.rectification.disparity_to_depth, l, max_depth_mm),
               cv::Mat());
         }
-        py::array_t<float> xyz(
-            {static_cast<py::ssize_t>(points.size()), py::ssize_t{3}});
-        py::array_t<uint8_t> rgb(
-            {static_cast<py::ssize_t>(points.size()), py::ssize_t{3}});
-        auto x = xyz.mutable_unchecked<2>();
-        auto c = rgb.mutable_unchecked<2>();
-        for (std::size_t i = 0; i < points.size(); ++i) {
-          const auto k = static_cast<py::ssize_t>(i);
-          x(k, 0) = points.points[i].x;
-          x(k, 1) = points.points[i].y;
-          x(k, 2) = points.points[i].z;
-          for (int ch = 0; ch < 3; ++ch) {
-            c(k, ch) = points.has_colours() ? points.colours[i][ch] : 0;
-          }
-        }
-        return py::make_tuple(xyz, rgb);
+        return ToArrays(points);
       },
       py::arg("disparity"),
       py::arg("left"),
@@ -556,7 +563,10 @@ PYBIND11_MODULE(stereocell, m) {
          int min_disparity,
          double cube_mm,
          const std::string& mode,
-         int max_cubes) {
+         int max_cubes,
+         bool no_repair,
+         int build_overhang,
+         int release_interval) {
         py::array kl, kr;
         const cv::Mat l = ImageArg(left, "left", &kl);
         const cv::Mat r = ImageArg(right, "right", &kr);
@@ -578,9 +588,9 @@ PYBIND11_MODULE(stereocell, m) {
         o.cubes.mode = mode == "occupancy" ? cubes::CubeMode::kOccupancy
                                            : cubes::CubeMode::kHeightmap;
         o.cubes.max_cubes = max_cubes;
-        // The CLI's defaults (--build-overhang 2, --release-interval 1).
-        o.assembly.build_rule.max_overhang = 2;
-        o.assembly.release_interval = 1;
+        o.repair_enabled = !no_repair;
+        o.assembly.build_rule.max_overhang = build_overhang;
+        o.assembly.release_interval = release_interval;
         o.assembly.final_rule = o.repair.rule;
         o.quiet = true;
         std::string why;
@@ -621,6 +631,9 @@ PYBIND11_MODULE(stereocell, m) {
       py::arg("cube_mm") = 10.0,
       py::arg("mode") = "heightmap",
       py::arg("max_cubes") = 20000,
+      py::arg("no_repair") = false,
+      py::arg("build_overhang") = 2,
+      py::arg("release_interval") = 1,
       "The whole chain (rectify, disparity, cloud, clean, objects, scene, "
       "cubes, assemble) -> the dict of run.json: each stage's status, "
       "summary and time. Files are written into out_dir only when it is "
@@ -633,8 +646,16 @@ PYBIND11_MODULE(stereocell, m) {
          double voxel_mm,
          int outlier_neighbours,
          double outlier_std,
+         int radius_points,
+         double radius_mm,
+         double table_band_mm,
+         double table_tilt_deg,
+         int remove_walls,
          bool remove_table,
-         const std::string& frame) {
+         const std::optional<std::string>& table,
+         bool no_table,
+         const std::string& frame,
+         const std::optional<std::array<double, 6>>& crop) {
         if (points.ndim() != 2 || points.shape(1) != 3) {
           throw py::value_error("points: expected (N, 3) float32 mm");
         }
@@ -663,7 +684,22 @@ PYBIND11_MODULE(stereocell, m) {
         o.voxel_mm = voxel_mm;
         o.outlier_neighbours = outlier_neighbours;
         o.outlier_std_ratio = outlier_std;
+        o.radius_min_points = radius_points;
+        o.radius_mm = radius_mm;
+        o.table.distance_mm = table_band_mm;
+        o.table.max_tilt_deg = table_tilt_deg;
+        o.remove_walls = remove_walls;
         o.remove_table = remove_table;
+        if (no_table) o.fit_table = false;
+        if (table) {
+          const objects::TablePlane t = objects::ReadTableFile(*table, nullptr);
+          o.given_table = t.plane;
+          o.given_frame = t.frame;
+        }
+        if (crop) {
+          const auto& c = *crop;
+          o.crop = cv::Vec6d(c[0], c[1], c[2], c[3], c[4], c[5]);
+        }
         o.frame = frame == "table"    ? cloud::CleanFrame::kTable
                   : frame == "camera" ? cloud::CleanFrame::kCamera
                                       : cloud::CleanFrame::kMinCorner;
@@ -674,33 +710,28 @@ PYBIND11_MODULE(stereocell, m) {
           result = cloud::Clean(in, o);
         }
         const std::size_t n = result.cloud.size();
-        py::array_t<float> xyz({static_cast<py::ssize_t>(n), py::ssize_t{3}});
-        py::array_t<uint8_t> rgb({static_cast<py::ssize_t>(n), py::ssize_t{3}});
-        auto x = xyz.mutable_unchecked<2>();
-        auto c = rgb.mutable_unchecked<2>();
-        for (std::size_t i = 0; i < n; ++i) {
-          const auto k = static_cast<py::ssize_t>(i);
-          x(k, 0) = result.cloud.points[i].x;
-          x(k, 1) = result.cloud.points[i].y;
-          x(k, 2) = result.cloud.points[i].z;
-          for (int ch = 0; ch < 3; ++ch) {
-            c(k, ch) =
-                result.cloud.has_colours() ? result.cloud.colours[i][ch] : 0;
-          }
-        }
+        const py::tuple arrays = ToArrays(result.cloud);
         nlohmann::json report = cloud::CleanResultJson(result, in.frame);
         report["points_in"] = in.size();
         report["points_out"] = n;
-        return py::make_tuple(xyz, rgb, ToPython(report));
+        return py::make_tuple(arrays[0], arrays[1], ToPython(report));
       },
       py::arg("points"),
       py::arg("colours") = py::none(),
       py::kw_only(),
       py::arg("voxel_mm") = 0.0,
       py::arg("outlier_neighbours") = 0,
-      py::arg("outlier_std") = 2.0,
+      py::arg("outlier_std") = cloud::CleanOptions().outlier_std_ratio,
+      py::arg("radius_points") = 0,
+      py::arg("radius_mm") = cloud::CleanOptions().radius_mm,
+      py::arg("table_band_mm") = cloud::CleanOptions().table.distance_mm,
+      py::arg("table_tilt_deg") = cloud::CleanOptions().table.max_tilt_deg,
+      py::arg("remove_walls") = 0,
       py::arg("remove_table") = false,
+      py::arg("table") = py::none(),
+      py::arg("no_table") = false,
       py::arg("frame") = "table",
+      py::arg("crop") = py::none(),
       "Cleans a cloud as `stereocell clean` does (voxel downsampling, "
       "statistical outliers, the table plane, its frame) -> (points, "
       "colours, report), report the dict of `clean --json`'s steps, "

@@ -173,6 +173,29 @@ def test_run_writes_files_only_when_asked(tmp_path, monkeypatch):
             assert os.path.isfile(f), f
 
 
+def without_times(j):
+    """The JSON less what differs between two runs: times and file paths."""
+    if isinstance(j, dict):
+        return {k: without_times(v) for k, v in j.items()
+                if k not in ("ms", "outputs", "inputs")
+                and not k.endswith("_ms") and not k.endswith("_s")}
+    if isinstance(j, list):
+        return [without_times(v) for v in j]
+    return j
+
+
+def test_run_is_the_clis_run(tmp_path):
+    l, r, lp, rp = real_pair("hammer_flat")
+    rig_path = os.path.join(REAL, "calib.txt")
+    cli("run", lp, rp, "--rig", rig_path, "--rectified", "-o",
+        str(tmp_path / "cli"))
+    want = json.load(open(tmp_path / "cli" / "run.json"))
+    got = sc.run(l, r, sc.Rig.load(rig_path), rectified=True)
+    assert [s["status"] for s in got["stages"]] == [
+        s["status"] for s in want["stages"]]
+    assert without_times(got) == without_times(want)
+
+
 def test_clean_is_the_clis_clean(tmp_path):
     l, r, _, _ = real_pair()
     rig = sc.Rig.load(os.path.join(REAL, "calib.txt"))
@@ -189,6 +212,14 @@ def test_clean_is_the_clis_clean(tmp_path):
         s["points_out"] for s in want["steps"]]
     assert report["table_plane"]["normal"] == pytest.approx(
         want["table_plane"]["normal"], abs=1e-9)
+    # The crop and no-table flags as the CLI's.
+    cli("clean", xyz, "-o", str(tmp_path / "crop.xyz"), "--no-table",
+        "--frame", "camera", "--crop", "-100,-100,700,100,100,900")
+    cropped = np.loadtxt(tmp_path / "crop.xyz")[:, :3]
+    mine, _, _ = sc.clean(points, None, no_table=True, frame="camera",
+                          crop=(-100, -100, 700, 100, 100, 900))
+    assert mine.shape == cropped.shape
+    assert np.all((mine >= [-100, -100, 700]) & (mine <= [100, 100, 900]))
     out = np.loadtxt(tmp_path / "out.xyz")[:, :3]  # x y z (r g b)
     assert out.shape == got_points.shape
     assert np.allclose(np.sort(out, axis=0), np.sort(got_points, axis=0),

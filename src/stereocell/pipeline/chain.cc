@@ -267,16 +267,9 @@ ChainResult RunChain(const cv::Mat& left_in,
       }
       r.ms = MsSince(t);
       if (r.status == "ok") {
-        nlohmann::json steps = nlohmann::json::array();
-        for (const auto& s : c.steps) {
-          steps.push_back({{"step", s.name},
-                           {"points_in", s.points_in},
-                           {"points_out", s.points_out},
-                           {"ms", s.ms}});
-        }
         r.summary = {{"points", c.cloud.size()},
                      {"frame", c.cloud.frame},
-                     {"steps", steps},
+                     {"steps", cloud::CleanResultJson(c, "")["steps"]},
                      {"table_assumed", assumed}};
         if (c.table) {
           r.summary["table_plane"] = {
