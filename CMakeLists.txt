@@ -62,9 +62,15 @@ endif()
 
 include(cmake/StereocellHelpers.cmake)
 
-if(STEREOCELL_BUILD_PYTHON AND NOT STEREOCELL_FUZZ)
+# The Python module: not in a sanitizer or fuzz build (an ASan extension
+# needs the interpreter itself started with the runtime preloaded).
+if(STEREOCELL_BUILD_PYTHON AND NOT STEREOCELL_FUZZ
+   AND NOT STEREOCELL_ENABLE_ASAN)
+  set(STEREOCELL_PYTHON_MODULE ON)
   # The libraries go into a shared module too: position-independent code.
   set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+else()
+  set(STEREOCELL_PYTHON_MODULE OFF)
 endif()
 add_subdirectory(src/stereocell)
 if(STEREOCELL_FUZZ)
@@ -72,7 +78,7 @@ if(STEREOCELL_FUZZ)
   return()
 endif()
 add_subdirectory(apps/stereocell)
-if(STEREOCELL_BUILD_PYTHON)
+if(STEREOCELL_PYTHON_MODULE)
   add_subdirectory(python)
 endif()
 if(STEREOCELL_BUILD_TESTS)

@@ -1,5 +1,10 @@
 # The Python module `stereocell` (pybind11, Debian's pybind11-dev), built
 # into build/python/ with its type stubs: PYTHONPATH=build/python python3.
+# For Debian's own interpreter (the one with Debian's numpy and cv2, and
+# the one the tests run), not a python3 first on PATH.
+if(NOT Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 CONFIG REQUIRED)
 pybind11_add_module(stereocell_python MODULE NO_EXTRAS

@@ -53,7 +53,7 @@ cv::Mat ImageArg(const py::object& obj, const char* name, py::array* keep) {
                           py::str(obj.get_type()).cast<std::string>());
   }
   py::array a = py::reinterpret_borrow<py::array>(obj);
-  if (!a.dtype().is(py::dtype::of<uint8_t>())) {
+  if (a.dtype().num() != py::dtype::of<uint8_t>().num()) {
     throw py::value_error(std::string(name) + ": dtype " +
                           py::str(a.dtype()).cast<std::string>() +
                           ", expected uint8 (as cv2.imread gives)");
@@ -95,7 +95,7 @@ cv::Mat FloatArg(const py::object& obj, const char* name, py::array* keep) {
                           ": expected a float32 HxW numpy array");
   }
   py::array a = py::reinterpret_borrow<py::array>(obj);
-  if (!a.dtype().is(py::dtype::of<float>()) || a.ndim() != 2) {
+  if (a.dtype().num() != py::dtype::of<float>().num() || a.ndim() != 2) {
     throw py::value_error(std::string(name) + ": expected float32 HxW, got " +
                           py::str(a.dtype()).cast<std::string>() + " with " +
                           std::to_string(a.ndim()) + " dimensions");
@@ -242,6 +242,8 @@ PYBIND11_MODULE(stereocell, m) {
     } catch (const InvalidArgument& e) {
       PyErr_SetString(PyExc_ValueError, e.what());
     } catch (const Error& e) {
+      error(e.what());
+    } catch (const cv::Exception& e) {
       error(e.what());
     }
   });
@@ -599,6 +601,10 @@ PYBIND11_MODULE(stereocell, m) {
         {
           py::gil_scoped_release release;
           if (out_dir) {
+            if (out_dir->empty()) {
+              throw InvalidConfiguration(
+                  "out_dir is empty: give a folder or None");
+            }
             io::OutputSet outputs({});
             const std::string run_json = *out_dir + "/run.json";
             outputs.Add(run_json);
@@ -642,7 +648,7 @@ PYBIND11_MODULE(stereocell, m) {
   m.def(
       "clean",
       [](const py::array_t<float>& points,
-         const std::optional<py::array_t<uint8_t>>& colours,
+         const std::optional<py::array>& colours_in,
          double voxel_mm,
          int outlier_neighbours,
          double outlier_std,
@@ -658,6 +664,17 @@ PYBIND11_MODULE(stereocell, m) {
          const std::optional<std::array<double, 6>>& crop) {
         if (points.ndim() != 2 || points.shape(1) != 3) {
           throw py::value_error("points: expected (N, 3) float32 mm");
+        }
+        std::optional<py::array_t<uint8_t, py::array::c_style>> colours;
+        if (colours_in) {
+          if (colours_in->dtype().num() != py::dtype::of<uint8_t>().num()) {
+            throw py::value_error(
+                "colours: dtype " +
+                py::str(colours_in->dtype()).cast<std::string>() +
+                ", expected uint8");
+          }
+          colours =
+              py::array_t<uint8_t, py::array::c_style>::ensure(*colours_in);
         }
         if (colours && (colours->ndim() != 2 || colours->shape(1) != 3 ||
                         colours->shape(0) != points.shape(0))) {

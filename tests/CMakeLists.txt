@@ -36,7 +36,7 @@ set_tests_properties(deps/CheckDeps.MakeDepsInstallsWhatTheTestsCall
 # Every command line of the README and the guides runs as written, on
 # ../shared/data (skipped without it). The Release build only: under the
 # sanitizers the same commands take several minutes and test nothing new.
-if(STEREOCELL_BUILD_PYTHON AND NOT STEREOCELL_ENABLE_ASAN)
+if(STEREOCELL_PYTHON_MODULE)
   add_test(NAME docs/CommandsInTheDocsRunAsWritten
            COMMAND /usr/bin/python3
                    ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_doc_commands.py

@@ -262,6 +262,19 @@ def test_bad_images_raise_value_error(bad):
         sc.disparity(bad, good)
 
 
+def test_pickled_arrays_are_taken_and_colours_are_not_cast():
+    import pickle
+    a = pickle.loads(pickle.dumps(np.zeros((64, 80), np.uint8)))
+    assert sc.disparity(a, a, num_disparities=16).shape == (64, 80)
+    points = np.random.default_rng(1).uniform(0, 100, (500, 3))
+    with pytest.raises(ValueError, match="colours: dtype"):
+        sc.clean(points.astype(np.float32), np.ones((500, 3), np.float32),
+                 no_table=True, frame="camera")
+    need(REAL)
+    with pytest.raises(ValueError, match="out_dir"):
+        sc.run(a, a, sc.Rig.load(os.path.join(REAL, "calib.txt")), "")
+
+
 def test_mismatched_pair_and_bad_options_raise_value_error():
     a = np.zeros((100, 120), np.uint8)
     with pytest.raises(ValueError, match="a pair has one size"):
@@ -292,14 +305,19 @@ def test_the_gil_is_released_while_matching(tmp_path):
         results[key] = sc.disparity(big_l, big_r, num_disparities=128)
 
     t = threading.Thread(target=work, args=("a",))
+    t0 = time.monotonic()
     t.start()
     ticks = 0
     while t.is_alive():
         ticks += 1
         time.sleep(0.001)
     t.join()
-    # With the GIL held for the whole match this loop would not run.
-    assert ticks > 20
+    elapsed_ms = 1000 * (time.monotonic() - t0)
+    # With the GIL held for the whole match this loop would tick once or
+    # twice; released, about once a millisecond (a busy machine wakes a
+    # sleeper late: a tenth of that is asked).
+    assert elapsed_ms > 20
+    assert ticks > 0.1 * elapsed_ms
     # Two threads, two pairs, each the single-threaded answer.
     threads = [threading.Thread(target=work, args=(k,)) for k in ("b", "c")]
     for th in threads:

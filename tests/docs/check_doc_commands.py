@@ -57,6 +57,9 @@ def commands(lines, start):
         if cmd and not cmd.startswith("#"):
             out.append((first, cmd))
         buf, first = "", None
+    cmd = re.sub(r"\s+#.*$", "", buf).strip()
+    if cmd:
+        out.append((first, cmd))
     return out
 
 
@@ -73,9 +76,15 @@ def serve(cmd, env, cwd):
                 return proc.returncode, proc.stderr.read().decode()
             try:
                 urllib.request.urlopen(url, timeout=1).read()
-                return 0, ""
             except OSError:
                 time.sleep(0.2)
+                continue
+            # An answer counts only while ours still runs (not another
+            # server's on a port ours failed to take).
+            time.sleep(0.5)
+            if proc.poll() is None:
+                return 0, ""
+            return proc.returncode, proc.stderr.read().decode()
         return 1, f"no answer on {url} within 30 s"
     finally:
         if proc.poll() is None:
@@ -130,11 +139,15 @@ def main():
                               f"{shown}")
                         continue
                 else:
-                    p = subprocess.run(
-                        cmd, shell=isinstance(cmd, str), cwd=project, env=env,
-                        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                        timeout=600)
-                    rc, err = p.returncode, p.stderr.decode(errors="replace")
+                    try:
+                        p = subprocess.run(
+                            cmd, shell=isinstance(cmd, str), cwd=project,
+                            env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.PIPE, timeout=600)
+                        rc = p.returncode
+                        err = p.stderr.decode(errors="replace")
+                    except subprocess.TimeoutExpired:
+                        rc, err = 124, "no end within 600 s"
                 ran += 1
                 status = "ok" if rc == 0 else f"FAILED (exit {rc})"
                 print(f"{name}:{n}: {status} in {time.time() - t0:.1f} s: "
