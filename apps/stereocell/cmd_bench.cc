@@ -89,7 +89,19 @@ void RunBench(const BenchArgs& args) {
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
   const std::vector<std::string> dirs = eval::FindScenes(args.data);
   if (dirs.empty()) {
-    throw InvalidInput::InFile(args.data, "holds no Middlebury scene");
+    const std::vector<std::string> incomplete =
+        eval::FindIncompleteScenes(args.data);
+    throw InvalidInput::InFile(
+        args.data,
+        "holds no Middlebury scene" +
+            (incomplete.empty()
+                 ? std::string(" (no folder holds the files of any layout "
+                               "Middlebury published; see docs/FILES.md)")
+                 : ": " + incomplete.front() +
+                       (incomplete.size() > 1
+                            ? " (and " + std::to_string(incomplete.size() - 1) +
+                                  " more such folders)"
+                            : std::string())));
   }
   cv::setNumThreads(args.threads);
   nlohmann::json json = {{"matchers", nlohmann::json::object()}};

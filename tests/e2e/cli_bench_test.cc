@@ -3,9 +3,11 @@
 // which checks the readers, the mask and the metric together.
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "tests/testing/cli_runner.h"
 #include "tests/testing/testing.h"
+#include <filesystem>
 #include <fstream>
 
 namespace stereocell {
@@ -51,6 +53,60 @@ TEST(CliBench, ReproducesTheReferenceFigureForOpenCvDefault) {
   EXPECT_LT(
       json["matchers"]["opencv-sgbm3way-tuned"]["mean_bad2_pct"].get<double>(),
       13.0);
+}
+
+// The 2001 scenes as Middlebury released them (views 2 and 6, disparity
+// x 8; Tsukuba's scene1.row3.col3/col4 and truedisp.row3.col3.pgm) are
+// scored; a folder missing its ground truth is named with what it misses.
+TEST(CliBench, ScoresThe2001ScenesInTheirOriginalLayout) {
+  STEREOCELL_REQUIRE_DATA(data, "middlebury/2001");
+  testing::TempDir out;
+  namespace fs = std::filesystem;
+  fs::create_directories(out / "orig/venus");
+  for (const char* f : {"im2.ppm", "im6.ppm", "disp2.pgm", "disp6.pgm"}) {
+    fs::copy_file(data + "/Venus/" + f, out / (std::string("orig/venus/") + f));
+  }
+  fs::create_directories(out / "orig/tsukuba");
+  for (const auto& [from, to] :
+       {std::pair{"imL.png", "scene1.row3.col3.ppm"},
+        std::pair{"imR.png", "scene1.row3.col4.ppm"}}) {
+    ASSERT_TRUE(cv::imwrite(out / (std::string("orig/tsukuba/") + to),
+                            cv::imread(data + "/Tsukuba/" + from)));
+  }
+  fs::copy_file(data + "/Tsukuba/truedisp.pgm",
+                out / "orig/tsukuba/truedisp.row3.col3.pgm");
+  auto bench = [&](const std::string& dir, const std::string& json) {
+    return testing::RunCli({"bench",
+                            "--data",
+                            dir,
+                            "--matchers",
+                            "opencv-sgbm3way",
+                            "--repeat",
+                            "1",
+                            "--json",
+                            json,
+                            "-q"});
+  };
+  const auto r = bench(out / "orig", out / "orig.json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(out / "orig.json");
+  const auto scenes =
+      nlohmann::json::parse(in)["matchers"]["opencv-sgbm3way"]["scenes"];
+  ASSERT_EQ(scenes.size(), 2u) << scenes;
+  // Without the evaluation page's masks every known pixel is scored,
+  // occluded ones too: SGBM's figures there are 5-10 %, a wrong scale or
+  // pairing would give over 50 %.
+  EXPECT_GT(scenes["tsukuba"]["coverage_pct"].get<double>(), 50);
+  EXPECT_LT(scenes["tsukuba"]["bad2_pct"].get<double>(), 25);
+  EXPECT_LT(scenes["venus"]["bad2_pct"].get<double>(), 25);
+  fs::remove(out / "orig/venus/disp2.pgm");
+  fs::remove_all(out / "orig/tsukuba");
+  const auto missing = bench(out / "orig", out / "none.json");
+  EXPECT_EQ(missing.exit_code, 3) << missing.err;
+  ASSERT_EQ(missing.err_lines().size(), 1u) << missing.err;
+  EXPECT_NE(missing.err.find("but not disp2.pgm"), std::string::npos)
+      << missing.err;
+  EXPECT_FALSE(fs::exists(out / "none.json"));
 }
 
 TEST(CliBench, BadInput) {

@@ -1,20 +1,25 @@
-// Middlebury stereo scenes in the four layouts of the public datasets, as
-// one type: left/right images, ground-truth disparity, the evaluation mask
-// and the disparity range to search.
+// Middlebury stereo scenes in every layout the datasets were published in
+// (their own file names), as one type: left/right images, ground-truth
+// disparity, the evaluation mask and the disparity range to search.
 //
-// | layout   | images                 | ground truth                    | mask
-// (255 = scored)        |
-// |----------|------------------------|---------------------------------|----------------------------|
-// | eval3    | im0.png im1.png        | disp0GT.pfm (px, +inf unknown)  |
-// mask0nocc.png == 255       | | 2006     | view1.png view5.png    | disp1.png
-// / 3, 0 unknown        | every known pixel          | | 2003     | imL.png
-// imR.png        | disp2.png / 4, 0 unknown        | *_mask_nonocc.bmp | | 2001
-// | imL.png imR.png        | truedisp.pgm / 16 (Tsukuba) or  | nonocc.png or |
-// |          |                        | disp2.pgm / 8 (Venus)           |
-// *_mask_nonocc.bmp          |
+// layout  images                      ground truth (px)
+// eval3   im0.png im1.png             disp0GT.pfm, mask0nocc.png, calib.txt
+// 2014    im0.png im1.png             disp0.pfm, calib.txt
+// 2006    view1.png view5.png         disp1.png / (1110 / height); 2005 too
+// 2003    imL.png imR.png, im2.png    disp2.png or disp2.pgm / (1800 /
+//         im6.png, im2.ppm im6.ppm    width)
+// 2001    im2.ppm im6.ppm, imL.png    disp2.pgm / 8; Tsukuba truedisp.pgm
+//         imR.png; Tsukuba            or truedisp.row3.col3.pgm / 16; Map
+//         scene1.row3.col3/col4.ppm;  disp0.pgm / 8
+//         Map im0.pgm im1.pgm
 //
-// Range: eval3's calib.txt ndisp rounded up to a multiple of 16; otherwise
-// the smallest multiple of 16 above the largest ground-truth disparity.
+// 0 (or inf in a pfm) is unknown. Masks (255 = scored): mask0nocc.png,
+// nonocc.png or *_mask_nonocc.bmp where present, else every known pixel.
+// 2001 and 2003 share im2.ppm / disp2.pgm: 2003's images are 1800x1500,
+// 900x750 or 450x375.
+//
+// Range: calib.txt's ndisp rounded up to a multiple of 16; otherwise the
+// smallest multiple of 16 above the largest ground-truth disparity.
 #pragma once
 
 #include <opencv2/core.hpp>
@@ -26,7 +31,7 @@ namespace stereocell::eval {
 
 struct StereoScene {
   std::string name;     // folder name, e.g. "Teddy"
-  std::string layout;   // "eval3", "2006", "2003", "2001"
+  std::string layout;   // "eval3", "2014", "2006", "2003", "2001"
   cv::Mat left, right;  // CV_8UC3 BGR
   cv::Mat truth;        // CV_32FC1 px; NaN where unknown
   cv::Mat mask;         // CV_8UC1, 255 where scored
@@ -35,7 +40,7 @@ struct StereoScene {
   double focal_px = 0, baseline_mm = 0, doffs_px = 0;
 };
 
-// The layout of a scene folder, or "" if it is none of the four.
+// The layout of a scene folder, or "" if it holds none.
 std::string SceneLayout(const std::string& dir);
 
 // Loads a scene; throws InvalidInput naming the file at fault.
@@ -43,5 +48,9 @@ StereoScene LoadScene(const std::string& dir);
 
 // Scene folders at `root` or anywhere below it, sorted.
 std::vector<std::string> FindScenes(const std::string& root);
+
+// Folders at `root` or below that hold some of a layout's files but not
+// all, each as "DIR has 2 of the 2001 layout's files but not disp2.pgm".
+std::vector<std::string> FindIncompleteScenes(const std::string& root);
 
 }  // namespace stereocell::eval
