@@ -9,6 +9,7 @@
 #   make fuzz   libFuzzer targets (clang, ASan + UBSan) in build-fuzz/, each
 #               run FUZZ_SECONDS (60) from the seeds under tests/fuzz/
 #   make format clang-format every C++ file in place
+#   make flags-doc  docs/FLAGS.md from the built CLI (a test compares them)
 
 BUILD_DIR ?= build
 JOBS ?= $(shell nproc)
@@ -16,7 +17,7 @@ CMAKE_FLAGS ?=
 
 FUZZ_SECONDS ?= 60
 
-.PHONY: all build deps test test-asan demo tutorial bench fuzz format configure clean
+.PHONY: all build deps test test-asan demo tutorial bench fuzz format flags-doc configure clean
 
 all: build
 
@@ -70,6 +71,10 @@ fuzz: deps
 
 format:
 	find src apps tests bench -name '*.h' -o -name '*.cc' | xargs clang-format -i
+
+flags-doc: build
+	$(BUILD_DIR)/stereocell flags --format markdown > docs/FLAGS.md.tmp
+	mv docs/FLAGS.md.tmp docs/FLAGS.md
 
 clean:
 	rm -rf $(BUILD_DIR)

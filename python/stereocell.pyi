@@ -64,9 +64,14 @@ def calibrate(
     alpha: float = 0.0,
     uncertainty: bool = True,
     swap: bool = False,
+    board_type: str = "chessboard",
+    marker_mm: float = 0.0,
+    dictionary: str = "DICT_5X5_100",
 ) -> Tuple[Rig, Dict[str, Any]]:
-    """Stereo calibration from chessboard pairs (board in INNER corners,
-    COLSxROWS) -> (rig, the dict `calibrate --json` writes)."""
+    """Stereo calibration from board pairs (board in INNER corners,
+    COLSxROWS; board_type 'charuco' counts squares and needs marker_mm and
+    dictionary; 'circles' and 'acircles' count circles as OpenCV does) ->
+    (rig, the dict `calibrate --json` writes)."""
 
 def rectify(
     left: npt.NDArray[np.uint8], right: npt.NDArray[np.uint8], rig: Rig

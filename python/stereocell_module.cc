@@ -345,14 +345,20 @@ PYBIND11_MODULE(stereocell, m) {
          double max_rms_px,
          double alpha,
          bool uncertainty,
-         bool swap) {
+         bool swap,
+         const std::string& board_type,
+         double marker_mm,
+         const std::string& dictionary) {
         calib::CalibOptions options;
         if (!(square_mm > 0)) {
           throw py::value_error("square_mm must be positive");
         }
-        options.board = calib::ParseBoardSize(
+        options.board = calib::MakeBoardSpec(
+            calib::ParseBoardType(board_type),
             std::to_string(board.first) + "x" + std::to_string(board.second),
-            square_mm);
+            square_mm,
+            marker_mm,
+            dictionary);
         if (detector != "auto" && detector != "classic" && detector != "sb") {
           throw py::value_error("detector '" + detector +
                                 "' is not one of auto, classic, sb");
@@ -394,8 +400,14 @@ PYBIND11_MODULE(stereocell, m) {
       py::arg("alpha") = 0.0,
       py::arg("uncertainty") = true,
       py::arg("swap") = false,
-      "Stereo calibration from chessboard pairs (files, paired in order; "
-      "board in INNER corners, COLSxROWS) -> (rig, report), report being "
+      py::arg("board_type") = "chessboard",
+      py::arg("marker_mm") = 0.0,
+      py::arg("dictionary") = "DICT_5X5_100",
+      "Stereo calibration from board pairs (files, paired in order; "
+      "board in INNER corners, COLSxROWS; board_type 'charuco' counts "
+      "squares and needs marker_mm and its ArUco dictionary, 'circles' and "
+      "'acircles' count circles as OpenCV does, square_mm their spacing) -> "
+      "(rig, report), report being "
       "the dict `calibrate --json` writes. Raises stereocell.Error when "
       "the rig is not usable (stereo RMS above max_rms_px, too few pairs).");
 

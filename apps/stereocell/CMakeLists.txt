@@ -14,6 +14,7 @@ add_executable(stereocell
   cmd_cloud.cc
   cmd_demo.cc
   cmd_eval_folder.cc
+  cmd_flags.cc
   cmd_disparity.cc
   cmd_objects.cc
   cmd_rectify.cc

@@ -18,6 +18,39 @@ void AddCommonFlags(CLI::App* command, CommonFlags* flags) {
                       "Also write a machine-readable summary to this file");
 }
 
+void AddBoardTypeFlags(CLI::App* command, BoardTypeFlags* flags) {
+  command
+      ->add_option("--board-type",
+                   flags->type,
+                   "chessboard, charuco (--board counts its squares), circles "
+                   "or acircles (--board counts circles per row and column "
+                   "as OpenCV does, --square-mm is their spacing)")
+      ->check(CLI::IsMember({"chessboard", "charuco", "circles", "acircles"}))
+      ->capture_default_str();
+  command
+      ->add_option("--marker-mm",
+                   flags->marker_mm,
+                   "ChArUco: the side of its markers (smaller than "
+                   "--square-mm)")
+      ->check(CLI::PositiveNumber);
+  command
+      ->add_option("--dictionary",
+                   flags->dictionary,
+                   "ChArUco: the ArUco dictionary of its markers, by "
+                   "OpenCV's name")
+      ->capture_default_str();
+}
+
+calib::BoardSpec BoardFromFlags(const BoardTypeFlags& flags,
+                                const std::string& size,
+                                double square_mm) {
+  return calib::MakeBoardSpec(calib::ParseBoardType(flags.type),
+                              size,
+                              square_mm,
+                              flags.marker_mm,
+                              flags.dictionary);
+}
+
 void ApplyCommonFlags(const CommonFlags& flags) {
   SetLogLevel(flags.quiet     ? LogLevel::kQuiet
               : flags.verbose ? LogLevel::kVerbose

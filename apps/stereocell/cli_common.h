@@ -2,6 +2,7 @@
 // artifacts it wrote, and writing JSON summaries atomically.
 #pragma once
 
+#include "stereocell/calib/board.h"
 #include "stereocell/io/file_util.h"
 
 #include <CLI/CLI.hpp>
@@ -16,6 +17,19 @@ struct CommonFlags {
   bool verbose = false;   // debug logging, file:line in errors
   std::string json_path;  // machine-readable summary, if given
 };
+
+// --board-type, --marker-mm and --dictionary: the kind of calibration
+// board, beside each command's own --board and --square-mm.
+struct BoardTypeFlags {
+  std::string type = "chessboard";
+  double marker_mm = 0;
+  std::string dictionary = "DICT_5X5_100";
+};
+void AddBoardTypeFlags(CLI::App* command, BoardTypeFlags* flags);
+// The board of --board SIZE --square-mm S and these flags.
+calib::BoardSpec BoardFromFlags(const BoardTypeFlags& flags,
+                                const std::string& size,
+                                double square_mm);
 
 // Adds --quiet, --verbose and --json FILE to `command`.
 void AddCommonFlags(CLI::App* command, CommonFlags* flags);

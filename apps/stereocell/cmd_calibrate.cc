@@ -18,8 +18,8 @@ void SetupCalibrate(CLI::App* app) {
   auto args = std::make_shared<CalibrateArgs>();
   CLI::App* cmd = app->add_subcommand(
       "calibrate",
-      "Stereo calibration from chessboard pairs -> rig.yaml (with "
-      "rectification)");
+      "Stereo calibration from board pairs (chessboard, ChArUco, circle "
+      "grids) -> rig.yaml (with rectification)");
   cmd->add_option("--left",
                   args->left_glob,
                   "Left images, a quoted glob such as 'data/left*.png'")
@@ -31,8 +31,10 @@ void SetupCalibrate(CLI::App* app) {
   cmd->add_option("--board",
                   args->board,
                   "Board size in INNER corners, COLSxROWS (where four "
-                  "squares meet: a board of 10x7 squares is 9x6)")
+                  "squares meet: a board of 10x7 squares is 9x6); ChArUco: "
+                  "its squares; circle grids: circles per row and column")
       ->required();
+  AddBoardTypeFlags(cmd, &args->board_type);
   cmd->add_option("--square-mm",
                   args->square_mm,
                   "Side of one square in millimetres (1 gives results in "
@@ -76,7 +78,7 @@ void SetupCalibrate(CLI::App* app) {
 void RunCalibrate(const CalibrateArgs& args) {
   ApplyCommonFlags(args.common);
   calib::CalibOptions options;
-  options.board = calib::ParseBoardSize(args.board, args.square_mm);
+  options.board = BoardFromFlags(args.board_type, args.board, args.square_mm);
   options.detector =
       args.detector == "classic" ? calib::DetectorChoice::kClassic
       : args.detector == "sb"    ? calib::DetectorChoice::kSectorBased

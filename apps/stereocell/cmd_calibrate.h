@@ -11,8 +11,9 @@ namespace stereocell::cli {
 struct CalibrateArgs {
   std::string left_glob;
   std::string right_glob;
-  std::string board = "9x6";  // inner corners
+  std::string board = "9x6";  // inner corners (squares for ChArUco)
   double square_mm = 0;
+  BoardTypeFlags board_type;
   std::string out = "rig.yaml";
   std::string ros_dir;
   std::string detector = "auto";

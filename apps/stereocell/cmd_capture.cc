@@ -18,6 +18,8 @@ namespace {
 struct CaptureArgs {
   calib::PairSourceSpec source;
   std::string chessboard;  // e.g. 9x6; empty: keep every pair
+  double square_mm = 25;   // ChArUco: its ratio to marker_mm matters
+  BoardTypeFlags board_type;
   calib::CaptureOptions options;
   std::string out = "shots";
   bool preview = false;
@@ -29,7 +31,8 @@ void RunCapture(CaptureArgs args) {
   std::string error;
   if (!args.source.Check(&error)) throw InvalidConfiguration(error);
   if (!args.chessboard.empty()) {
-    args.options.board = calib::ParseBoardSize(args.chessboard, 1.0);
+    args.options.board =
+        BoardFromFlags(args.board_type, args.chessboard, args.square_mm);
   }
   if (!args.options.Check(&error)) throw InvalidConfiguration(error);
   std::vector<std::string> inputs;
@@ -132,10 +135,17 @@ void SetupCapture(CLI::App* app) {
   cmd->add_option("--left-video", args->source.left_video, "Left video file");
   cmd->add_option(
       "--right-video", args->source.right_video, "Right video file");
-  cmd->add_option("--chessboard",
+  cmd->add_option("--board",
                   args->chessboard,
                   "Keep only pairs where both images show this whole board "
-                  "(inner corners, e.g. 9x6)");
+                  "(inner corners, e.g. 9x6; a ChArUco board, by its squares, "
+                  "when at least 8 of its corners show in both)");
+  cmd->add_option("--square-mm",
+                  args->square_mm,
+                  "The board's square side (ChArUco: with --marker-mm)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  AddBoardTypeFlags(cmd, &args->board_type);
   cmd->add_option("--pairs", args->options.pairs, "Stop after this many pairs")
       ->capture_default_str();
   cmd->add_option("--every", args->options.every, "Look at every Nth frame")

@@ -170,10 +170,7 @@ void SetupCloud(CLI::App* app) {
                   "Rig: rig.yaml from 'stereocell calibrate' or a Middlebury "
                   "calib.txt")
       ->required();
-  cmd->add_flag("--rectified",
-                args->rectified,
-                "The images are already rectified (e.g. from 'stereocell "
-                "rectify', or Middlebury)");
+  AddRectifiedFlag(cmd, &args->rectified);
   cmd->add_option("--disparity",
                   args->disparity,
                   "Use this disparity map (PFM, left rectified frame, from "

@@ -24,7 +24,8 @@ namespace {
 
 struct DisparityArgs {
   std::string left, right;
-  std::string rig;  // optional: rectify the pair first
+  std::string rig;         // optional: rectify the pair first
+  bool rectified = false;  // with rig: the pair is rectified already
   MatcherFlags matcher;
   std::string out = "disp.pfm";
   std::string png;         // default: out with .png
@@ -49,7 +50,7 @@ void RunDisparity(const DisparityArgs& args) {
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
 
   const StereoPair pair =
-      ReadStereoPair(args.left, args.right, args.rig, false);
+      ReadStereoPair(args.left, args.right, args.rig, args.rectified);
   const cv::Mat& left = pair.left;
   const cv::Mat& right = pair.right;
   const double f_px = pair.f_px, baseline_mm = pair.baseline_mm;
@@ -136,6 +137,7 @@ void SetupDisparity(CLI::App* app) {
                   args->rig,
                   "Rectify the pair with this rig first (and report the "
                   "depth range the disparities cover)");
+  AddRectifiedFlag(cmd, &args->rectified);
   AddMatcherFlags(cmd, &args->matcher);
   cmd->add_option("-o,--out", args->out, "Disparity map (PFM)")
       ->capture_default_str();

@@ -318,8 +318,7 @@ void SetupEvalFolder(CLI::App* eval) {
   cmd->add_option("folder", args->folder, "Folder of pairs")->required();
   cmd->add_option("--rig", args->rig, "Rig file (rig.yaml or calib.txt)")
       ->required();
-  cmd->add_flag(
-      "--rectified", args->rectified, "The images are already rectified");
+  AddRectifiedFlag(cmd, &args->rectified);
   AddStageFlags(cmd, &args->stage);
   AddMatcherFlags(cmd, &args->matcher);
   cmd->add_option("-o,--out",

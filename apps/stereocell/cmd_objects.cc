@@ -156,8 +156,7 @@ void SetupObjects(CLI::App* app) {
       "Objects on the stage seen from above: tops classified, matched left "
       "to right, heights and positions -> objects.json + overlays");
   AddPairArgs(cmd, &args->left, &args->right, &args->rig);
-  cmd->add_flag(
-      "--rectified", args->rectified, "The images are already rectified");
+  AddRectifiedFlag(cmd, &args->rectified);
   AddStageFlags(cmd, &args->stage);
   cmd->add_flag("--no-dense",
                 args->no_dense,

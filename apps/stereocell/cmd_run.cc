@@ -113,8 +113,7 @@ void SetupRun(CLI::App* app) {
   AddPairArgs(cmd, &args->left, &args->right, &args->rig);
   cmd->add_option("-o,--out", args->out, "Output folder")
       ->capture_default_str();
-  cmd->add_flag(
-      "--rectified", args->rectified, "The images are already rectified");
+  AddRectifiedFlag(cmd, &args->rectified);
   AddStageFlags(cmd, &args->stage);
   AddMatcherFlags(cmd, &args->matcher);
   cmd->add_option("--cube-mm", args->cube_mm, "Cube edge")

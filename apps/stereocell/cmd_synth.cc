@@ -11,9 +11,13 @@
 #include "stereocell/synth/render.h"
 #include "stereocell/synth/stage.h"
 
+#include <opencv2/calib3d.hpp>
+
 #include "apps/stereocell/cli_common.h"
+#include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <random>
 
 namespace stereocell::cli {
 namespace {
@@ -34,6 +38,10 @@ struct SynthArgs {
   double tilt_deg = 0;
   int white_objects = 0;
   std::string board_on_table;
+  int unsynchronised = 0;
+  double board_motion_mm = 2;
+  BoardTypeFlags board_type;
+  bool partly_out_of_view = false;
   CommonFlags common;
 };
 
@@ -80,10 +88,13 @@ void RunStage(const SynthArgs& args) {
   stage_options.white_objects = args.white_objects;
   if (!args.board_on_table.empty()) {
     const auto board =
-        calib::ParseBoardSize(args.board_on_table, args.square_mm);
+        BoardFromFlags(args.board_type, args.board_on_table, args.square_mm);
     stage_options.board_cols = board.cols;
     stage_options.board_rows = board.rows;
     stage_options.board_square_mm = board.square_mm;
+    if (board.type != calib::BoardType::kChessboard) {
+      stage_options.board_spec = board;
+    }
   }
   const synth::SynthRig rig = MakeRig(args);
   const synth::Scene scene = synth::RandomStage(stage_options, rig, args.seed);
@@ -142,10 +153,13 @@ void RunBoards(const SynthArgs& args) {
   ApplyCommonFlags(args.common);
   synth::BoardViewOptions options;
   options.views = args.views;
-  const auto board = calib::ParseBoardSize(args.board, args.square_mm);
+  const auto board =
+      BoardFromFlags(args.board_type, args.board, args.square_mm);
   options.cols = board.cols;
   options.rows = board.rows;
   options.square_mm = board.square_mm;
+  if (board.type != calib::BoardType::kChessboard) options.board = board;
+  options.partly_out_of_view = args.partly_out_of_view;
   const synth::SynthRig rig = MakeRig(args);
   const auto scenes = synth::RandomBoardScenes(options, rig, args.seed);
   synth::RenderOptions render;
@@ -165,12 +179,47 @@ void RunBoards(const SynthArgs& args) {
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
   Progress progress(
       "rendering chessboard views", scenes.size(), args.common.quiet);
+  if (args.unsynchronised > static_cast<int>(scenes.size())) {
+    throw InvalidConfiguration(
+        "--unsynchronised " + std::to_string(args.unsynchronised) +
+        " exceeds --views " + std::to_string(scenes.size()));
+  }
+  // The unsynchronised pairs, spread over the set: their right image shows
+  // the board after it moved (board_motion_mm in a random direction, turned
+  // by board_motion_mm * 0.2 degrees about its centre).
+  std::vector<std::size_t> moved;
+  for (int k = 0; k < args.unsynchronised; ++k) {
+    moved.push_back(static_cast<std::size_t>((2 * k + 1) * scenes.size() /
+                                             (2 * args.unsynchronised)));
+  }
+  std::mt19937 rng(args.seed * 7919u + 17u);
+  std::uniform_real_distribution<double> uni(-1, 1);
   for (std::size_t i = 0; i < scenes.size(); ++i) {
-    const synth::StereoViews views =
-        synth::RenderStereo(scenes[i],
-                            rig,
-                            render,
-                            args.seed * 100u + 2u * static_cast<unsigned>(i));
+    const uint32_t noise_seed =
+        args.seed * 100u + 2u * static_cast<unsigned>(i);
+    synth::StereoViews views =
+        synth::RenderStereo(scenes[i], rig, render, noise_seed);
+    if (std::find(moved.begin(), moved.end(), i) != moved.end()) {
+      synth::Scene later = scenes[i];
+      synth::BoardTarget& board = *later.board;
+      const cv::Vec3d axis =
+          cv::normalize(cv::Vec3d(uni(rng), uni(rng), uni(rng)));
+      const cv::Vec3d direction =
+          cv::normalize(cv::Vec3d(uni(rng), uni(rng), uni(rng)));
+      cv::Matx33d turn;
+      cv::Rodrigues(axis * (args.board_motion_mm * 0.2 * CV_PI / 180), turn);
+      const cv::Vec3d centre =
+          board.table_from_board_translation_mm +
+          board.table_from_board_rotation *
+              cv::Vec3d((board.cols - 1) * board.square_mm / 2,
+                        (board.rows - 1) * board.square_mm / 2,
+                        0);
+      board.table_from_board_rotation = turn * board.table_from_board_rotation;
+      board.table_from_board_translation_mm =
+          centre + args.board_motion_mm * direction -
+          turn * (centre - board.table_from_board_translation_mm);
+      views.right = synth::RenderStereo(later, rig, render, noise_seed).right;
+    }
     outputs.Write(name("left", i), [&](const std::string& temp) {
       io::WriteImage(temp, views.left.image);
     });
@@ -233,9 +282,12 @@ void SetupSynth(CLI::App* app) {
     cmd->add_option("--board-on-table",
                     args->board_on_table,
                     "A chessboard (inner corners COLSxROWS, --square-mm) "
-                    "lying flat on the table, for 'stereocell table'");
+                    "lying flat on the table, for 'stereocell table' (or "
+                    "another --board-type)");
     cmd->add_option("--square-mm", args->square_mm, "Its square's side")
-        ->capture_default_str();
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    AddBoardTypeFlags(cmd, &args->board_type);
     cmd->add_flag("--walls", args->walls, "Walls at the table's edges");
     cmd->add_option(
            "--samples", args->samples, "Supersampling: SxS rays a pixel")
@@ -249,15 +301,36 @@ void SetupSynth(CLI::App* app) {
     args->out_dir = "boards";
     CLI::App* cmd = synth->add_subcommand(
         "boards",
-        "Chessboard pairs at random poses -> left_NN.png, right_NN.png and "
+        "Board pairs (chessboard, ChArUco, circle grids) at random poses -> "
+        "left_NN.png, right_NN.png and "
         "the true rig.yaml");
     AddRigOptions(cmd, args.get());
     cmd->add_option("--views", args->views, "Number of pairs")
         ->capture_default_str()
         ->check(CLI::Range(3, 60));
-    cmd->add_option("--board", args->board, "Inner corners COLSxROWS")
+    cmd->add_option("--board",
+                    args->board,
+                    "Inner corners COLSxROWS (ChArUco: squares; circle "
+                    "grids: circles)")
         ->capture_default_str();
+    AddBoardTypeFlags(cmd, &args->board_type);
+    cmd->add_flag("--partly-out-of-view",
+                  args->partly_out_of_view,
+                  "Every other pair shows the board cut off by the image "
+                  "border (at least half of its points in both images)");
     cmd->add_option("--square-mm", args->square_mm, "Square side")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--unsynchronised",
+                    args->unsynchronised,
+                    "This many pairs, spread over the set, show the board "
+                    "in the right image after it moved")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--board-motion-mm",
+                    args->board_motion_mm,
+                    "How far the board moved in those pairs (and turned by "
+                    "0.2 degrees a mm)")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
     cmd->add_option(

@@ -23,6 +23,7 @@ struct TableArgs {
   bool rectified = false;
   std::string board = "9x6";
   double square_mm = 25;
+  BoardTypeFlags board_type;
   std::string out = "table.yaml";
   CommonFlags common;
 };
@@ -59,7 +60,7 @@ cv::Mat DrawFrame(const cv::Mat& image,
 void RunTable(const TableArgs& args) {
   ApplyCommonFlags(args.common);
   const calib::BoardSpec board =
-      calib::ParseBoardSize(args.board, args.square_mm);
+      BoardFromFlags(args.board_type, args.board, args.square_mm);
   if (!(args.square_mm > 0)) {
     throw InvalidConfiguration("--square-mm must be > 0");
   }
@@ -72,13 +73,8 @@ void RunTable(const TableArgs& args) {
   if (!rig.has_rectification) rig = rectify::WithRectification({}, rig);
   const StereoPair pair =
       ReadStereoPair(args.left, args.right, args.rig, args.rectified);
-  const objects::RegisteredTable t = objects::RegisterTable(pair.left,
-                                                            pair.right,
-                                                            rig,
-                                                            board.cols,
-                                                            board.rows,
-                                                            args.square_mm,
-                                                            args.left);
+  const objects::RegisteredTable t =
+      objects::RegisterTable(pair.left, pair.right, rig, board, args.left);
   outputs.Write(args.out,
                 [&](const std::string& f) { objects::WriteTableFile(f, t); });
   outputs.Write(picture, [&](const std::string& f) {
@@ -124,12 +120,16 @@ void SetupTable(CLI::App* app) {
       "Register the work table once per cell from a pair with the board lying "
       "flat on it -> table.yaml (plane and a frame at the board) for --table");
   AddPairArgs(cmd, &args->left, &args->right, &args->rig);
-  cmd->add_flag(
-      "--rectified", args->rectified, "The images are already rectified");
-  cmd->add_option("--board", args->board, "Inner corners, COLSxROWS")
+  AddRectifiedFlag(cmd, &args->rectified);
+  cmd->add_option("--board",
+                  args->board,
+                  "Inner corners, COLSxROWS (ChArUco: squares; circle grids: "
+                  "circles), lying flat and wholly in both views")
       ->capture_default_str();
+  AddBoardTypeFlags(cmd, &args->board_type);
   cmd->add_option("--square-mm", args->square_mm, "Side of one square, mm")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   cmd->add_option("-o,--out",
                   args->out,
                   "table.yaml; a picture of the frame "

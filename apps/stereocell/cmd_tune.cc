@@ -192,8 +192,7 @@ void SetupTune(CLI::App* app) {
   cmd->add_option("--rig",
                   args->rig,
                   "Rig (rectifies the pair and shows the depth range in mm)");
-  cmd->add_flag(
-      "--rectified", args->rectified, "The images are already rectified");
+  AddRectifiedFlag(cmd, &args->rectified);
   cmd->add_option("-o,--out", args->out, "The settings file (JSON)")
       ->capture_default_str();
   AddCommonFlags(cmd, &args->common);

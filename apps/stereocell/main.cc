@@ -15,6 +15,7 @@
 #include "apps/stereocell/cmd_cubes.h"
 #include "apps/stereocell/cmd_demo.h"
 #include "apps/stereocell/cmd_disparity.h"
+#include "apps/stereocell/cmd_flags.h"
 #include "apps/stereocell/cmd_objects.h"
 #include "apps/stereocell/cmd_rectify.h"
 #include "apps/stereocell/cmd_run.h"
@@ -86,6 +87,7 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupServe(&app);
   stereocell::cli::SetupCapture(&app);
   stereocell::cli::SetupTune(&app);
+  stereocell::cli::SetupFlags(&app);  // last: it lists the others
   bool verbose = false;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

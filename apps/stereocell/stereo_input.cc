@@ -65,6 +65,13 @@ void AddPairArgs(CLI::App* cmd,
       ->required();
 }
 
+void AddRectifiedFlag(CLI::App* cmd, bool* rectified) {
+  cmd->add_flag("--rectified",
+                *rectified,
+                "The images are already rectified (by 'stereocell rectify', "
+                "or Middlebury's): --rig gives only the geometry");
+}
+
 StereoPair ReadStereoPair(const std::string& left_path,
                           const std::string& right_path,
                           const std::string& rig_path,

@@ -50,6 +50,11 @@ void AddPairArgs(CLI::App* command,
                  std::string* right,
                  std::string* rig);
 
+// Adds --rectified, one meaning in every command: the pair is already
+// rectified (by 'stereocell rectify', or Middlebury's), so --rig gives
+// only the geometry and nothing is remapped.
+void AddRectifiedFlag(CLI::App* command, bool* rectified);
+
 // Reads the pair (same size and type, 16-bit scaled to 8, BGRA to BGR);
 // with `rig_path`, rectifies it unless `already_rectified`. `right_path`
 // may be empty: then only the left image is read.

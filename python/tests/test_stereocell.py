@@ -249,6 +249,27 @@ def test_calibrate_is_the_clis_calibrate(tmp_path):
     assert 70 < rig.baseline_mm < 95
 
 
+def test_calibrate_takes_the_clis_board_types(tmp_path):
+    board = ["--board-type", "charuco", "--board", "10x7", "--square-mm",
+             "25", "--marker-mm", "18"]
+    cli("synth", "boards", "-o", str(tmp_path / "b"), "--views", "10",
+        "--width", "640", "--height", "480", "--partly-out-of-view", *board)
+    left = sorted(str(p) for p in (tmp_path / "b").glob("left_*.png"))
+    right = sorted(str(p) for p in (tmp_path / "b").glob("right_*.png"))
+    cli("calibrate", "--left", str(tmp_path / "b" / "left_*.png"), "--right",
+        str(tmp_path / "b" / "right_*.png"), *board, "--no-uncertainty",
+        "-o", str(tmp_path / "rig.yaml"), "--json", str(tmp_path / "c.json"))
+    rig, report = sc.calibrate(left, right, board=(10, 7), square_mm=25.0,
+                               board_type="charuco", marker_mm=18.0,
+                               uncertainty=False)
+    want = json.load(open(tmp_path / "c.json"))
+    want.pop("rig_file")
+    assert report == want
+    assert report["detector"] == "charuco"
+    with pytest.raises(ValueError, match="marker-mm"):
+        sc.calibrate(left, right, board=(10, 7), board_type="charuco")
+
+
 @pytest.mark.parametrize("bad", [
     np.zeros((100, 100), np.float32),        # wrong dtype
     np.zeros((1, 1), np.uint8),              # not an image

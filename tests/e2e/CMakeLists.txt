@@ -24,3 +24,4 @@ stereocell_add_test(NAME e2e/cli_capture_test SRCS cli_capture_test.cc
                               opencv_calib3d opencv_imgcodecs)
 stereocell_add_test(NAME e2e/cli_bad_input_test SRCS cli_bad_input_test.cc
                     LINK_LIBS stereocell_io opencv_imgcodecs)
+stereocell_add_test(NAME e2e/cli_flags_test SRCS cli_flags_test.cc)

@@ -1,6 +1,8 @@
 // The calibrate and rectify commands as a user runs them: figures on real
 // data, and one clear error line with exit code 3 and no rig file on bad
 // input.
+#include "stereocell/io/rig_yaml.h"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -54,6 +56,181 @@ std::vector<std::string> Calibrate(const std::string& left,
           "-o",
           out,
           "-q"};
+}
+
+// Rendered boards, 5 of 20 pairs with the board moved by 2 mm before the
+// right exposure: calibrate drops exactly those 5, names each with its
+// reason, and writes the rig of the 15 others, within the demo's
+// tolerances of the true rig (0.3 % in baseline and focal length).
+TEST(CliCalibrate, DropsTheUnsynchronisedPairsOfARenderedSet) {
+  TempDir dir;
+  ASSERT_EQ(RunCli({"synth",
+                    "boards",
+                    "-o",
+                    dir / "boards",
+                    "--views",
+                    "20",
+                    "--unsynchronised",
+                    "5",
+                    "--board-motion-mm",
+                    "2",
+                    "--width",
+                    "640",
+                    "--height",
+                    "480",
+                    "--quiet"})
+                .exit_code,
+            0);
+  const auto r = RunCli({"calibrate",
+                         "--left",
+                         dir / "boards/left_*.png",
+                         "--right",
+                         dir / "boards/right_*.png",
+                         "--board",
+                         "9x6",
+                         "--square-mm",
+                         "25",
+                         "-o",
+                         dir / "rig.yaml",
+                         "--json",
+                         dir / "calib.json",
+                         "-q"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json j = ReadJson(dir / "calib.json");
+  EXPECT_EQ(j["pairs_used"].get<int>(), 15);
+  std::vector<std::string> rejected;
+  for (const auto& p : j["pairs_rejected"]) {
+    rejected.push_back(fs::path(p["left"].get<std::string>()).filename());
+    EXPECT_NE(p["reason"].get<std::string>().find("unsynchronised"),
+              std::string::npos)
+        << p;
+  }
+  // synth boards moves pairs (2k + 1) * 20 / 10, k < 5, counted from 0.
+  EXPECT_EQ(rejected,
+            (std::vector<std::string>{"left_03.png",
+                                      "left_07.png",
+                                      "left_11.png",
+                                      "left_15.png",
+                                      "left_19.png"}));
+  const StereoRig truth = io::ReadRigYaml(dir / "boards/rig.yaml");
+  const StereoRig rig = io::ReadRigYaml(dir / "rig.yaml");
+  EXPECT_NEAR(
+      rig.baseline_mm(), truth.baseline_mm(), 0.003 * truth.baseline_mm());
+  EXPECT_NEAR(rig.left.fx(), truth.left.fx(), 0.003 * truth.left.fx());
+  EXPECT_LT(j["rms_px"].get<double>(), 0.3);
+}
+
+// ChArUco (every other view cut off by the image border), symmetric and
+// asymmetric circle grids, rendered: every pair used and the true rig
+// within the demo's chessboard tolerances (0.3 % in baseline and focal
+// length, stereo RMS under 0.3 px).
+TEST(CliCalibrate, EveryBoardTypeRecoversTheRenderedRig) {
+  struct Case {
+    std::vector<std::string> board;
+    std::string size;
+  };
+  const std::vector<Case> cases = {
+      {{"--board-type",
+        "charuco",
+        "--board",
+        "10x7",
+        "--square-mm",
+        "25",
+        "--marker-mm",
+        "18"},
+       "960x720"},
+      {{"--board-type", "circles", "--board", "7x5", "--square-mm", "30"},
+       "640x480"},
+      {{"--board-type", "acircles", "--board", "4x11", "--square-mm", "20"},
+       "640x480"}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.board[1]);
+    TempDir dir;
+    const std::string w = c.size.substr(0, c.size.find('x'));
+    const std::string h = c.size.substr(c.size.find('x') + 1);
+    std::vector<std::string> synth = {"synth",
+                                      "boards",
+                                      "-o",
+                                      dir / "b",
+                                      "--views",
+                                      "12",
+                                      "--width",
+                                      w,
+                                      "--height",
+                                      h,
+                                      "--quiet"};
+    synth.insert(synth.end(), c.board.begin(), c.board.end());
+    if (c.board[1] == "charuco") synth.push_back("--partly-out-of-view");
+    const auto s = RunCli(synth);
+    ASSERT_EQ(s.exit_code, 0) << s.err;
+    std::vector<std::string> calibrate = {"calibrate",
+                                          "--left",
+                                          dir / "b/left_*.png",
+                                          "--right",
+                                          dir / "b/right_*.png",
+                                          "-o",
+                                          dir / "rig.yaml",
+                                          "--json",
+                                          dir / "calib.json",
+                                          "-q"};
+    calibrate.insert(calibrate.end(), c.board.begin(), c.board.end());
+    const auto r = RunCli(calibrate);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const nlohmann::json j = ReadJson(dir / "calib.json");
+    EXPECT_EQ(j["pairs_used"].get<int>(), 12) << j["pairs_rejected"];
+    EXPECT_LT(j["rms_px"].get<double>(), 0.3);
+    const StereoRig truth = io::ReadRigYaml(dir / "b/rig.yaml");
+    const StereoRig rig = io::ReadRigYaml(dir / "rig.yaml");
+    EXPECT_NEAR(
+        rig.baseline_mm(), truth.baseline_mm(), 0.003 * truth.baseline_mm());
+    EXPECT_NEAR(rig.left.fx(), truth.left.fx(), 0.003 * truth.left.fx());
+    EXPECT_NEAR(rig.right.fx(), truth.right.fx(), 0.003 * truth.right.fx());
+  }
+}
+
+// A ChArUco board needs its marker size, and its dictionary must hold
+// enough markers: a usage error (exit 2) with one line each, no rig.
+TEST(CliCalibrate, ABoardTypesFlagsAreChecked) {
+  TempDir dir;
+  for (const auto& [args, needle] :
+       {std::pair<std::vector<std::string>, std::string>{
+            {"--board-type", "charuco", "--board", "10x7"}, "--marker-mm"},
+        {{"--board-type",
+          "charuco",
+          "--board",
+          "10x7",
+          "--marker-mm",
+          "18",
+          "--dictionary",
+          "DICT_9X9"},
+         "not an ArUco dictionary"},
+        {{"--board-type",
+          "charuco",
+          "--board",
+          "30x20",
+          "--marker-mm",
+          "18",
+          "--dictionary",
+          "DICT_4X4_50"},
+         "needs 300 markers"},
+        {{"--board-type", "charuco", "--board", "10x7", "--marker-mm", "30"},
+         "marker_mm < square_mm"}}) {
+    std::vector<std::string> cmd = {"calibrate",
+                                    "--left",
+                                    dir / "l*.png",
+                                    "--right",
+                                    dir / "r*.png",
+                                    "--square-mm",
+                                    "25",
+                                    "-o",
+                                    dir / "rig.yaml"};
+    cmd.insert(cmd.end(), args.begin(), args.end());
+    const auto r = RunCli(cmd);
+    EXPECT_EQ(r.exit_code, 2) << r.err;
+    ASSERT_EQ(r.err_lines().size(), 1u) << r.err;
+    EXPECT_NE(r.err.find(needle), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(dir / "rig.yaml"));
+  }
 }
 
 TEST(CliCalibrate, OpenCvSampleSetAcceptance) {

@@ -54,6 +54,52 @@ bool ShowsBoard(const std::string& path) {
   return !g.empty() && cv::findChessboardCorners(g, {9, 6}, corners);
 }
 
+// A ChArUco board, every other view cut off by the image border: capture
+// keeps every pair whose views share enough identified corners (all six
+// rendered pairs, the cut-off ones too), and none of the grey frames.
+TEST(CliCapture, KeepsChArUcoPairsPartlyOutOfView) {
+  testing::TempDir dir;
+  const std::vector<std::string> board = {"--board-type",
+                                          "charuco",
+                                          "--board",
+                                          "10x7",
+                                          "--square-mm",
+                                          "25",
+                                          "--marker-mm",
+                                          "18"};
+  std::vector<std::string> synth = {"synth",
+                                    "boards",
+                                    "-o",
+                                    dir / "boards",
+                                    "--views",
+                                    "6",
+                                    "--width",
+                                    "640",
+                                    "--height",
+                                    "480",
+                                    "--partly-out-of-view",
+                                    "--quiet"};
+  synth.insert(synth.end(), board.begin(), board.end());
+  ASSERT_EQ(testing::RunCli(synth).exit_code, 0);
+  WriteVideos(dir / "boards", dir.path(), 6);
+  std::vector<std::string> capture = {"capture",
+                                      "--left-video",
+                                      dir / "left.avi",
+                                      "--right-video",
+                                      dir / "right.avi",
+                                      "-o",
+                                      dir / "shots",
+                                      "--json",
+                                      dir / "s.json",
+                                      "--quiet"};
+  capture.insert(capture.end(), board.begin(), board.end());
+  const auto run = testing::RunCli(capture);
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json s = nlohmann::json::parse(io::ReadFile(dir / "s.json"));
+  EXPECT_EQ(s.at("kept"), 6);
+  EXPECT_EQ(s.at("rejected"), 12);
+}
+
 TEST(CliCapture, KeepsOnlyPairsShowingTheWholeBoard) {
   testing::TempDir dir;
   ASSERT_EQ(testing::RunCli({"synth",
@@ -75,7 +121,7 @@ TEST(CliCapture, KeepsOnlyPairsShowingTheWholeBoard) {
                                     dir / "left.avi",
                                     "--right-video",
                                     dir / "right.avi",
-                                    "--chessboard",
+                                    "--board",
                                     "9x6",
                                     "--pairs",
                                     "4",
@@ -102,7 +148,7 @@ TEST(CliCapture, KeepsOnlyPairsShowingTheWholeBoard) {
   const auto sbs = testing::RunCli({"capture",
                                     "--side-by-side-video",
                                     dir / "sbs.avi",
-                                    "--chessboard",
+                                    "--board",
                                     "9x6",
                                     "--pairs",
                                     "2",
@@ -136,7 +182,7 @@ TEST(CliCapture, BadInputGivesOneLineAndNoOutput) {
          dir / "grey.avi",
          "--right-video",
          dir / "grey.avi",
-         "--chessboard",
+         "--board",
          "9x6"},
         3,
         "no pair kept"},
@@ -153,7 +199,7 @@ TEST(CliCapture, BadInputGivesOneLineAndNoOutput) {
          dir / "grey.avi",
          "--right-video",
          dir / "grey.avi",
-         "--chessboard",
+         "--board",
          "9"},
         2,
         "9"}},

@@ -62,6 +62,25 @@ cv::Matx33d Matx33(const nlohmann::json& rows) {
   return m;
 }
 
+// A rendered stage's truth.json: the board's pose in the table frame and
+// the left camera's, as (rotation, translation_mm) pairs.
+struct TruePoses {
+  cv::Matx33d table_from_board, table_from_left;
+  cv::Vec3d board_t, left_t;
+};
+TruePoses ReadTruePoses(const std::string& truth_json) {
+  const nlohmann::json truth = nlohmann::json::parse(std::ifstream(truth_json));
+  auto vec = [](const nlohmann::json& t) {
+    return cv::Vec3d(
+        t[0].get<double>(), t[1].get<double>(), t[2].get<double>());
+  };
+  const auto& board = truth.at("board")["table_from_board"];
+  return {Matx33(board["rotation"]),
+          Matx33(truth["table_from_left"]["rotation"]),
+          vec(board["translation_mm"]),
+          vec(truth["table_from_left"]["translation_mm"])};
+}
+
 // Measured on this stage (seed 1, 6 objects, stage distance given):
 // recall, precision and class accuracy 1, height error mean 2.06 mm and
 // max 3.49 mm, centre error mean 0.93 mm. The limits leave room for
@@ -633,7 +652,7 @@ TEST(CliTable, RealBoardOnTheFloorGivesItsPlaneAndFrame) {
                              "15",
                              "--rectified"},
                             3,
-                            "no 9x6 board found"}},
+                            "no 9x6 chessboard found"}},
                           {"-o", dir / "bad.yaml", "--quiet"},
                           {dir / "bad.yaml", dir / "bad.png"});
 }
@@ -796,17 +815,11 @@ TEST(CliTable, RenderedBoardOnTheTableGivesItsPlaneAndFrame) {
   const cv::Matx33d rect(rect_mat.reshape(1, 3));
   EXPECT_NEAR(square, 25.0, 0.05);
   // The true corners in the left rectified frame.
-  const nlohmann::json truth =
-      nlohmann::json::parse(std::ifstream(dir / "truth.json"));
-  const auto& board = truth.at("board");
-  const cv::Matx33d rb = Matx33(board["table_from_board"]["rotation"]);
-  const auto& tb = board["table_from_board"]["translation_mm"];
-  const cv::Vec3d board_t(
-      tb[0].get<double>(), tb[1].get<double>(), tb[2].get<double>());
-  const cv::Matx33d rl = Matx33(truth["table_from_left"]["rotation"]);
-  const auto& tl = truth["table_from_left"]["translation_mm"];
-  const cv::Vec3d left_t(
-      tl[0].get<double>(), tl[1].get<double>(), tl[2].get<double>());
+  const TruePoses poses = ReadTruePoses(dir / "truth.json");
+  const cv::Matx33d& rb = poses.table_from_board;
+  const cv::Matx33d& rl = poses.table_from_left;
+  const cv::Vec3d& board_t = poses.board_t;
+  const cv::Vec3d& left_t = poses.left_t;
   const auto corner = [&](int c, int r) {
     const cv::Vec3d in_table = rb * cv::Vec3d(25.0 * c, 25.0 * r, 0) + board_t;
     return cv::Vec3d(rect * (rl.t() * (in_table - left_t)));
@@ -891,6 +904,78 @@ TEST(CliTable, RenderedBoardOnTheTableGivesItsPlaneAndFrame) {
       {{{dir / "own.json", "--table", dir / "junk.yaml"}, 3, "junk.yaml"}},
       {"-o", dir / "scene_bad", "--quiet"},
       {dir / "scene_bad/pick.json"});
+}
+
+// The other board types lying on the table (a ChArUco board, an
+// asymmetric circle grid): `stereocell table` finds them and gives the
+// board's plane, within 0.3 mm and 0.1 degrees of the truth.
+TEST(CliTable, EveryBoardTypeOnTheTableGivesItsPlane) {
+  for (const std::vector<std::string>& board :
+       {std::vector<std::string>{"--board-type",
+                                 "charuco",
+                                 "--square-mm",
+                                 "25",
+                                 "--marker-mm",
+                                 "18"},
+        std::vector<std::string>{
+            "--board-type", "acircles", "--square-mm", "20"}}) {
+    SCOPED_TRACE(board[1]);
+    const std::string size = board[1] == "charuco" ? "10x7" : "4x11";
+    testing::TempDir dir;
+    std::vector<std::string> synth = {"synth",
+                                      "stage",
+                                      "-o",
+                                      dir.path(),
+                                      "--seed",
+                                      "4",
+                                      "--texture",
+                                      "plain",
+                                      "--tilt-deg",
+                                      "12",
+                                      "--objects",
+                                      "3",
+                                      "--board-on-table",
+                                      size,
+                                      "--quiet"};
+    synth.insert(synth.end(), board.begin(), board.end());
+    ASSERT_EQ(testing::RunCli(synth).exit_code, 0);
+    std::vector<std::string> table = {"table",
+                                      dir / "left.png",
+                                      dir / "right.png",
+                                      "--rig",
+                                      dir / "rig.yaml",
+                                      "--board",
+                                      size,
+                                      "-o",
+                                      dir / "table.yaml",
+                                      "--quiet"};
+    table.insert(table.end(), board.begin(), board.end());
+    const auto run = testing::RunCli(table);
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    cv::FileStorage fs(dir / "table.yaml", cv::FileStorage::READ);
+    ASSERT_TRUE(fs.isOpened());
+    cv::Mat n_mat, rect_mat;
+    double offset = 0;
+    fs["table_normal"] >> n_mat;
+    fs["table_offset_mm"] >> offset;
+    fs["rect_left_from_left"] >> rect_mat;
+    ASSERT_EQ(n_mat.total(), 3u);
+    const cv::Vec3d n(n_mat.reshape(1, 3));
+    const cv::Matx33d rect(rect_mat.reshape(1, 3));
+    const TruePoses poses = ReadTruePoses(dir / "truth.json");
+    const cv::Matx33d& rb = poses.table_from_board;
+    const cv::Matx33d& rl = poses.table_from_left;
+    const cv::Vec3d& board_t = poses.board_t;
+    const cv::Vec3d& left_t = poses.left_t;
+    // Points of the board's plane in the left rectified frame.
+    for (const cv::Vec3d& p :
+         {cv::Vec3d(0, 0, 0), cv::Vec3d(100, 0, 0), cv::Vec3d(0, 100, 0)}) {
+      const cv::Vec3d in_left = rect * (rl.t() * (rb * p + board_t - left_t));
+      EXPECT_LT(std::abs(n.dot(in_left) + offset), 0.3) << p;
+    }
+    const cv::Vec3d true_normal = rect * (rl.t() * (rb * cv::Vec3d(0, 0, 1)));
+    EXPECT_GT(std::abs(n.dot(true_normal)), std::cos(0.1 * M_PI / 180));
+  }
 }
 
 }  // namespace

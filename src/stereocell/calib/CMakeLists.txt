@@ -1,8 +1,9 @@
 stereocell_add_library(
   NAME stereocell_calib
-  SRCS board.cc calib_report.cc coverage.cc image_pairs.cc pair_capture.cc
+  SRCS board.cc board_types.cc calib_report.cc coverage.cc image_pairs.cc pair_capture.cc
        stereo_calibration.cc
-  PUBLIC_LINK_LIBS stereocell_io opencv_calib3d opencv_imgproc opencv_videoio)
+  PUBLIC_LINK_LIBS stereocell_io opencv_calib3d opencv_imgproc opencv_videoio
+                   opencv_aruco)
 
 stereocell_add_test(NAME calib/board_test SRCS board_test.cc
                     LINK_LIBS stereocell_calib)

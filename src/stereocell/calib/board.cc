@@ -1,5 +1,6 @@
 #include "stereocell/calib/board.h"
 
+#include "stereocell/calib/board_types.h"
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
 
@@ -19,7 +20,8 @@ bool BoardSpec::Check(std::string* error) const {
   if (rows < 2) {
     return ViolatedConstraint(error, "BoardSpec", "rows", rows, "rows >= 2");
   }
-  if (cols == rows) {
+  if (cols == rows &&
+      (type == BoardType::kChessboard || type == BoardType::kCircles)) {
     return ViolatedConstraint(
         error,
         "BoardSpec",
@@ -31,6 +33,15 @@ bool BoardSpec::Check(std::string* error) const {
   if (!(square_mm > 0) || !(square_mm <= 10000)) {
     return ViolatedConstraint(
         error, "BoardSpec", "square_mm", square_mm, "0 < square_mm <= 10000");
+  }
+  if (type == BoardType::kCharuco &&
+      !(marker_mm > 0 && marker_mm < square_mm)) {
+    return ViolatedConstraint(error,
+                              "BoardSpec",
+                              "marker_mm",
+                              marker_mm,
+                              "0 < marker_mm < square_mm (the markers sit "
+                              "inside the white squares)");
   }
   return true;
 }
@@ -54,21 +65,59 @@ BoardSpec ParseBoardSize(const std::string& text, double square_mm) {
   return board;
 }
 
-std::vector<cv::Point3f> BoardCornersInBoard(const BoardSpec& board) {
+std::vector<cv::Point3f> BoardCornersInBoard(const BoardSpec& board,
+                                             const std::vector<int>& ids) {
+  auto point = [&](int id) {
+    const int c = id % board.cols, r = id / board.cols;
+    const double x = board.type == BoardType::kAsymmetricCircles
+                         ? (2 * c + r % 2) * board.square_mm
+                         : c * board.square_mm;
+    return cv::Point3f(
+        static_cast<float>(x), static_cast<float>(r * board.square_mm), 0.f);
+  };
   std::vector<cv::Point3f> corners;
+  if (!ids.empty()) {
+    for (int id : ids) corners.push_back(point(id));
+    return corners;
+  }
   corners.reserve(static_cast<std::size_t>(board.corner_count()));
-  for (int r = 0; r < board.rows; ++r) {
-    for (int c = 0; c < board.cols; ++c) {
-      corners.emplace_back(static_cast<float>(c * board.square_mm),
-                           static_cast<float>(r * board.square_mm),
-                           0.f);
-    }
+  for (int id = 0; id < board.corner_count(); ++id) {
+    corners.push_back(point(id));
   }
   return corners;
 }
 
+cv::Rect2d BoardPatternArea(const BoardSpec& board) {
+  const double s = board.square_mm;
+  const double width = board.type == BoardType::kAsymmetricCircles
+                           ? (2 * board.cols - 1) * s
+                           : (board.cols - 1) * s;
+  return {-s, -s, width + 2 * s, (board.rows - 1) * s + 2 * s};
+}
+
 const char* DetectorName(Detector detector) {
-  return detector == Detector::kClassic ? "classic" : "sb";
+  switch (detector) {
+    case Detector::kClassic:
+      return "classic";
+    case Detector::kSectorBased:
+      return "sb";
+    case Detector::kCharuco:
+      return "charuco";
+    case Detector::kCircles:
+      return "circles";
+  }
+  return "?";
+}
+
+std::vector<Detector> DetectorsFor(const BoardSpec& board) {
+  switch (board.type) {
+    case BoardType::kChessboard:
+      return {Detector::kClassic, Detector::kSectorBased};
+    case BoardType::kCharuco:
+      return {Detector::kCharuco};
+    default:
+      return {Detector::kCircles};
+  }
 }
 
 namespace {
@@ -95,10 +144,30 @@ double MinCornerSpacing(const std::vector<cv::Point2f>& corners,
 
 }  // namespace
 
+std::optional<BoardPoints> DetectBoardPoints(const cv::Mat& gray,
+                                             const BoardSpec& board,
+                                             Detector detector) {
+  STEREOCELL_CHECK(gray.type() == CV_8UC1)
+      << "DetectBoardPoints needs 8-bit gray";
+  if (board.type != BoardType::kChessboard) {
+    return DetectOtherBoard(gray, board);
+  }
+  auto corners = DetectBoard(gray, board, detector);
+  if (!corners) return std::nullopt;
+  return BoardPoints{*corners, {}};
+}
+
 std::optional<std::vector<cv::Point2f>> DetectBoard(const cv::Mat& gray,
                                                     const BoardSpec& board,
                                                     Detector detector) {
   STEREOCELL_CHECK(gray.type() == CV_8UC1) << "DetectBoard needs 8-bit gray";
+  if (board.type != BoardType::kChessboard) {
+    auto found = DetectOtherBoard(gray, board);
+    if (!found ||
+        found->points.size() != static_cast<std::size_t>(board.corner_count()))
+      return std::nullopt;
+    return found->points;
+  }
   std::vector<cv::Point2f> corners;
   bool found = false;
   if (detector == Detector::kClassic) {
@@ -114,15 +183,7 @@ std::optional<std::vector<cv::Point2f>> DetectBoard(const cv::Mat& gray,
     if (found) {
       // An 11x11 half-window (OpenCV's usual choice) unless the squares are
       // so small that it would reach the neighbouring corners.
-      const int half = std::clamp(
-          static_cast<int>(0.45 * MinCornerSpacing(corners, board)), 2, 11);
-      cv::cornerSubPix(
-          gray,
-          corners,
-          cv::Size(half, half),
-          cv::Size(-1, -1),
-          cv::TermCriteria(
-              cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 0.001));
+      RefineCorners(gray, 0.45 * MinCornerSpacing(corners, board), &corners);
     }
   } else {
     found = cv::findChessboardCornersSB(gray,

@@ -29,13 +29,19 @@ Coverage ComputeCoverage(const std::vector<std::vector<cv::Point2f>>& views,
          min_k = 1, max_k = 0;
   const double w = image_size.width, h = image_size.height;
   for (const auto& corners : views) {
-    const cv::Point2f up_left = corners[0];
-    const cv::Point2f up_right = corners[static_cast<std::size_t>(cols) - 1];
-    const cv::Point2f down_right = corners.back();
-    const cv::Point2f down_left = corners[static_cast<std::size_t>(rows - 1) *
-                                          static_cast<std::size_t>(cols)];
-    const std::vector<cv::Point2f> quad = {
-        up_left, up_right, down_right, down_left};
+    // A whole board's four outer corners; a part of one (ChArUco) gives
+    // its hull's area and no skew.
+    const bool whole = corners.size() == static_cast<std::size_t>(cols) * rows;
+    std::vector<cv::Point2f> quad;
+    if (whole) {
+      quad = {corners[0],
+              corners[static_cast<std::size_t>(cols) - 1],
+              corners.back(),
+              corners[static_cast<std::size_t>(rows - 1) *
+                      static_cast<std::size_t>(cols)]};
+    } else {
+      cv::convexHull(corners, quad);
+    }
     const double area = std::abs(cv::contourArea(quad));
     cv::Point2f mean(0, 0);
     for (const auto& p : corners) {
@@ -56,17 +62,19 @@ Coverage ComputeCoverage(const std::vector<std::vector<cv::Point2f>>& views,
         std::clamp((mean.x - border / 2) / std::max(1.0, w - border), 0.0, 1.0);
     const double y =
         std::clamp((mean.y - border / 2) / std::max(1.0, h - border), 0.0, 1.0);
-    const double skew = std::min(
-        1.0, 2.0 * std::abs(M_PI / 2 - Angle(up_left, up_right, down_right)));
     min_x = std::min(min_x, x), max_x = std::max(max_x, x);
     min_y = std::min(min_y, y), max_y = std::max(max_y, y);
     min_s = std::min(min_s, size), max_s = std::max(max_s, size);
-    min_k = std::min(min_k, skew), max_k = std::max(max_k, skew);
+    if (whole) {
+      const double skew = std::min(
+          1.0, 2.0 * std::abs(M_PI / 2 - Angle(quad[0], quad[1], quad[2])));
+      min_k = std::min(min_k, skew), max_k = std::max(max_k, skew);
+    }
   }
   coverage.x = std::min(1.0, (max_x - min_x) / 0.7);
   coverage.y = std::min(1.0, (max_y - min_y) / 0.7);
   coverage.size = std::min(1.0, (max_s - min_s) / 0.4);
-  coverage.skew = std::min(1.0, (max_k - min_k) / 0.5);
+  coverage.skew = std::clamp((max_k - min_k) / 0.5, 0.0, 1.0);
   coverage.cells =
       static_cast<double>(std::count(cell.begin(), cell.end(), true)) /
       static_cast<double>(cell.size());

@@ -132,14 +132,26 @@ CaptureSummary CapturePairs(
       cv::Mat gl, gr;
       cv::cvtColor(left, gl, cv::COLOR_BGR2GRAY);
       cv::cvtColor(right, gr, cv::COLOR_BGR2GRAY);
-      const auto cl = DetectBoard(gl, *o.board, Detector::kClassic);
+      // The chessboard's fast detector; a ChArUco board counts when enough
+      // of its corners show in both images.
+      const Detector detector = DetectorsFor(*o.board).front();
+      const auto cl = DetectBoardPoints(gl, *o.board, detector);
       const auto cr =
-          cl ? DetectBoard(gr, *o.board, Detector::kClassic) : std::nullopt;
-      if (!cl || !cr) {
+          cl ? DetectBoardPoints(gr, *o.board, detector) : std::nullopt;
+      std::size_t shared = 0;
+      if (cl && cr) {
+        for (int id : cl->ids) {
+          shared += std::count(cr->ids.begin(), cr->ids.end(), id);
+        }
+        if (cl->ids.empty() || cr->ids.empty()) {
+          shared = std::min(cl->points.size(), cr->points.size());
+        }
+      }
+      if (!cl || !cr || shared < static_cast<std::size_t>(kMinCharucoCorners)) {
         ++s.rejected;
         continue;
       }
-      views.push_back(*cl);
+      views.push_back(cl->points);
       pair.coverage =
           ComputeCoverage(views, o.board->cols, o.board->rows, left.size());
     }

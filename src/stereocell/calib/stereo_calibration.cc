@@ -13,6 +13,7 @@
 #include <cmath>
 #include <numeric>
 #include <optional>
+#include <set>
 #include <sstream>
 
 namespace stereocell::calib {
@@ -89,10 +90,10 @@ double StereoStep(const std::vector<std::vector<cv::Point3f>>& object,
 Solve SolveViews(const BoardSpec& board,
                  const std::vector<StereoObservation>& views,
                  cv::Size image_size) {
-  const std::vector<std::vector<cv::Point3f>> object(
-      views.size(), BoardCornersInBoard(board));
+  std::vector<std::vector<cv::Point3f>> object;
   std::vector<std::vector<cv::Point2f>> left, right;
   for (const auto& v : views) {
+    object.push_back(BoardCornersInBoard(board, v.ids));
     left.push_back(v.left);
     right.push_back(v.right);
   }
@@ -161,7 +162,7 @@ void EstimateUncertainty(const CalibOptions& options,
         std::vector<std::vector<cv::Point2f>> left, right;
         for (std::size_t i = 0; i < n; ++i) {
           if (i == skip) continue;
-          object.push_back(BoardCornersInBoard(options.board));
+          object.push_back(BoardCornersInBoard(options.board, views[i].ids));
           left.push_back(views[i].left);
           right.push_back(views[i].right);
         }
@@ -196,6 +197,95 @@ void EstimateUncertainty(const CalibOptions& options,
   summary->focal_std_px = jackknife(focal);
 }
 
+// A pair whose two views fit each camera well but not the rig's pose
+// between them: the board moved between the exposures. Above 1 when its
+// stereo error exceeds unsynchronised_factor times the worse camera's and
+// kUnsynchronisedMinPx (below which no pair is worth dropping).
+constexpr double kUnsynchronisedMinPx = 0.3;
+double UnsynchronisedScore(const CalibOptions& options,
+                           double stereo_px,
+                           double mono_px) {
+  return stereo_px / std::max(options.unsynchronised_factor * mono_px,
+                              kUnsynchronisedMinPx);
+}
+
+struct WorstPair {
+  std::size_t index = 0;  // into the solve's views
+  std::string reason;
+};
+
+// The view that breaks a rejection rule by the largest factor, if any:
+// unsynchronised (above), a stereo error far above the median pair's, or
+// one camera's error far above that camera's median view (a blurred or
+// misdetected view).
+std::optional<WorstPair> WorstView(const CalibOptions& options,
+                                   const Solve& solve) {
+  const double factor = options.outlier_factor, floor = options.outlier_min_px;
+  const double stereo_limit =
+      std::max(factor * Median(solve.stereo_view_px), floor);
+  const double left_limit =
+      std::max(factor * Median(solve.left_view_px), floor);
+  const double right_limit =
+      std::max(factor * Median(solve.right_view_px), floor);
+  std::optional<WorstPair> worst;
+  double worst_score = 1;
+  for (std::size_t k = 0; k < solve.stereo_view_px.size(); ++k) {
+    const double stereo = solve.stereo_view_px[k];
+    const double left = solve.left_view_px[k], right = solve.right_view_px[k];
+    const double mono = std::max(left, right);
+    const double scores[4] = {UnsynchronisedScore(options, stereo, mono),
+                              stereo / stereo_limit,
+                              left / left_limit,
+                              right / right_limit};
+    const double score = *std::max_element(scores, scores + 4);
+    if (score <= worst_score) continue;
+    worst_score = score;
+    // The reason: unsynchronised where that rule holds (each camera fits
+    // well, so that is the cause), else the rule broken the most.
+    const int rule =
+        scores[0] > 1
+            ? 0
+            : static_cast<int>(std::max_element(scores, scores + 4) - scores);
+    WorstPair pair;
+    pair.index = k;
+    if (rule == 0) {
+      pair.reason = Format(
+          "looks unsynchronised (the board moved between the two "
+          "exposures): stereo error %.2f px against %.2f px per camera",
+          stereo,
+          mono);
+    } else if (rule == 1) {
+      pair.reason = Format(
+          "per-view error %.3f px is an outlier (> %.3f px, the larger of "
+          "3 x median and the floor)",
+          stereo,
+          stereo_limit);
+    } else {
+      const bool is_left = rule == 2;
+      pair.reason =
+          std::string("the ") + (is_left ? "left" : "right") +
+          Format(
+              " view's error %.3f px is far above the other views' of "
+              "that camera (> %.3f px, the larger of 3 x median and the "
+              "floor): a blurred or misdetected view",
+              is_left ? left : right,
+              is_left ? left_limit : right_limit);
+    }
+    worst = pair;
+  }
+  return worst;
+}
+
+std::string PairNames(const std::vector<StereoObservation>& observations,
+                      const std::vector<std::size_t>& which) {
+  std::string out;
+  for (std::size_t i : which) {
+    if (!out.empty()) out += ", ";
+    out += observations[i].left_name + " / " + observations[i].right_name;
+  }
+  return out;
+}
+
 void AddWarnings(const CalibOptions& options,
                  const StereoRig& rig,
                  CalibSummary* summary) {
@@ -225,16 +315,18 @@ void AddWarnings(const CalibOptions& options,
                summary->focal_px,
                summary->focal_std_px));
   }
+  // A pair dropped says so in its reject_reason; one still used was kept
+  // only because fewer than min_pairs would be left without it.
   for (const auto& view : summary->views) {
     const double mono = std::max(view.left_rms_px, view.right_rms_px);
-    if (view.stereo_rms_px > 3 * mono && view.stereo_rms_px > 0.3) {
-      warnings.push_back(
-          "pair " + view.left_name + " / " + view.right_name +
-          " looks unsynchronised: " +
-          Format("stereo error %.2f px against %.2f px per camera",
-                 view.stereo_rms_px,
-                 mono) +
-          (view.used ? "" : " (dropped)"));
+    if (view.used &&
+        UnsynchronisedScore(options, view.stereo_rms_px, mono) > 1) {
+      warnings.push_back("pair " + view.left_name + " / " + view.right_name +
+                         " looks unsynchronised: " +
+                         Format("stereo error %.2f px against %.2f px per "
+                                "camera",
+                                view.stereo_rms_px,
+                                mono));
     }
   }
   const double cells =
@@ -264,6 +356,13 @@ bool CalibOptions::Check(std::string* error) const {
                               outlier_factor,
                               "outlier_factor > 1");
   }
+  if (!(unsynchronised_factor > 1)) {
+    return ViolatedConstraint(error,
+                              "CalibOptions",
+                              "unsynchronised_factor",
+                              unsynchronised_factor,
+                              "unsynchronised_factor > 1");
+  }
   if (!(outlier_min_px >= 0)) {
     return ViolatedConstraint(error,
                               "CalibOptions",
@@ -271,12 +370,12 @@ bool CalibOptions::Check(std::string* error) const {
                               outlier_min_px,
                               "outlier_min_px >= 0");
   }
-  if (max_rejection_rounds < 0) {
+  if (!(max_rejected_fraction >= 0 && max_rejected_fraction < 1)) {
     return ViolatedConstraint(error,
                               "CalibOptions",
-                              "max_rejection_rounds",
-                              max_rejection_rounds,
-                              "max_rejection_rounds >= 0");
+                              "max_rejected_fraction",
+                              max_rejected_fraction,
+                              "0 <= max_rejected_fraction < 1");
   }
   if (min_pairs < 3) {
     return ViolatedConstraint(
@@ -335,8 +434,10 @@ StereoRig CalibrateFromObservations(
     view.detector = obs.detector;
     view.used = true;
     summary->views.push_back(view);
-    STEREOCELL_CHECK(obs.left.size() == static_cast<std::size_t>(
-                                            options.board.corner_count()) &&
+    const std::size_t expected =
+        obs.ids.empty() ? static_cast<std::size_t>(options.board.corner_count())
+                        : obs.ids.size();
+    STEREOCELL_CHECK(obs.left.size() == expected &&
                      obs.right.size() == obs.left.size())
         << "observation " << obs.left_name << " has the wrong corner count";
   }
@@ -357,6 +458,7 @@ StereoRig CalibrateFromObservations(
   for (std::size_t i = 0; i < observations.size(); ++i) {
     std::optional<std::size_t> same;
     for (std::size_t j : active) {
+      if (observations[i].ids != observations[j].ids) continue;
       if (rms_distance(observations[i].left, observations[j].left) < 0.5 &&
           rms_distance(observations[i].right, observations[j].right) < 0.5) {
         same = j;
@@ -372,8 +474,17 @@ StereoRig CalibrateFromObservations(
       active.push_back(i);
     }
   }
+  // Worst first: each round solves on the active pairs, scores every pair
+  // against the rules below and drops the single worst that breaks one,
+  // until none does. One at a time, because a bad pair inflates the others'
+  // stereo errors while it is in the solve.
+  const std::vector<std::size_t> found = active;
+  std::vector<std::size_t> dropped;  // by the rules, in the order dropped
   Solve solve;
-  for (int round = 0;; ++round) {
+  // A pair that breaks a rule but stays: too few would be left without it.
+  std::optional<std::size_t> still_bad;
+  std::string still_bad_reason;
+  for (;;) {
     if (static_cast<int>(active.size()) < options.min_pairs) {
       summary->usable = false;
       summary->message =
@@ -393,26 +504,20 @@ StereoRig CalibrateFromObservations(
       view.right_rms_px = solve.right_view_px[k];
       view.stereo_rms_px = solve.stereo_view_px[k];
     }
-    if (round >= options.max_rejection_rounds) break;
-    const double median = Median(solve.stereo_view_px);
-    const double limit =
-        std::max(options.outlier_factor * median, options.outlier_min_px);
-    std::vector<std::size_t> kept;
-    for (std::size_t k = 0; k < active.size(); ++k) {
-      if (solve.stereo_view_px[k] > limit) {
-        ViewReport& view = summary->views[active[k]];
-        view.used = false;
-        view.reject_reason = Format(
-            "per-view error %.3f px is an outlier (> %.3f px, the larger of "
-            "3 x median and the floor)",
-            solve.stereo_view_px[k],
-            limit);
-      } else {
-        kept.push_back(active[k]);
-      }
+    const auto worst = WorstView(options, solve);
+    if (!worst) break;
+    if (static_cast<int>(active.size()) <= options.min_pairs ||
+        static_cast<double>(dropped.size() + 1) >
+            options.max_rejected_fraction * static_cast<double>(found.size())) {
+      still_bad = active[worst->index];
+      still_bad_reason = worst->reason;
+      break;
     }
-    if (kept.size() == active.size()) break;
-    active = kept;
+    ViewReport& view = summary->views[active[worst->index]];
+    view.used = false;
+    view.reject_reason = worst->reason;
+    dropped.push_back(active[worst->index]);
+    active.erase(active.begin() + static_cast<long>(worst->index));
   }
   std::vector<StereoObservation> used;
   used.reserve(active.size());
@@ -441,10 +546,50 @@ StereoRig CalibrateFromObservations(
     EstimateUncertainty(options, used, rig, summary);
   }
   AddWarnings(options, rig, summary);
+  // What leaving pairs out cost in image coverage: the corners of every
+  // pair found against those of the pairs kept.
+  double found_cells = 1;
+  if (!dropped.empty()) {
+    std::vector<std::vector<cv::Point2f>> all_left, all_right;
+    for (std::size_t i : found) {
+      all_left.push_back(observations[i].left);
+      all_right.push_back(observations[i].right);
+    }
+    found_cells = std::min(
+        ComputeCoverage(
+            all_left, options.board.cols, options.board.rows, image_size)
+            .cells,
+        ComputeCoverage(
+            all_right, options.board.cols, options.board.rows, image_size)
+            .cells);
+  }
+  const double kept_cells =
+      std::min(summary->left_coverage.cells, summary->right_coverage.cells);
   std::string error;
   if (!rig.Check(&error)) {
     summary->usable = false;
     summary->message = "calibration produced an invalid rig: " + error;
+  } else if (still_bad) {
+    summary->usable = false;
+    summary->message =
+        "too few consistent pairs: after leaving out " +
+        std::to_string(dropped.size()) + " of the " +
+        std::to_string(found.size()) + " pairs found" +
+        (dropped.empty() ? std::string()
+                         : " (" + PairNames(observations, dropped) + ")") +
+        ", " + PairNames(observations, {*still_bad}) +
+        " still breaks a rule: " + still_bad_reason +
+        "; retake these pairs (at least " + std::to_string(options.min_pairs) +
+        " pairs, and more than half of those found, must agree)";
+  } else if (!dropped.empty() && kept_cells < 0.5 * found_cells) {
+    summary->usable = false;
+    summary->message = Format(
+                           "leaving out the pairs that break a rule leaves the "
+                           "corners covering "
+                           "%.0f%% of the image, against %.0f%% with them: ",
+                           100 * kept_cells,
+                           100 * found_cells) +
+                       "retake " + PairNames(observations, dropped);
   } else if (focal_std > 0.02) {
     summary->usable = false;
     summary->message = Format(
@@ -479,9 +624,49 @@ void AlignOrder(const std::vector<cv::Point2f>& left,
 }
 
 struct Detection {
-  std::optional<std::vector<cv::Point2f>> corners;
+  std::optional<BoardPoints> corners;
   BoardCheck check = BoardCheck::kOk;  // of the corners found, if any
 };
+
+// The points two views share, as (left, right, ids); all of them when
+// both views hold the whole board.
+std::optional<StereoObservation> SharedPoints(const BoardPoints& left,
+                                              const BoardPoints& right,
+                                              int cols) {
+  StereoObservation obs;
+  if (left.ids.empty() && right.ids.empty()) {
+    obs.left = left.points;
+    obs.right = right.points;
+    return obs;
+  }
+  // A whole board's ids are 0..n-1.
+  auto id_at = [](const BoardPoints& b, std::size_t i) {
+    return b.ids.empty() ? static_cast<int>(i) : b.ids[i];
+  };
+  std::size_t i = 0, j = 0;
+  while (i < left.points.size() && j < right.points.size()) {
+    const int a = id_at(left, i), b = id_at(right, j);
+    if (a == b) {
+      obs.left.push_back(left.points[i++]);
+      obs.right.push_back(right.points[j++]);
+      obs.ids.push_back(a);
+    } else if (a < b) {
+      ++i;
+    } else {
+      ++j;
+    }
+  }
+  std::set<int> rows, columns;
+  for (int id : obs.ids) {
+    rows.insert(id / cols);
+    columns.insert(id % cols);
+  }
+  if (static_cast<int>(obs.ids.size()) < kMinCharucoCorners ||
+      rows.size() < 2 || columns.size() < 2) {
+    return std::nullopt;
+  }
+  return obs;
+}
 
 }  // namespace
 
@@ -510,11 +695,16 @@ StereoRig CalibrateStereo(const CalibOptions& options,
     }
   }
   std::vector<Detector> detectors;
-  if (options.detector != DetectorChoice::kSectorBased) {
-    detectors.push_back(Detector::kClassic);
-  }
-  if (options.detector != DetectorChoice::kClassic) {
-    detectors.push_back(Detector::kSectorBased);
+  const bool chessboard = options.board.type == BoardType::kChessboard;
+  if (!chessboard) {
+    detectors = DetectorsFor(options.board);
+  } else {
+    if (options.detector != DetectorChoice::kSectorBased) {
+      detectors.push_back(Detector::kClassic);
+    }
+    if (options.detector != DetectorChoice::kClassic) {
+      detectors.push_back(Detector::kSectorBased);
+    }
   }
   // detections[d][2 * pair + side]
   const std::size_t images = 2 * pairs.size();
@@ -543,9 +733,10 @@ StereoRig CalibrateStereo(const CalibOptions& options,
           const StereoImagePair& pair = pairs[i / 2];
           const cv::Mat& image = i % 2 == 0 ? pair.left : pair.right;
           Detection& det = detections[d][i];
-          det.corners = DetectBoard(image, options.board, detectors[d]);
-          if (det.corners) {
-            det.check = CheckDetectedBoard(image, options.board, *det.corners);
+          det.corners = DetectBoardPoints(image, options.board, detectors[d]);
+          if (det.corners && chessboard) {
+            det.check =
+                CheckDetectedBoard(image, options.board, det.corners->points);
             if (det.check != BoardCheck::kOk) det.corners.reset();
           }
           searched[d][i] = 1;
@@ -560,17 +751,20 @@ StereoRig CalibrateStereo(const CalibOptions& options,
                       std::chrono::steady_clock::now() - start)
                       .count());
   };
+  auto shared = [&](std::size_t d, std::size_t p) {
+    const auto& l = detections[d][2 * p].corners;
+    const auto& r = detections[d][2 * p + 1].corners;
+    return l && r ? SharedPoints(*l, *r, options.board.cols) : std::nullopt;
+  };
   auto pair_found = [&](std::size_t d, std::size_t p) {
-    return detections[d][2 * p].corners && detections[d][2 * p + 1].corners;
+    return shared(d, p).has_value();
   };
   auto observation = [&](std::size_t d, std::size_t p) {
-    StereoObservation obs;
+    StereoObservation obs = *shared(d, p);
     obs.left_name = pairs[p].left_name;
     obs.right_name = pairs[p].right_name;
-    obs.left = *detections[d][2 * p].corners;
-    obs.right = *detections[d][2 * p + 1].corners;
     obs.detector = DetectorName(detectors[d]);
-    AlignOrder(obs.left, obs.right);
+    if (obs.ids.empty()) AlignOrder(obs.left, obs.right);
     return obs;
   };
   std::vector<std::size_t> all(pairs.size());
@@ -590,7 +784,10 @@ StereoRig CalibrateStereo(const CalibOptions& options,
   std::size_t primary = 0;
   if (detectors.size() == 1) {
     detect(0, all);
-    summary->detector_reason = "chosen with --detector";
+    summary->detector_reason =
+        chessboard ? "chosen with --detector"
+                   : std::string("the ") + BoardTypeName(options.board.type) +
+                         " board's own";
   } else {
     detect(0, all);
     const std::vector<std::size_t> classic = found_by(0);
@@ -680,7 +877,18 @@ StereoRig CalibrateStereo(const CalibOptions& options,
     view.right_name = pairs[p].right_name;
     const std::string board = std::to_string(options.board.cols) + "x" +
                               std::to_string(options.board.rows);
-    if (sub_grid) {
+    if (!chessboard) {
+      const std::string what = BoardDescription(options.board);
+      view.reject_reason =
+          left_found && right_found
+              ? "the two views share fewer than " +
+                    std::to_string(kMinCharucoCorners) +
+                    " identified corners (or only one row or column)"
+          : !left_found && !right_found
+              ? "no " + what + " found in either image"
+              : "no " + what + " found in the " +
+                    std::string(left_found ? "right" : "left") + " image";
+    } else if (sub_grid) {
       view.reject_reason =
           "the chessboard continues past the " + board +
           " corners found: the board is larger than --board (which counts "
@@ -714,6 +922,15 @@ StereoRig CalibrateStereo(const CalibOptions& options,
           board +
           " corners found: --board must give the "
           "board's inner corners (squares - 1 in each direction)";
+    } else if (!chessboard) {
+      summary->message =
+          "no " + BoardDescription(options.board) + " found in any of the " +
+          std::to_string(pairs.size()) + " pairs" +
+          (options.board.type == BoardType::kCharuco
+               ? ": --board counts squares, and --dictionary and --marker-mm "
+                 "must match the printed board"
+               : ": --board counts circles per row and column as OpenCV "
+                 "does (an asymmetric grid 4x11)");
     } else {
       summary->message =
           "no " + board + " chessboard found in any of the " +

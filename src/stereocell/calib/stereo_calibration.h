@@ -1,5 +1,6 @@
-// Stereo calibration from chessboard pairs: detection with both OpenCV
-// detectors, a measured choice between them, per-camera calibration, stereo
+// Stereo calibration from board pairs (chessboards, detected with both
+// OpenCV detectors and a measured choice between them; ChArUco boards,
+// partly visible ones too; circle grids), per-camera calibration, stereo
 // calibration refining the intrinsics, automatic rejection of bad pairs,
 // and a report of what real rigs get wrong.
 //
@@ -28,11 +29,20 @@ struct CalibOptions {
   // lower stereo RMS on the pairs both found; pairs only the other detector
   // found are added with its corners.
   DetectorChoice detector = DetectorChoice::kAuto;
-  // A pair is dropped when its stereo per-view RMS exceeds
-  // outlier_factor * median and outlier_min_px; calibration then re-runs.
+  // Pairs are dropped worst first, calibration re-running after each,
+  // while one breaks a rule: its stereo per-view RMS above outlier_factor
+  // times the median pair's, or one camera's view error above
+  // outlier_factor times that camera's median view (both also above
+  // outlier_min_px), or its stereo error above unsynchronised_factor times
+  // its worse camera's and 0.3 px (unsynchronised: the board moved between
+  // the two exposures; on the real rigs in ../shared/data a synchronised
+  // pair's ratio is 0.9-1.3, and a board moved by 1 mm gives 2.4-2.8).
   double outlier_factor = 3.0;
   double outlier_min_px = 0.2;
-  int max_rejection_rounds = 3;
+  double unsynchronised_factor = 2.0;
+  // At most this fraction of the pairs found is dropped: the rest must be
+  // the consistent majority.
+  double max_rejected_fraction = 0.5;
   // Fewest pairs a calibration may use.
   int min_pairs = 3;
   // A rig whose stereo RMS exceeds this is not usable (px).
@@ -62,7 +72,10 @@ struct StereoObservation {
   std::string right_name;
   std::vector<cv::Point2f> left;
   std::vector<cv::Point2f> right;
-  std::string detector;  // "classic", "sb" or "given"
+  // The board points seen in both views (ascending ids, see board.h);
+  // empty: every point, in order.
+  std::vector<int> ids;
+  std::string detector;  // "classic", "sb", "charuco", "circles", "given"
 };
 
 struct ViewReport {

@@ -7,6 +7,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include "tests/testing/testing.h"
+#include <algorithm>
 #include <filesystem>
 #include <random>
 
@@ -19,8 +20,14 @@ struct SyntheticRig {
 };
 
 // Projects a 9x6 board (25 mm squares) at random poses 400-900 mm in front
-// of a known rig through its distortion, with Gaussian corner noise.
-SyntheticRig MakeSyntheticViews(int views, double noise_px, unsigned seed) {
+// of a known rig through its distortion, with Gaussian corner noise. In
+// the views `moved`, the board moved by `moved_mm` in a random direction
+// and turned by moved_mm * 0.2 degrees before the right exposure.
+SyntheticRig MakeSyntheticViews(int views,
+                                double noise_px,
+                                unsigned seed,
+                                const std::vector<int>& moved = {},
+                                double moved_mm = 0) {
   SyntheticRig out;
   StereoRig& rig = out.truth;
   rig.image_size = {1280, 960};
@@ -58,8 +65,22 @@ SyntheticRig MakeSyntheticViews(int views, double noise_px, unsigned seed) {
     std::vector<cv::Point2f> left, right;
     cv::projectPoints(
         object, rvec, tvec, rig.left.camera_matrix, rig.left.distortion, left);
-    cv::Matx33d r2 = rig.right_from_left_rotation * board_rot;
-    cv::Vec3d t2 = rig.right_from_left_rotation * tvec +
+    cv::Matx33d right_board_rot = board_rot;
+    cv::Vec3d right_tvec = tvec;
+    const int index = static_cast<int>(out.observations.size());
+    if (std::find(moved.begin(), moved.end(), index) != moved.end()) {
+      const cv::Vec3d axis =
+          cv::normalize(cv::Vec3d(uni(rng), uni(rng), uni(rng)));
+      const cv::Vec3d direction =
+          cv::normalize(cv::Vec3d(uni(rng), uni(rng), uni(rng)));
+      cv::Matx33d turn;
+      cv::Rodrigues(axis * (moved_mm * 0.2 * CV_PI / 180), turn);
+      // Turned about the board's centre, then shifted.
+      right_board_rot = turn * board_rot;
+      right_tvec = centre + moved_mm * direction - turn * (centre - tvec);
+    }
+    cv::Matx33d r2 = rig.right_from_left_rotation * right_board_rot;
+    cv::Vec3d t2 = rig.right_from_left_rotation * right_tvec +
                    rig.right_from_left_translation_mm;
     cv::Vec3d rvec2;
     cv::Rodrigues(r2, rvec2);
@@ -91,14 +112,9 @@ CalibOptions SyntheticOptions() {
   return options;
 }
 
-TEST(StereoCalibration, RecoversAKnownRigFromNoisySyntheticCorners) {
-  const SyntheticRig synthetic = MakeSyntheticViews(15, 0.1, 7);
-  const CalibOptions options = SyntheticOptions();
-  CalibSummary summary;
-  const StereoRig rig = CalibrateFromObservations(
-      options, synthetic.observations, synthetic.truth.image_size, &summary);
-  ASSERT_TRUE(summary.usable) << summary.message;
-  const StereoRig& truth = synthetic.truth;
+// Expects `rig` within the tolerances of a clean set: focal length and
+// baseline within 0.5 %, principal points within 2 px.
+void ExpectNearTruth(const StereoRig& rig, const StereoRig& truth) {
   EXPECT_NEAR(rig.left.fx(), truth.left.fx(), 0.005 * truth.left.fx());
   EXPECT_NEAR(rig.right.fy(), truth.right.fy(), 0.005 * truth.right.fy());
   EXPECT_NEAR(
@@ -107,6 +123,16 @@ TEST(StereoCalibration, RecoversAKnownRigFromNoisySyntheticCorners) {
   EXPECT_NEAR(rig.left.cy(), truth.left.cy(), 2.0);
   EXPECT_NEAR(rig.right.cx(), truth.right.cx(), 2.0);
   EXPECT_NEAR(rig.right.cy(), truth.right.cy(), 2.0);
+}
+
+TEST(StereoCalibration, RecoversAKnownRigFromNoisySyntheticCorners) {
+  const SyntheticRig synthetic = MakeSyntheticViews(15, 0.1, 7);
+  const CalibOptions options = SyntheticOptions();
+  CalibSummary summary;
+  const StereoRig rig = CalibrateFromObservations(
+      options, synthetic.observations, synthetic.truth.image_size, &summary);
+  ASSERT_TRUE(summary.usable) << summary.message;
+  ExpectNearTruth(rig, synthetic.truth);
   // With 0.1 px noise per coordinate the RMS is about 0.1 * sqrt(2).
   EXPECT_LT(summary.rms_px, 0.2);
   EXPECT_LT(summary.epipolar_px, 0.15);
@@ -130,6 +156,82 @@ TEST(StereoCalibration, DropsAPairThatIsNotSynchronised) {
   EXPECT_NEAR(rig.baseline_mm(),
               synthetic.truth.baseline_mm(),
               0.005 * synthetic.truth.baseline_mm());
+}
+
+// Five of twenty pairs taken while the board moved (1-3 mm, a few tenths
+// of a degree: a stereo error of 1-2 px against 0.15 px per camera, as a
+// real rig with free-running cameras gives) are dropped, named, and the
+// rig is that of the clean pairs.
+TEST(StereoCalibration, DropsEveryUnsynchronisedPairAndNamesIt) {
+  const std::vector<int> moved = {2, 6, 9, 13, 17};
+  for (double moved_mm : {1.0, 3.0, 20.0}) {
+    SCOPED_TRACE("board moved " + std::to_string(moved_mm) + " mm");
+    const SyntheticRig synthetic =
+        MakeSyntheticViews(20, 0.1, 21, moved, moved_mm);
+    CalibOptions options = SyntheticOptions();
+    options.estimate_uncertainty = false;  // not what is tested; 15 solves
+    CalibSummary summary;
+    const StereoRig rig = CalibrateFromObservations(
+        options, synthetic.observations, synthetic.truth.image_size, &summary);
+    ASSERT_TRUE(summary.usable) << summary.message;
+    EXPECT_EQ(summary.pairs_used, 15);
+    for (int i = 0; i < 20; ++i) {
+      const bool is_moved =
+          std::find(moved.begin(), moved.end(), i) != moved.end();
+      EXPECT_EQ(summary.views[i].used, !is_moved) << "pair " << i;
+      if (is_moved) {
+        EXPECT_NE(summary.views[i].reject_reason.find("unsynchronised"),
+                  std::string::npos)
+            << summary.views[i].reject_reason;
+      }
+    }
+    const std::string text = CalibSummaryText(summary);
+    EXPECT_NE(text.find("rejected left13 / right13: looks unsynchronised"),
+              std::string::npos)
+        << text;
+    EXPECT_LT(summary.rms_px, 0.2);
+    ExpectNearTruth(rig, synthetic.truth);
+  }
+}
+
+// A view blurred in one camera (its corners 1 px off at random) is dropped
+// for that camera's error, not for the pair's stereo error.
+TEST(StereoCalibration, DropsAViewFarWorseInOneCamera) {
+  SyntheticRig synthetic = MakeSyntheticViews(15, 0.1, 5);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> blur(0, 1.0f);
+  for (auto& p : synthetic.observations[8].left) {
+    p += cv::Point2f(blur(rng), blur(rng));
+  }
+  CalibSummary summary;
+  const StereoRig rig = CalibrateFromObservations(SyntheticOptions(),
+                                                  synthetic.observations,
+                                                  synthetic.truth.image_size,
+                                                  &summary);
+  ASSERT_TRUE(summary.usable) << summary.message;
+  EXPECT_EQ(summary.pairs_used, 14);
+  EXPECT_FALSE(summary.views[8].used);
+  EXPECT_NE(summary.views[8].reject_reason.find("the left view's error"),
+            std::string::npos)
+      << summary.views[8].reject_reason;
+  ExpectNearTruth(rig, synthetic.truth);
+}
+
+// When the pairs that break a rule are the majority, no rig is written and
+// the message names them.
+TEST(StereoCalibration, RefusesWhenMostPairsAreUnsynchronisedAndNamesThem) {
+  const std::vector<int> moved = {0, 1, 2, 3, 4, 5, 6};
+  const SyntheticRig synthetic = MakeSyntheticViews(10, 0.1, 9, moved, 3.0);
+  CalibSummary summary;
+  CalibrateFromObservations(SyntheticOptions(),
+                            synthetic.observations,
+                            synthetic.truth.image_size,
+                            &summary);
+  EXPECT_FALSE(summary.usable);
+  EXPECT_NE(summary.message.find("too few consistent pairs"), std::string::npos)
+      << summary.message;
+  EXPECT_NE(summary.message.find(" / right"), std::string::npos)
+      << summary.message;
 }
 
 TEST(StereoCalibration, SwappedCamerasAreReported) {

@@ -211,15 +211,11 @@ namespace stereocell::objects {
 RegisteredTable RegisterTable(const cv::Mat& left,
                               const cv::Mat& right,
                               const StereoRig& rig,
-                              int cols,
-                              int rows,
-                              double square_mm,
+                              const calib::BoardSpec& board,
                               const std::string& name) {
   STEREOCELL_CHECK(rig.has_rectification);
-  calib::BoardSpec board;
-  board.cols = cols;
-  board.rows = rows;
-  board.square_mm = square_mm;
+  const int cols = board.cols, rows = board.rows;
+  const double square_mm = board.square_mm;
   auto grey = [](const cv::Mat& image) {
     cv::Mat g;
     if (image.channels() == 3) {
@@ -231,15 +227,13 @@ RegisteredTable RegisterTable(const cv::Mat& left,
   };
   const cv::Mat lg = grey(left), rg = grey(right);
   std::optional<std::vector<cv::Point2f>> lc, rc;
-  for (const calib::Detector d :
-       {calib::Detector::kClassic, calib::Detector::kSectorBased}) {
+  for (const calib::Detector d : calib::DetectorsFor(board)) {
     if (!lc) lc = calib::DetectBoard(lg, board, d);
     if (!rc) rc = calib::DetectBoard(rg, board, d);
   }
   if (!lc || !rc) {
-    throw InvalidInput("'" + name + "': no " + std::to_string(cols) + "x" +
-                       std::to_string(rows) + " board found in " +
-                       (!lc ? "the left" : "the right") +
+    throw InvalidInput("'" + name + "': no " + calib::BoardDescription(board) +
+                       " found in " + (!lc ? "the left" : "the right") +
                        " image (the board must lie flat on the table, "
                        "wholly in both views)");
   }
@@ -253,12 +247,16 @@ RegisteredTable RegisterTable(const cv::Mat& left,
     }
     return e / cand.size();
   };
+  // A chessboard's or symmetric grid's numbering may run from either end;
+  // a ChArUco board's and an asymmetric grid's is the board's own.
+  const bool symmetric = board.type == calib::BoardType::kChessboard ||
+                         board.type == calib::BoardType::kCircles;
   std::vector<cv::Point2f> reversed(r.rbegin(), r.rend());
-  if (row_error(reversed) < row_error(r)) r = reversed;
+  if (symmetric && row_error(reversed) < row_error(r)) r = reversed;
   // One numbering whichever the detector chose: corner 0 is the end of the
   // board nearer the left image's top-left corner.
   std::vector<cv::Point2f>& l = *lc;
-  if (l.back().x + l.back().y < l.front().x + l.front().y) {
+  if (symmetric && l.back().x + l.back().y < l.front().x + l.front().y) {
     std::reverse(l.begin(), l.end());
     std::reverse(r.begin(), r.end());
   }
@@ -304,17 +302,21 @@ RegisteredTable RegisterTable(const cv::Mat& left,
   out.plane_rms_mm = std::sqrt(sq / points.size());
   plane.inliers = points.size();
   plane.rms_mm = out.plane_rms_mm;
-  // The square as triangulated: neighbouring corners along rows and columns.
+  // The square (spacing) as triangulated: neighbouring points along rows
+  // and columns, each distance over the board's own between them.
+  const std::vector<cv::Point3f> model = calib::BoardCornersInBoard(board);
   double sum = 0;
   int count = 0;
+  auto add = [&](std::size_t i, std::size_t j) {
+    const double d = cv::norm(model[i] - model[j]);
+    sum += cv::norm(points[j] - points[i]) * square_mm / d;
+    ++count;
+  };
   for (int y = 0; y < rows; ++y) {
     for (int x = 0; x < cols; ++x) {
       const std::size_t i = board.index(x, y);
-      if (x + 1 < cols)
-        sum += cv::norm(points[board.index(x + 1, y)] - points[i]);
-      if (y + 1 < rows)
-        sum += cv::norm(points[board.index(x, y + 1)] - points[i]);
-      count += (x + 1 < cols) + (y + 1 < rows);
+      if (x + 1 < cols) add(i, board.index(x + 1, y));
+      if (y + 1 < rows) add(i, board.index(x, y + 1));
     }
   }
   out.square_mm_measured = sum / std::max(1, count);

@@ -6,6 +6,7 @@
 // Works on a plain table, where matched points are too few to fit one.
 #pragma once
 
+#include "stereocell/calib/board.h"
 #include "stereocell/cloud/plane_fit.h"
 #include "stereocell/core/stereo_rig.h"
 #include "stereocell/stereo/disparity_plane.h"
@@ -68,9 +69,7 @@ struct RegisteredTable {
 RegisteredTable RegisterTable(const cv::Mat& left_rectified,
                               const cv::Mat& right_rectified,
                               const StereoRig& rectified_rig,
-                              int board_cols,
-                              int board_rows,
-                              double square_mm,
+                              const calib::BoardSpec& board,
                               const std::string& name);
 
 // table.yaml: the plane (left rectified frame) and the frame, the board

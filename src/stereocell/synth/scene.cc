@@ -200,8 +200,15 @@ std::optional<Hit> SceneTracer::Intersect(const cv::Vec3d& origin,
       const double t = -o[2] / d[2];
       const double x = o[0] + t * d[0], y = o[1] + t * d[1];
       const double lo = -b.square_mm - b.margin_mm;
-      if (x >= lo && y >= lo && x <= b.cols * b.square_mm + b.margin_mm &&
-          y <= b.rows * b.square_mm + b.margin_mm) {
+      const bool on_board =
+          b.print.empty()
+              ? x >= lo && y >= lo && x <= b.cols * b.square_mm + b.margin_mm &&
+                    y <= b.rows * b.square_mm + b.margin_mm
+              : x >= b.print_origin_mm.x && y >= b.print_origin_mm.y &&
+                    x < b.print_origin_mm.x +
+                            b.print.cols / b.print_px_per_mm &&
+                    y < b.print_origin_mm.y + b.print.rows / b.print_px_per_mm;
+      if (on_board) {
         cv::Vec3d normal = b.table_from_board_rotation * cv::Vec3d(0, 0, 1);
         if (normal.dot(direction) > 0) normal = -normal;
         consider(t, normal, Hit::kBoard);
@@ -245,6 +252,19 @@ cv::Vec3d SceneTracer::Shade(const Hit& hit) const {
     const BoardTarget& b = *scene.board;
     const cv::Vec3d q = b.table_from_board_rotation.t() *
                         (p - b.table_from_board_translation_mm);
+    if (!b.print.empty()) {
+      // The page's pixel under the sample (supersampling anti-aliases).
+      const int u = std::clamp(
+          static_cast<int>((q[0] - b.print_origin_mm.x) * b.print_px_per_mm),
+          0,
+          b.print.cols - 1);
+      const int v = std::clamp(
+          static_cast<int>((q[1] - b.print_origin_mm.y) * b.print_px_per_mm),
+          0,
+          b.print.rows - 1);
+      const double level = 0.08 + 0.84 * b.print.at<uchar>(v, u) / 255.0;
+      return {level, level, level};
+    }
     const double x = q[0] / b.square_mm, y = q[1] / b.square_mm;
     const bool on_squares = x >= -1 && y >= -1 && x < b.cols && y < b.rows;
     const bool black = on_squares && (static_cast<int>(std::floor(x)) +

@@ -60,6 +60,13 @@ struct BoardTarget {
   int cols = 9, rows = 6;
   double square_mm = 25;
   double margin_mm = 20;
+  // Any other board (ChArUco, circle grids): its printed page, 8-bit gray,
+  // `print_px_per_mm` pixels a mm, its top-left pixel at `print_origin_mm`
+  // of the board frame (calib::DrawBoard's page). Empty: the chessboard
+  // above, shaded exactly.
+  cv::Mat print;
+  double print_px_per_mm = 0;
+  cv::Point2d print_origin_mm;
   cv::Matx33d table_from_board_rotation = cv::Matx33d::eye();
   cv::Vec3d table_from_board_translation_mm;
 };

@@ -100,6 +100,7 @@ bool BoardViewOptions::Check(std::string* error) const {
     return ViolatedConstraint(
         error, "BoardViewOptions", "views", views, "3 <= views <= 60");
   }
+  if (board) return board->Check(error);
   if (cols < 3 || rows < 3 || cols == rows) {
     return ViolatedConstraint(error,
                               "BoardViewOptions",
@@ -167,19 +168,41 @@ Scene RandomStage(const StageOptions& options,
     board.rows = options.board_rows;
     board.square_mm = options.board_square_mm;
     board.margin_mm = options.board_square_mm;
+    cv::Vec3d middle((board.cols - 1) * board.square_mm / 2,
+                     (board.rows - 1) * board.square_mm / 2,
+                     0);
+    if (options.board_spec &&
+        options.board_spec->type != calib::BoardType::kChessboard) {
+      const cv::Rect2d pattern = calib::BoardPatternArea(*options.board_spec);
+      board.print_px_per_mm = 8;
+      board.print = calib::DrawBoard(*options.board_spec, 8, board.margin_mm);
+      board.print_origin_mm = {pattern.x - board.margin_mm,
+                               pattern.y - board.margin_mm};
+      middle = {
+          pattern.x + pattern.width / 2, pattern.y + pattern.height / 2, 0};
+    }
     const double yaw = 0.6 * (uni(rng) - 0.5);
     cv::Rodrigues(cv::Vec3d(0, 0, yaw), board.table_from_board_rotation);
+    if (!board.print.empty()) {
+      // A printed page is read from the side its z points away from (as
+      // the calibration views face the cameras): its z into the table, or
+      // the cameras would see its markers mirrored.
+      board.table_from_board_rotation =
+          board.table_from_board_rotation *
+          cv::Matx33d(1, 0, 0, 0, -1, 0, 0, 0, -1);
+    }
     const cv::Point2d mid(area.x + area.width / 2, area.y + area.height / 2);
-    const cv::Vec3d middle((board.cols - 1) * board.square_mm / 2,
-                           (board.rows - 1) * board.square_mm / 2,
-                           0);
     board.table_from_board_translation_mm =
         cv::Vec3d(mid.x, mid.y, options.board_thickness_mm) -
         board.table_from_board_rotation * middle;
     const double radius =
-        0.5 *
-        std::hypot((board.cols + 1) * board.square_mm + 2 * board.margin_mm,
-                   (board.rows + 1) * board.square_mm + 2 * board.margin_mm);
+        board.print.empty()
+            ? 0.5 *
+                  std::hypot(
+                      (board.cols + 1) * board.square_mm + 2 * board.margin_mm,
+                      (board.rows + 1) * board.square_mm + 2 * board.margin_mm)
+            : 0.5 * std::hypot(board.print.cols, board.print.rows) /
+                  board.print_px_per_mm;
     placed.push_back({mid, radius});
     scene.board = board;
   }
@@ -256,20 +279,38 @@ std::vector<Scene> RandomBoardScenes(const BoardViewOptions& options,
   const StereoRig& rig = synth_rig.rig;
   std::mt19937 rng(seed * 1103515245u + 12345u);
   std::uniform_real_distribution<double> uni(-1, 1);
+  calib::BoardSpec spec;
+  if (options.board) {
+    spec = *options.board;
+  } else {
+    spec.cols = options.cols;
+    spec.rows = options.rows;
+    spec.square_mm = options.square_mm;
+  }
   BoardTarget board;
-  board.cols = options.cols;
-  board.rows = options.rows;
-  board.square_mm = options.square_mm;
-  board.margin_mm = options.square_mm;
+  board.cols = spec.cols;
+  board.rows = spec.rows;
+  board.square_mm = spec.square_mm;
+  board.margin_mm = spec.square_mm;
+  const cv::Rect2d area = calib::BoardPatternArea(spec);
+  if (spec.type != calib::BoardType::kChessboard) {
+    // 8 px a mm: finer than any camera here sees the board (3.5 px a mm at
+    // 300 mm with f = 1050 px).
+    board.print_px_per_mm = 8;
+    board.print = calib::DrawBoard(spec, 8, board.margin_mm);
+    board.print_origin_mm = {area.x - board.margin_mm,
+                             area.y - board.margin_mm};
+  }
   // The board's outline, with its margin (board frame).
-  const double lo = -board.square_mm - board.margin_mm;
-  const double hx = board.cols * board.square_mm + board.margin_mm;
-  const double hy = board.rows * board.square_mm + board.margin_mm;
+  const double lo_x = area.x - board.margin_mm, lo_y = area.y - board.margin_mm;
+  const double hx = area.x + area.width + board.margin_mm;
+  const double hy = area.y + area.height + board.margin_mm;
   const std::vector<cv::Point3d> outline = {
-      {lo, lo, 0}, {hx, lo, 0}, {hx, hy, 0}, {lo, hy, 0}};
-  const cv::Point3d middle((board.cols - 1) * board.square_mm / 2,
-                           (board.rows - 1) * board.square_mm / 2,
-                           0);
+      {lo_x, lo_y, 0}, {hx, lo_y, 0}, {hx, hy, 0}, {lo_x, hy, 0}};
+  const cv::Point3d middle(
+      area.x + area.width / 2, area.y + area.height / 2, 0);
+  std::vector<cv::Point3d> points;
+  for (const auto& p : calib::BoardCornersInBoard(spec)) points.emplace_back(p);
   const double w = rig.image_size.width, h = rig.image_size.height;
   std::vector<Scene> scenes;
   Scene base;
@@ -283,8 +324,11 @@ std::vector<Scene> RandomBoardScenes(const BoardViewOptions& options,
     // (cycling over a 3x3 grid so views spread), depth 300-600 mm.
     // Move on to the next cell when one refuses a board for a while.
     const int cell = static_cast<int>(scenes.size() + attempt / 300) % 9;
-    const double u = w * (0.2 + 0.3 * (cell % 3)) + 0.08 * w * uni(rng);
-    const double v = h * (0.2 + 0.3 * (cell / 3)) + 0.08 * h * uni(rng);
+    // A partial view's centre near the image's border.
+    const bool partial = options.partly_out_of_view && scenes.size() % 2 == 1;
+    const double first = partial ? 0.05 : 0.2, step = partial ? 0.45 : 0.3;
+    const double u = w * (first + step * (cell % 3)) + 0.08 * w * uni(rng);
+    const double v = h * (first + step * (cell / 3)) + 0.08 * h * uni(rng);
     // 300-600 mm from the cameras, and never near the table.
     const double far =
         std::min(600.0, synth_rig.table_from_left_translation_mm[2] - 80);
@@ -326,13 +370,33 @@ std::vector<Scene> RandomBoardScenes(const BoardViewOptions& options,
                       rig.right.camera_matrix,
                       rig.right.distortion,
                       right);
+    auto in_image = [&](const cv::Point2d& p) {
+      return p.x > 8 && p.y > 8 && p.x < w - 9 && p.y < h - 9;
+    };
     bool inside = true;
     for (const auto* pts : {&left, &right}) {
-      for (const auto& p : *pts) {
-        inside &= p.x > 8 && p.y > 8 && p.x < w - 9 && p.y < h - 9;
-      }
+      for (const auto& p : *pts) inside &= in_image(p);
     }
-    if (!inside) continue;
+    if (partial) {
+      // Cut off, with at least half of its points in both images.
+      if (inside || cell == 4) continue;
+      std::vector<cv::Point2d> pl, pr;
+      cv::projectPoints(points,
+                        rvec,
+                        translation,
+                        rig.left.camera_matrix,
+                        rig.left.distortion,
+                        pl);
+      cv::projectPoints(
+          points, rvec2, t2, rig.right.camera_matrix, rig.right.distortion, pr);
+      std::size_t both = 0;
+      for (std::size_t i = 0; i < pl.size(); ++i) {
+        both += in_image(pl[i]) && in_image(pr[i]);
+      }
+      if (2 * both < pl.size()) continue;
+    } else if (!inside) {
+      continue;
+    }
     // Every outline corner stays above the table.
     bool above = true;
     for (const auto& corner : outline) {

@@ -2,12 +2,14 @@
 // ground truth that describes them.
 #pragma once
 
+#include "stereocell/calib/board.h"
 #include "stereocell/synth/scene.h"
 #include "stereocell/synth/synthetic_rig.h"
 
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace stereocell::synth {
@@ -25,6 +27,9 @@ struct StageOptions {
   int board_cols = 0, board_rows = 0;
   double board_square_mm = 25;
   double board_thickness_mm = 0.5;
+  // Another board than a chessboard (its cols, rows and square_mm are
+  // those above).
+  std::optional<calib::BoardSpec> board_spec;
   bool Check(std::string* error) const;
 };
 
@@ -39,12 +44,18 @@ struct BoardViewOptions {
   int views = 12;
   int cols = 9, rows = 6;  // inner corners
   double square_mm = 25;
+  // Another board than a chessboard (cols, rows, square_mm as its spec).
+  std::optional<calib::BoardSpec> board;
+  // Every other view with part of the board out of both images (at least
+  // half of its points inside): for ChArUco, whose corners are identified.
+  bool partly_out_of_view = false;
   bool Check(std::string* error) const;
 };
 
 // Board poses (table_from_board) over a plain table, each fully inside both
-// images, tilted up to 40 degrees, 300-600 mm from the cameras, spread over
-// the image. The returned scenes share the table and differ in the board.
+// images (or partly, above), tilted up to 40 degrees, 300-600 mm from the
+// cameras, spread over the image. The returned scenes share the table and
+// differ in the board.
 std::vector<Scene> RandomBoardScenes(const BoardViewOptions& options,
                                      const SynthRig& rig,
                                      uint32_t seed);

@@ -3,8 +3,14 @@
 
 #include "stereocell/synth/stage.h"
 
-#include <gtest/gtest.h>
+#include "stereocell/calib/board.h"
+#include "stereocell/synth/render.h"
 
+#include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
 #include <cmath>
 
 namespace stereocell::synth {
@@ -106,6 +112,80 @@ TEST(Stage, BoardLiesOnTheTableClearOfTheObjects) {
   std::string error;
   EXPECT_FALSE(options.Check(&error));
   EXPECT_NE(error.find("board_cols"), std::string::npos) << error;
+}
+
+}  // namespace
+}  // namespace stereocell::synth
+
+namespace stereocell::synth {
+namespace {
+
+// Every board type, rendered in view and partly out of view, is detected
+// where the renderer put it: each point found (ChArUco by its id) within
+// 0.5 px of the board model's point projected through the true left
+// camera, so board.h's frame and ids are the printed board's.
+TEST(Stage, EveryBoardTypeIsFoundWhereItIsRendered) {
+  SynthRigOptions rig_options;
+  rig_options.image_size = {800, 600};
+  rig_options.focal_px = 650;
+  const SynthRig rig = RandomRig(rig_options, 4);
+  const std::vector<calib::BoardSpec> boards = {
+      calib::MakeBoardSpec(
+          calib::BoardType::kCharuco, "10x7", 25, 18, "DICT_5X5_100"),
+      calib::MakeBoardSpec(calib::BoardType::kCircles, "7x5", 30, 0, ""),
+      calib::MakeBoardSpec(
+          calib::BoardType::kAsymmetricCircles, "4x11", 20, 0, "")};
+  for (const auto& spec : boards) {
+    SCOPED_TRACE(calib::BoardDescription(spec));
+    BoardViewOptions options;
+    options.views = 4;
+    options.board = spec;
+    options.partly_out_of_view = spec.type == calib::BoardType::kCharuco;
+    const auto scenes = RandomBoardScenes(options, rig, 7);
+    RenderOptions render;
+    render.samples_per_axis = 2;
+    int partial = 0;
+    for (std::size_t v = 0; v < scenes.size(); ++v) {
+      const auto views = RenderStereo(scenes[v], rig, render, 1);
+      cv::Mat gray;
+      cv::cvtColor(views.left.image, gray, cv::COLOR_BGR2GRAY);
+      const auto found = calib::DetectBoardPoints(
+          gray, spec, calib::DetectorsFor(spec).front());
+      ASSERT_TRUE(found.has_value()) << "view " << v;
+      partial += !found->ids.empty();
+      // Board frame -> table -> left camera -> image.
+      const BoardTarget& b = *scenes[v].board;
+      const cv::Matx33d left_from_table = rig.table_from_left_rotation.t();
+      std::vector<cv::Point3d> in_left;
+      for (const auto& p : calib::BoardCornersInBoard(spec, found->ids)) {
+        const cv::Vec3d in_table =
+            b.table_from_board_rotation * cv::Vec3d(p.x, p.y, p.z) +
+            b.table_from_board_translation_mm;
+        in_left.emplace_back(left_from_table *
+                             (in_table - rig.table_from_left_translation_mm));
+      }
+      std::vector<cv::Point2d> truth;
+      cv::projectPoints(in_left,
+                        cv::Vec3d(0, 0, 0),
+                        cv::Vec3d(0, 0, 0),
+                        rig.rig.left.camera_matrix,
+                        rig.rig.left.distortion,
+                        truth);
+      double worst = 0;
+      for (std::size_t i = 0; i < truth.size(); ++i) {
+        worst =
+            std::max(worst, cv::norm(cv::Point2d(found->points[i]) - truth[i]));
+      }
+      cv::Point2d mean(0, 0);
+      for (std::size_t i = 0; i < truth.size(); ++i) {
+        mean +=
+            (cv::Point2d(found->points[i]) - truth[i]) / double(truth.size());
+      }
+      EXPECT_LT(worst, 0.5) << "view " << v << ", " << truth.size()
+                            << " points, mean offset " << mean;
+    }
+    if (spec.type == calib::BoardType::kCharuco) EXPECT_GE(partial, 1);
+  }
 }
 
 }  // namespace
