@@ -30,6 +30,10 @@ void RunCapture(CaptureArgs args) {
   ApplyCommonFlags(args.common);
   std::string error;
   if (!args.source.Check(&error)) throw InvalidConfiguration(error);
+  if (args.chessboard.empty() && args.board_type.type != "chessboard") {
+    throw InvalidConfiguration("--board-type " + args.board_type.type +
+                               " needs --board (its size)");
+  }
   if (!args.chessboard.empty()) {
     args.options.board =
         BoardFromFlags(args.board_type, args.chessboard, args.square_mm);

@@ -53,6 +53,13 @@ void Collect(const CLI::App* app,
     if (row.name == "--help") continue;
     row.type = row.kind == "flag" ? "" : opt->get_type_name();
     row.default_value = opt->get_default_str();
+#ifdef STEREOCELL_WEB_ROOT
+    // The one default that names this build's folder: the page shows it
+    // as any build has it.
+    if (row.default_value == STEREOCELL_WEB_ROOT) {
+      row.default_value = "<build folder>/web";
+    }
+#endif
     row.required = opt->get_required();
     row.description = opt->get_description();
     rows->push_back(row);

@@ -178,6 +178,10 @@ TEST(CliCalibrate, EveryBoardTypeRecoversTheRenderedRig) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
     const nlohmann::json j = ReadJson(dir / "calib.json");
     EXPECT_EQ(j["pairs_used"].get<int>(), 12) << j["pairs_rejected"];
+    // The cut-off ChArUco views calibrate with the corners they show.
+    int partial = 0;
+    for (const auto& v : j["per_view"]) partial += v["points"].get<int>() < 54;
+    if (c.board[1] == "charuco") EXPECT_GE(partial, 4);
     EXPECT_LT(j["rms_px"].get<double>(), 0.3);
     const StereoRig truth = io::ReadRigYaml(dir / "b/rig.yaml");
     const StereoRig rig = io::ReadRigYaml(dir / "rig.yaml");

@@ -98,6 +98,10 @@ struct BoardPoints {
 // Fewest identified ChArUco corners a view must show to be used.
 inline constexpr int kMinCharucoCorners = 8;
 
+// Whether identified points (ids of a board `cols` points wide) can pose
+// the board: at least kMinCharucoCorners of them, not all on one line.
+bool UsablePointIds(const std::vector<int>& ids, int cols);
+
 // Finds the board's points, sub-pixel refined, in an 8-bit gray image:
 // every point, or for ChArUco at least kMinCharucoCorners of them, not on
 // one line. Returns nothing when the board is not found.

@@ -54,17 +54,20 @@ cv::Ptr<cv::aruco::CharucoBoard> Charuco(const BoardSpec& board) {
       cv::aruco::getPredefinedDictionary(*id));
 }
 
-// Not all on one line: the ids span two rows and two columns.
-bool SpansAPlane(const std::vector<int>& ids, int cols) {
-  std::set<int> rows, columns;
-  for (int id : ids) {
-    rows.insert(id / cols);
-    columns.insert(id % cols);
-  }
-  return rows.size() >= 2 && columns.size() >= 2;
-}
-
 }  // namespace
+
+bool UsablePointIds(const std::vector<int>& ids, int cols) {
+  if (static_cast<int>(ids.size()) < kMinCharucoCorners) return false;
+  // Not all on one line (a row, a column or a diagonal): some point off
+  // the line through the first two.
+  const cv::Point p0(ids[0] % cols, ids[0] / cols);
+  const cv::Point d(ids[1] % cols - p0.x, ids[1] / cols - p0.y);
+  for (std::size_t i = 2; i < ids.size(); ++i) {
+    const cv::Point e(ids[i] % cols - p0.x, ids[i] / cols - p0.y);
+    if (d.x * e.y - d.y * e.x != 0) return true;
+  }
+  return false;
+}
 
 const char* BoardTypeName(BoardType type) {
   switch (type) {
@@ -132,6 +135,15 @@ BoardSpec MakeBoardSpec(BoardType type,
     }
     cols -= 1;  // inner corners
     rows -= 1;
+    if (cols * rows < kMinCharucoCorners) {
+      throw InvalidConfiguration(
+          "--board '" + size + "': a ChArUco board of " +
+          std::to_string(cols * rows) +
+          " inner corners; a view needs at "
+          "least " +
+          std::to_string(kMinCharucoCorners) +
+          " identified corners, so at least 4x4 squares");
+    }
     if (!(marker_mm > 0)) {
       throw InvalidConfiguration(
           "--marker-mm is required for a ChArUco board: the side of its "
@@ -230,10 +242,7 @@ std::optional<BoardPoints> DetectOtherBoard(const cv::Mat& gray,
       out.points.push_back(corners[i]);
       out.ids.push_back(ids[i]);
     }
-    if (static_cast<int>(out.ids.size()) < kMinCharucoCorners ||
-        !SpansAPlane(out.ids, board.cols)) {
-      return std::nullopt;
-    }
+    if (!UsablePointIds(out.ids, board.cols)) return std::nullopt;
     // Every corner found: the board in order, like the other types.
     if (static_cast<int>(out.ids.size()) == board.corner_count()) {
       out.ids.clear();
@@ -254,6 +263,15 @@ std::optional<BoardPoints> DetectOtherBoard(const cv::Mat& gray,
   // variant: on the rendered grids of the tests it finds the 5 of 12
   // symmetric views the first missed.
   for (const int extra : {0, static_cast<int>(cv::CALIB_CB_CLUSTERING)}) {
+    // The clustering is quadratic in the blobs: not on a cluttered image
+    // (a frame without the board, in capture).
+    if (extra != 0) {
+      std::vector<cv::KeyPoint> found;
+      blobs->detect(gray, found);
+      if (found.size() > 4 * static_cast<std::size_t>(board.corner_count())) {
+        break;
+      }
+    }
     out.points.clear();
     if (cv::findCirclesGrid(
             gray, board.pattern_size(), out.points, flags | extra, blobs) &&

@@ -53,6 +53,7 @@ nlohmann::json CalibSummaryToJson(const CalibSummary& s, const StereoRig& rig) {
                              {"right", v.right_name},
                              {"detector", v.detector},
                              {"used", v.used},
+                             {"points", v.points},
                              {"left_rms_px", v.left_rms_px},
                              {"right_rms_px", v.right_rms_px},
                              {"stereo_rms_px", v.stereo_rms_px}});

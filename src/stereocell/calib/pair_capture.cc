@@ -138,16 +138,20 @@ CaptureSummary CapturePairs(
       const auto cl = DetectBoardPoints(gl, *o.board, detector);
       const auto cr =
           cl ? DetectBoardPoints(gr, *o.board, detector) : std::nullopt;
-      std::size_t shared = 0;
-      if (cl && cr) {
-        for (int id : cl->ids) {
-          shared += std::count(cr->ids.begin(), cr->ids.end(), id);
+      // Whole boards in both, or identified corners enough in common.
+      bool usable = cl && cr;
+      if (usable && (!cl->ids.empty() || !cr->ids.empty())) {
+        std::vector<int> shared;
+        for (int id : cl->ids.empty() ? std::vector<int>{} : cl->ids) {
+          if (cr->ids.empty() ||
+              std::binary_search(cr->ids.begin(), cr->ids.end(), id)) {
+            shared.push_back(id);
+          }
         }
-        if (cl->ids.empty() || cr->ids.empty()) {
-          shared = std::min(cl->points.size(), cr->points.size());
-        }
+        if (cl->ids.empty()) shared = cr->ids;
+        usable = UsablePointIds(shared, o.board->cols);
       }
-      if (!cl || !cr || shared < static_cast<std::size_t>(kMinCharucoCorners)) {
+      if (!usable) {
         ++s.rejected;
         continue;
       }

@@ -31,6 +31,12 @@ std::string Format(const char* fmt, double a, double b) {
   return buffer;
 }
 
+std::string Format(const char* fmt, double a, double b, double c) {
+  char buffer[512];
+  std::snprintf(buffer, sizeof(buffer), fmt, a, b, c);
+  return buffer;
+}
+
 double Median(std::vector<double> values) {
   if (values.empty()) return 0;
   const auto mid = values.begin() + static_cast<long>(values.size() / 2);
@@ -257,19 +263,21 @@ std::optional<WorstPair> WorstView(const CalibOptions& options,
     } else if (rule == 1) {
       pair.reason = Format(
           "per-view error %.3f px is an outlier (> %.3f px, the larger of "
-          "3 x median and the floor)",
+          "%g x median and the floor)",
           stereo,
-          stereo_limit);
+          stereo_limit,
+          factor);
     } else {
       const bool is_left = rule == 2;
       pair.reason =
           std::string("the ") + (is_left ? "left" : "right") +
           Format(
               " view's error %.3f px is far above the other views' of "
-              "that camera (> %.3f px, the larger of 3 x median and the "
+              "that camera (> %.3f px, the larger of %g x median and the "
               "floor): a blurred or misdetected view",
               is_left ? left : right,
-              is_left ? left_limit : right_limit);
+              is_left ? left_limit : right_limit,
+              factor);
     }
     worst = pair;
   }
@@ -363,12 +371,12 @@ bool CalibOptions::Check(std::string* error) const {
                               unsynchronised_factor,
                               "unsynchronised_factor > 1");
   }
-  if (!(outlier_min_px >= 0)) {
+  if (!(outlier_min_px > 0)) {
     return ViolatedConstraint(error,
                               "CalibOptions",
                               "outlier_min_px",
                               outlier_min_px,
-                              "outlier_min_px >= 0");
+                              "outlier_min_px > 0");
   }
   if (!(max_rejected_fraction >= 0 && max_rejected_fraction < 1)) {
     return ViolatedConstraint(error,
@@ -432,6 +440,7 @@ StereoRig CalibrateFromObservations(
     view.left_name = obs.left_name;
     view.right_name = obs.right_name;
     view.detector = obs.detector;
+    view.points = static_cast<int>(obs.left.size());
     view.used = true;
     summary->views.push_back(view);
     const std::size_t expected =
@@ -507,7 +516,7 @@ StereoRig CalibrateFromObservations(
     const auto worst = WorstView(options, solve);
     if (!worst) break;
     if (static_cast<int>(active.size()) <= options.min_pairs ||
-        static_cast<double>(dropped.size() + 1) >
+        static_cast<double>(dropped.size() + 1) >=
             options.max_rejected_fraction * static_cast<double>(found.size())) {
       still_bad = active[worst->index];
       still_bad_reason = worst->reason;
@@ -656,15 +665,7 @@ std::optional<StereoObservation> SharedPoints(const BoardPoints& left,
       ++j;
     }
   }
-  std::set<int> rows, columns;
-  for (int id : obs.ids) {
-    rows.insert(id / cols);
-    columns.insert(id % cols);
-  }
-  if (static_cast<int>(obs.ids.size()) < kMinCharucoCorners ||
-      rows.size() < 2 || columns.size() < 2) {
-    return std::nullopt;
-  }
+  if (!UsablePointIds(obs.ids, cols)) return std::nullopt;
   return obs;
 }
 
@@ -722,7 +723,8 @@ StereoRig CalibrateStereo(const CalibOptions& options,
     }
     if (todo.empty()) return;
     const auto start = std::chrono::steady_clock::now();
-    Progress progress(std::string("detecting chessboards (") +
+    Progress progress(std::string(chessboard ? "detecting chessboards ("
+                                             : "detecting boards (") +
                           DetectorName(detectors[d]) + ")",
                       todo.size(),
                       options.quiet);

@@ -40,8 +40,8 @@ struct CalibOptions {
   double outlier_factor = 3.0;
   double outlier_min_px = 0.2;
   double unsynchronised_factor = 2.0;
-  // At most this fraction of the pairs found is dropped: the rest must be
-  // the consistent majority.
+  // Fewer than this fraction of the pairs found is dropped: the rest must
+  // be the consistent majority.
   double max_rejected_fraction = 0.5;
   // Fewest pairs a calibration may use.
   int min_pairs = 3;
@@ -87,6 +87,7 @@ struct ViewReport {
   double left_rms_px = 0;     // per-camera calibration, this view
   double right_rms_px = 0;
   double stereo_rms_px = 0;  // stereo calibration, this view
+  int points = 0;            // board points seen in both views
 };
 
 struct CalibSummary {

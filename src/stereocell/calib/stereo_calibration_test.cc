@@ -234,6 +234,50 @@ TEST(StereoCalibration, RefusesWhenMostPairsAreUnsynchronisedAndNamesThem) {
       << summary.message;
 }
 
+// Views that show part of the board (as ChArUco gives them: the points
+// seen, with their ids), mixed with whole ones, calibrate the same rig;
+// a view whose ids lie on one diagonal line cannot pose the board.
+TEST(StereoCalibration, PartialViewsWithIdsRecoverTheRig) {
+  SyntheticRig synthetic = MakeSyntheticViews(15, 0.1, 17);
+  std::mt19937 rng(5);
+  for (std::size_t v = 0; v < synthetic.observations.size(); v += 2) {
+    StereoObservation& obs = synthetic.observations[v];
+    // Keep a random 60 % of the 54 corners, in id order.
+    StereoObservation part = obs;
+    part.left.clear(), part.right.clear(), part.ids.clear();
+    for (int id = 0; id < 54; ++id) {
+      if (std::uniform_real_distribution<double>(0, 1)(rng) < 0.6) {
+        part.ids.push_back(id);
+        part.left.push_back(obs.left[static_cast<std::size_t>(id)]);
+        part.right.push_back(obs.right[static_cast<std::size_t>(id)]);
+      }
+    }
+    obs = part;
+  }
+  CalibOptions options = SyntheticOptions();
+  options.estimate_uncertainty = false;
+  CalibSummary summary;
+  const StereoRig rig = CalibrateFromObservations(
+      options, synthetic.observations, synthetic.truth.image_size, &summary);
+  ASSERT_TRUE(summary.usable) << summary.message;
+  EXPECT_EQ(summary.pairs_used, 15);
+  EXPECT_LT(summary.views[0].points, 54);
+  EXPECT_EQ(summary.views[1].points, 54);
+  EXPECT_LT(summary.rms_px, 0.2);
+  ExpectNearTruth(rig, synthetic.truth);
+  // On a 20-wide board ids 0, 21, 42, ... are corners (0, 0), (1, 1),
+  // (2, 2) ...: one diagonal line, as a row is; one point off it poses
+  // the board; fewer than 8 points never do.
+  const std::vector<int> diagonal = {0, 21, 42, 63, 84, 105, 126, 147};
+  EXPECT_FALSE(UsablePointIds(diagonal, 20));
+  std::vector<int> off = diagonal;
+  off.push_back(1);
+  EXPECT_TRUE(UsablePointIds(off, 20));
+  EXPECT_FALSE(UsablePointIds({0, 1, 2, 3, 4, 5, 6, 7, 8}, 9));
+  EXPECT_TRUE(UsablePointIds({0, 1, 2, 3, 4, 5, 6, 7, 9}, 9));
+  EXPECT_FALSE(UsablePointIds({0, 1, 2, 9, 10, 11}, 9));
+}
+
 TEST(StereoCalibration, SwappedCamerasAreReported) {
   SyntheticRig synthetic = MakeSyntheticViews(10, 0.1, 3);
   for (auto& obs : synthetic.observations) std::swap(obs.left, obs.right);

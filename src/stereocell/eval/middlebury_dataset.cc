@@ -195,8 +195,11 @@ bool HasAll(const std::string& dir, const Layout& layout) {
 
 // The size of an image file; 0x0 when unreadable.
 cv::Size ImageSize(const std::string& path) {
-  const cv::Mat image = io::ReadImage(path, io::ImageMode::kGray);
-  return image.size();
+  try {
+    return io::ReadImage(path, io::ImageMode::kGray).size();
+  } catch (const Error&) {
+    return {};  // LoadScene names the file when it reads it
+  }
 }
 
 // False for the 2001 or 2003 im2.ppm layout when the image's size is the

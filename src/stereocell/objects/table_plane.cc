@@ -249,8 +249,12 @@ RegisteredTable RegisterTable(const cv::Mat& left,
   };
   // A chessboard's or symmetric grid's numbering may run from either end;
   // a ChArUco board's and an asymmetric grid's is the board's own.
+  // (An asymmetric grid with an even number of rows looks the same turned
+  // half round.)
   const bool symmetric = board.type == calib::BoardType::kChessboard ||
-                         board.type == calib::BoardType::kCircles;
+                         board.type == calib::BoardType::kCircles ||
+                         (board.type == calib::BoardType::kAsymmetricCircles &&
+                          board.rows % 2 == 0);
   std::vector<cv::Point2f> reversed(r.rbegin(), r.rend());
   if (symmetric && row_error(reversed) < row_error(r)) r = reversed;
   // One numbering whichever the detector chose: corner 0 is the end of the
