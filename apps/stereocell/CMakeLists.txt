@@ -15,6 +15,7 @@ add_executable(stereocell
   cmd_demo.cc
   cmd_eval_folder.cc
   cmd_flags.cc
+  cmd_live.cc
   cmd_disparity.cc
   cmd_objects.cc
   cmd_rectify.cc

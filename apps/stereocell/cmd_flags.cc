@@ -72,7 +72,7 @@ void Collect(const CLI::App* app,
   }
 }
 
-std::string Cell(std::string text) {
+std::string Cell(const std::string& text) {
   std::string out;
   for (char c : text) {
     if (c == '|') {

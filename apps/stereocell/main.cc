@@ -16,6 +16,7 @@
 #include "apps/stereocell/cmd_demo.h"
 #include "apps/stereocell/cmd_disparity.h"
 #include "apps/stereocell/cmd_flags.h"
+#include "apps/stereocell/cmd_live.h"
 #include "apps/stereocell/cmd_objects.h"
 #include "apps/stereocell/cmd_rectify.h"
 #include "apps/stereocell/cmd_run.h"
@@ -84,6 +85,7 @@ int Run(int argc, char** argv) {
   stereocell::cli::SetupCubes(&app);
   stereocell::cli::SetupAssemble(&app);
   stereocell::cli::SetupRun(&app);
+  stereocell::cli::SetupLive(&app);
   stereocell::cli::SetupServe(&app);
   stereocell::cli::SetupCapture(&app);
   stereocell::cli::SetupTune(&app);

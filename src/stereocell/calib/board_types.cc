@@ -169,7 +169,7 @@ BoardSpec MakeBoardSpec(BoardType type,
 }
 
 std::string BoardDescription(const BoardSpec& board) {
-  const std::string size =
+  std::string size =
       std::to_string(board.cols) + "x" + std::to_string(board.rows);
   switch (board.type) {
     case BoardType::kChessboard:
