@@ -183,11 +183,8 @@ void RunEvalFolder(const FolderArgs& args) {
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
   StereoRig rig = io::ReadAnyRig(args.rig);
   if (!rig.has_rectification) rig = rectify::WithRectification({}, rig);
-  objects::StagePipelineOptions options;
-  ApplyStageFlags(args.stage, &options, rig);
-  options.matcher = ResolveMatcherSpec(args.matcher);
-  options.fixed_range = args.matcher.num_option != nullptr &&
-                        args.matcher.num_option->count() > 0;
+  const objects::StagePipelineOptions options =
+      StageOptionsFromFlags(args.stage, args.matcher, rig);
   Progress progress("scenes", pairs.size(), args.common.quiet);
   std::vector<SceneRow> rows;
   nlohmann::json scenes = nlohmann::json::array();

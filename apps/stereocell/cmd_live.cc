@@ -69,12 +69,9 @@ void RunLive(const LiveArgs& args) {
   }
   StereoRig rig = io::ReadAnyRig(args.rig);
   if (!rig.has_rectification) rig = rectify::WithRectification({}, rig);
-  objects::StagePipelineOptions options;
-  ApplyStageFlags(args.stage, &options, rig);
+  objects::StagePipelineOptions options =
+      StageOptionsFromFlags(args.stage, args.matcher, rig);
   options.dense = !args.no_dense;
-  options.matcher = ResolveMatcherSpec(args.matcher);
-  options.fixed_range = args.matcher.num_option != nullptr &&
-                        args.matcher.num_option->count() > 0;
   options.quiet = true;
   io::MakeDirectories(args.out);
   const std::string frames_path = args.out + "/frames.jsonl";

@@ -55,12 +55,9 @@ void RunObjects(const ObjectsArgs& args) {
   if (!rig.has_rectification) rig = rectify::WithRectification({}, rig);
   const StereoPair pair =
       ReadStereoPair(args.left, args.right, args.rig, args.rectified);
-  objects::StagePipelineOptions options;
-  ApplyStageFlags(args.stage, &options, rig);
+  objects::StagePipelineOptions options =
+      StageOptionsFromFlags(args.stage, args.matcher, rig);
   options.dense = !args.no_dense;
-  options.matcher = ResolveMatcherSpec(args.matcher);
-  options.fixed_range = args.matcher.num_option != nullptr &&
-                        args.matcher.num_option->count() > 0;
   options.debug = !args.debug_dir.empty();
   options.quiet = args.common.quiet;
   const objects::StagePipelineResult run =

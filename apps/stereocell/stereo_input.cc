@@ -65,6 +65,18 @@ void AddPairArgs(CLI::App* cmd,
       ->required();
 }
 
+objects::StagePipelineOptions StageOptionsFromFlags(
+    const StageFlags& stage,
+    const MatcherFlags& matcher,
+    const StereoRig& rectified_rig) {
+  objects::StagePipelineOptions options;
+  ApplyStageFlags(stage, &options, rectified_rig);
+  options.matcher = ResolveMatcherSpec(matcher);
+  options.fixed_range =
+      matcher.num_option != nullptr && matcher.num_option->count() > 0;
+  return options;
+}
+
 void AddRectifiedFlag(CLI::App* cmd, bool* rectified) {
   cmd->add_flag("--rectified",
                 *rectified,

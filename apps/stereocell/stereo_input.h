@@ -83,6 +83,14 @@ void ApplyStageFlags(const StageFlags& flags,
                      objects::StagePipelineOptions* options,
                      const StereoRig& rectified_rig);
 
+// The objects stage's options from its command-line flags: the stage
+// flags (ApplyStageFlags), the matcher, and a fixed disparity range when
+// --num-disparities was given. Shared by objects, live and eval folder.
+objects::StagePipelineOptions StageOptionsFromFlags(
+    const StageFlags& stage,
+    const MatcherFlags& matcher,
+    const StereoRig& rectified_rig);
+
 using pipeline::WithExtension;
 
 }  // namespace stereocell::cli
