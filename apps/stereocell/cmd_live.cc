@@ -63,6 +63,13 @@ void RunLive(const LiveArgs& args) {
                        std::to_string(right.size()) +
                        ": left and right images must pair up one to one");
   }
+  // The summary goes through the checks every command's outputs get (never
+  // one of the inputs, a writable place), before any work.
+  std::vector<std::string> inputs = left;
+  inputs.insert(inputs.end(), right.begin(), right.end());
+  inputs.push_back(args.rig);
+  io::OutputSet outputs(inputs);
+  if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
   namespace fs = std::filesystem;
   if (fs::exists(args.out) && !fs::is_directory(args.out)) {
     throw InvalidInput("'" + args.out + "': -o names a file, not a folder");
@@ -160,8 +167,9 @@ void RunLive(const LiveArgs& args) {
       {"frames_file", frames_path},
       {"scene_file", scene_path}};
   if (!args.common.json_path.empty()) {
-    io::WriteFileAtomically(args.common.json_path, summary.dump(2) + "\n");
+    WriteJson(&outputs, args.common.json_path, summary);
   }
+  CommitAndReport(&outputs);
   ReportWritten(frames_path);
   if (fs::exists(scene_path)) ReportWritten(scene_path);
   char text[256];
