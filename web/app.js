@@ -1,6 +1,7 @@
 // The stereocell viewer: the run folder's pictures, the disparity
 // recomputed from sliders, and the 3D table (cloud, objects, cube model,
-// assembly) in three.js, all from the local server's API.
+// assembly) in three.js, all from the local server's API. For a live cell
+// (`stereocell live --serve`) it follows the scene frame by frame instead.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/OrbitControls.js';
 import { PLYLoader } from 'three/addons/PLYLoader.js';
@@ -10,8 +11,11 @@ const $ = (id) => document.getElementById(id);
 const fileUrl = (name) =>
   '/api/files/' + name.split('/').map(encodeURIComponent).join('/');
 
-// What the browser test reads.
-window.viewer = { ready: false, errors: [], objects: 0, disparityUpdates: 0 };
+// What the browser tests read. Live: `liveFrames` ({frame, status,
+// objects: the count, null for a frame that failed}, in arrival order),
+// `solids` (drawn now), `ended` (the end of input came).
+window.viewer = { ready: false, errors: [], objects: 0, disparityUpdates: 0,
+                  live: false, liveFrames: [], solids: 0, ended: false };
 
 async function getJson(path) {
   const r = await fetch(path);
@@ -88,8 +92,21 @@ async function showObjects(files) {
     list.innerHTML = '<li>no objects in this run</li>';
     return;
   }
-  const objects = (await getJson(fileUrl('objects.json'))).objects || [];
+  listObjects((await getJson(fileUrl('objects.json'))).objects || []);
+}
+
+// The objects list and their labels in the 3D view (`#i class, H mm`);
+// `none`: the line shown when there are none.
+function listObjects(objects, none) {
+  const list = $('objects');
   list.innerHTML = '';
+  for (const { el } of labels) el.remove();
+  labels.length = 0;
+  if (!objects.length && none) {
+    const li = document.createElement('li');
+    li.textContent = none;
+    list.appendChild(li);
+  }
   objects.forEach((o, i) => {
     const text = `#${i} ${o.class}, ${Math.round(o.height_mm)} mm`;
     const li = document.createElement('li');
@@ -195,7 +212,10 @@ async function showCubes(files) {
 function frameAll() {
   const box = new THREE.Box3();
   for (const g of Object.values(groups)) if (g.children.length) box.expandByObject(g);
-  if (box.isEmpty()) return;
+  if (!box.isEmpty()) frameBox(box);
+}
+
+function frameBox(box) {
   const centre = box.getCenter(new THREE.Vector3());
   const size = box.getSize(new THREE.Vector3()).length();
   controls.target.copy(centre);
@@ -318,9 +338,186 @@ window.viewer.disparityChecksum = () => {
 };
 window.viewer.recompute = recompute;
 
+// The live cell: each frame's objects (its frames.jsonl line, from
+// /api/live) as solids standing on the table, replacing the last frame's.
+// The line has class, height and centre; the footprint's size and yaw
+// come from scene.json when it is still that frame's (else a 60 mm one).
+const CLASS_COLOURS = { circle: 0x1e88e5, ellipse: 0x00acc1, square: 0xe53935,
+                        rectangle: 0xfb8c00, triangle: 0x43a047 };
+const OTHER_COLOUR = 0x8e24aa, TABLE_COLOUR = 0xdcd7cc, DEFAULT_SIZE_MM = 60;
+const live = { table: new THREE.Group(), box: new THREE.Box3(), last: null, source: null };
+
+// The footprint as a shape around its centre, unturned, as the stage
+// model has it: a box of its size, a triangle of its side, else an ellipse.
+function footprint(cls, size) {
+  const a = (size?.[0] ?? DEFAULT_SIZE_MM) / 2, b = (size?.[1] ?? size?.[0] ?? DEFAULT_SIZE_MM) / 2;
+  const ring = [];
+  if (cls === 'square' || cls === 'rectangle') {
+    ring.push([a, b], [-a, b], [-a, -b], [a, -b]);
+  } else if (cls === 'triangle') {
+    const r = (2 * a) / Math.sqrt(3);  // circumradius
+    for (let k = 0; k < 3; ++k) ring.push([r * Math.cos((2 * Math.PI * k) / 3), r * Math.sin((2 * Math.PI * k) / 3)]);
+  } else {
+    for (let k = 0; k < 48; ++k) ring.push([a * Math.cos((2 * Math.PI * k) / 48), b * Math.sin((2 * Math.PI * k) / 48)]);
+  }
+  const shape = new THREE.Shape();
+  shape.moveTo(...ring[0]);
+  ring.slice(1).forEach((p) => shape.lineTo(...p));
+  return shape;
+}
+
+const EDGES = new THREE.LineBasicMaterial({ color: 0x263238 });
+function liveSolid(o, detail) {
+  const g = new THREE.ExtrudeGeometry(footprint(o.class, detail?.size_mm),
+    { depth: Math.max(1, o.height_mm), bevelEnabled: false });
+  const mesh = new THREE.Mesh(g, new THREE.MeshLambertMaterial({ color: CLASS_COLOURS[o.class] ?? OTHER_COLOUR }));
+  mesh.add(new THREE.LineSegments(new THREE.EdgesGeometry(g, 30), EDGES));
+  mesh.position.set(o.centre_mm[0], o.centre_mm[1], 0);
+  mesh.rotation.z = THREE.MathUtils.degToRad(detail?.yaw_deg ?? 0);
+  return mesh;
+}
+
+function clearGroup(g) {
+  for (const child of [...g.children]) {
+    child.traverse((c) => {
+      if (c.geometry) c.geometry.dispose();
+      if (c.material && c.material !== EDGES) c.material.dispose();
+    });
+    g.remove(child);
+  }
+}
+
+// The table: at least 600 x 600 mm around the origin, grown (and the view
+// framed again) when an object stands beyond it.
+function growTable(objects) {
+  const box = live.box.clone();
+  if (box.isEmpty()) box.set(new THREE.Vector3(-300, -300, 0), new THREE.Vector3(300, 300, 0));
+  for (const o of objects) {
+    const [x, y] = o.centre_mm, r = 100;
+    box.expandByPoint(new THREE.Vector3(x - r, y - r, 0)).expandByPoint(new THREE.Vector3(x + r, y + r, 0));
+  }
+  if (live.box.equals(box)) return;
+  live.box.copy(box);
+  clearGroup(live.table);
+  const size = box.getSize(new THREE.Vector3()), centre = box.getCenter(new THREE.Vector3());
+  const plane = new THREE.Mesh(new THREE.PlaneGeometry(size.x, size.y),
+    new THREE.MeshBasicMaterial({ color: TABLE_COLOUR }));
+  plane.position.set(centre.x, centre.y, 0);
+  live.table.add(plane);
+  const side = Math.ceil(Math.max(size.x, size.y) / 50) * 50;
+  const grid = new THREE.GridHelper(side, side / 50, 0x9e9e9e, 0xc4bfb4);
+  grid.rotation.x = Math.PI / 2;
+  grid.position.set(centre.x, centre.y, 0.5);
+  live.table.add(grid);
+  frameBox(box.clone().expandByPoint(new THREE.Vector3(centre.x, centre.y, 150)));
+}
+
+function showLiveObjects(objects, details) {
+  clearGroup(groups.solids);
+  objects.forEach((o, i) => groups.solids.add(liveSolid(o, details?.[i])));
+  window.viewer.solids = groups.solids.children.length;
+}
+
+const at = (p) => (p ? `(${Math.round(p[0])}, ${Math.round(p[1])})` : '');
+function changeText(c) {
+  const what = `${c.class}, ${Math.round(c.height_mm)} mm`;
+  if (c.kind === 'added') return `added ${what} at ${at(c.to_mm)}`;
+  if (c.kind === 'removed') return `removed ${what} from ${at(c.from_mm)}`;
+  if (c.kind === 'moved') return `moved ${what} from ${at(c.from_mm)} to ${at(c.to_mm)}`;
+  return `${c.kind} ${what}`;
+}
+
+// One frame's line. A frame that failed keeps the last scene on show and
+// says why; a frame already shown (a reconnect replays them all) is skipped.
+function showFrame(f) {
+  if (live.last && f.frame <= live.last.frame) return;
+  const failed = f.status === 'error';
+  const objects = failed ? null : f.objects || [];
+  window.viewer.liveFrames.push({ frame: f.frame, status: f.status, objects: objects && objects.length });
+  live.last = f;
+  const text = failed ? `frame ${f.frame}: error: ${f.error}`
+    : `frame ${f.frame}: ${objects.length} objects, ${Math.round(f.latency_ms)} ms`;
+  $('status').textContent = text;
+  $('live-text').textContent = text;
+  const changes = $('changes');
+  changes.innerHTML = '';
+  for (const c of f.changes || []) {
+    const li = document.createElement('li');
+    li.textContent = changeText(c);
+    changes.appendChild(li);
+  }
+  if (!failed) {
+    growTable(objects);
+    listObjects(objects, 'no objects on the table');
+    showLiveObjects(objects);
+    refineFromScene(f);
+  }
+  render();
+  window.viewer.ready = true;
+}
+
+// scene.json is the newest frame's objects.json: when it is this frame's,
+// the solids get their footprint's size and yaw. Best effort: a frame that
+// has moved on, or a file that is not there, leaves them as they are.
+async function refineFromScene(f) {
+  try {
+    const r = await fetch(fileUrl('scene.json'));
+    if (!r.ok) return;
+    const s = await r.json();
+    if (live.last !== f || s.frame !== f.frame || (s.objects || []).length !== f.objects.length) return;
+    showLiveObjects(f.objects, s.objects);
+    render();
+  } catch (e) {
+    // the line's solids stay
+  }
+}
+
+function followLive(info) {
+  window.viewer.live = true;
+  document.body.classList.add('live');
+  $('run-dir').textContent = `${info.dir} (live)`;
+  $('view-caption').textContent = 'table frame, mm, z up: the objects of the latest frame';
+  $('status').textContent = 'live: waiting for the first frame';
+  scene.add(live.table);
+  resize();
+  setupPlayback();
+  growTable([]);
+  listObjects([], 'no frame yet');
+  render();
+  const source = new EventSource('/api/live');
+  live.source = source;
+  source.addEventListener('frame', (e) => {
+    try {
+      showFrame(JSON.parse(e.data));
+    } catch (err) {
+      window.viewer.errors.push(String(err));
+    }
+  });
+  source.addEventListener('end', (e) => {
+    source.close();  // or it would connect again and replay the run
+    let s = {};
+    try { s = JSON.parse(e.data); } catch (err) { window.viewer.errors.push(String(err)); }
+    const last = live.last ? `${$('status').textContent}; ` : '';
+    const text = `${last}end of input: ${s.frames} frames (${s.failed} failed, ${s.dropped} dropped)`;
+    $('status').textContent = text;
+    $('live-text').textContent = text;
+    window.viewer.ended = true;
+    window.viewer.ready = true;
+  });
+  source.addEventListener('error', () => {
+    if (window.viewer.ended) return;
+    const lost = source.readyState === EventSource.CLOSED ? 'the live stream closed' : 'reconnecting…';
+    $('status').textContent = live.last ? `frame ${live.last.frame}; ${lost}` : `live: ${lost}`;
+  });
+}
+
 async function main() {
   resize();
   const info = await getJson('/api/run');
+  if (info.live) {
+    followLive(info);
+    return;
+  }
   const files = new Set(info.files);
   $('run-dir').textContent = info.dir;
   const overlay = files.has('objects_left.png') ? 'objects_left.png' : 'rectified/left_rect.png';

@@ -7,6 +7,19 @@
 
 namespace stereocell::cli {
 
+void AddPairSourceFlags(CLI::App* cmd, calib::PairSourceSpec* spec) {
+  cmd->add_option("--left-device", spec->left_device, "Left camera");
+  cmd->add_option("--right-device", spec->right_device, "Right camera");
+  cmd->add_option("--side-by-side",
+                  spec->side_by_side_device,
+                  "One stereo device giving both images side by side");
+  cmd->add_option("--side-by-side-video",
+                  spec->side_by_side_video,
+                  "A side-by-side video file");
+  cmd->add_option("--left-video", spec->left_video, "Left video file");
+  cmd->add_option("--right-video", spec->right_video, "Right video file");
+}
+
 void AddCommonFlags(CLI::App* command, CommonFlags* flags) {
   command->add_flag(
       "-q,--quiet", flags->quiet, "No progress bars or summary on stderr");

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "stereocell/calib/board.h"
+#include "stereocell/calib/pair_capture.h"
 #include "stereocell/io/file_util.h"
 
 #include <CLI/CLI.hpp>
@@ -33,6 +34,10 @@ calib::BoardSpec BoardFromFlags(const BoardTypeFlags& flags,
 
 // Adds --quiet, --verbose and --json FILE to `command`.
 void AddCommonFlags(CLI::App* command, CommonFlags* flags);
+
+// --left-device, --right-device, --side-by-side, --side-by-side-video,
+// --left-video, --right-video: where pairs come from (capture, live).
+void AddPairSourceFlags(CLI::App* command, calib::PairSourceSpec* spec);
 
 // Applies the flags to the logger and progress bars.
 void ApplyCommonFlags(const CommonFlags& flags);

@@ -128,17 +128,7 @@ void SetupCapture(CLI::App* app) {
       "capture",
       "Stereo pairs for calibration from two cameras, a side-by-side device "
       "or two videos -> leftNN.png, rightNN.png");
-  cmd->add_option("--left-device", args->source.left_device, "Left camera");
-  cmd->add_option("--right-device", args->source.right_device, "Right camera");
-  cmd->add_option("--side-by-side",
-                  args->source.side_by_side_device,
-                  "One stereo device giving both images side by side");
-  cmd->add_option("--side-by-side-video",
-                  args->source.side_by_side_video,
-                  "A side-by-side video file");
-  cmd->add_option("--left-video", args->source.left_video, "Left video file");
-  cmd->add_option(
-      "--right-video", args->source.right_video, "Right video file");
+  AddPairSourceFlags(cmd, &args->source);
   cmd->add_option("--board",
                   args->chessboard,
                   "Keep only pairs where both images show this whole board "

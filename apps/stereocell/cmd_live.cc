@@ -1,40 +1,61 @@
 #include "apps/stereocell/cmd_live.h"
 
+#include "stereocell/calib/pair_capture.h"
 #include "stereocell/core/error.h"
 #include "stereocell/io/file_util.h"
 #include "stereocell/io/rig_file.h"
 #include "stereocell/objects/stage_pipeline.h"
+#include "stereocell/objects/table_tracker.h"
 #include "stereocell/rectify/rectification.h"
+#include "stereocell/scene/scene_changes.h"
+#include "stereocell/scene/stage_model.h"
 
 #include <nlohmann/json.hpp>
 
 #include "apps/stereocell/cli_common.h"
 #include "apps/stereocell/stereo_input.h"
+#include "apps/stereocell/viewer_server.h"
 #include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <malloc.h>
 #include <memory>
+#include <mutex>
+#include <optional>
+#include <thread>
 
 namespace stereocell::cli {
 // Named: this file shares a unity translation unit with other commands.
 namespace live_command {
+
+using Clock = std::chrono::steady_clock;
 
 std::atomic<bool> g_stop{false};
 extern "C" void StopLive(int /*signal*/) { g_stop = true; }
 
 struct LiveArgs {
   std::string left_glob, right_glob, rig;
+  calib::PairSourceSpec source;
+  double fps = 0;  // a recorded source played as a camera at this rate
   bool rectified = false;
   StageFlags stage;
   bool no_dense = false;
   MatcherFlags matcher;
+  double table_moved_mm = objects::TableTrackOptions{}.moved_mm;
+  scene::ChangeOptions changes;
+  std::string robot_from_table;
+  double clearance_mm = 10;
   std::string out = "live";
   int max_frames = 0;  // 0: every pair
+  bool keep_scenes = false;
+  int serve_port = -1;  // -1: no viewer
+  std::string web_root = STEREOCELL_WEB_ROOT;
   CommonFlags common;
 };
 
@@ -46,28 +67,200 @@ double Percentile(std::vector<double> v, double q) {
   return v[std::min(k, v.size() - 1)];
 }
 
-double MsSince(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double, std::milli>(
-             std::chrono::steady_clock::now() - t)
-      .count();
+double MsSince(Clock::time_point t) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
+
+// One pair as read: its images (or why it could not be read), where it
+// came from and when it was read (the latency counts from there).
+struct Frame {
+  int index = 0;
+  cv::Mat left, right;
+  std::string error;
+  nlohmann::json source;
+  std::string name;  // for messages
+  Clock::time_point read_at;
+  double read_ms = 0;
+};
+
+// A sequence of pairs: two globs of image files, or what calib::PairSource
+// opens (two cameras, a side-by-side one, two videos or a side-by-side
+// video).
+class Source {
+ public:
+  Source(const LiveArgs& args, Clock::time_point start) : start_(start) {
+    if (!args.left_glob.empty() || !args.right_glob.empty()) {
+      if (args.left_glob.empty() || args.right_glob.empty()) {
+        throw InvalidConfiguration(
+            "--left and --right go together (two quoted globs)");
+      }
+      const calib::PairSourceSpec& p = args.source;
+      if (p.left_device >= 0 || p.right_device >= 0 ||
+          p.side_by_side_device >= 0 || !p.side_by_side_video.empty() ||
+          !p.left_video.empty() || !p.right_video.empty()) {
+        throw InvalidConfiguration(
+            "one source at a time: --left and --right (images) or a "
+            "camera or video flag, not both");
+      }
+      left_ = io::ExpandGlob(args.left_glob);
+      right_ = io::ExpandGlob(args.right_glob);
+      if (left_.size() != right_.size()) {
+        throw InvalidInput("'" + args.left_glob + "' matches " +
+                           std::to_string(left_.size()) + " files but '" +
+                           args.right_glob + "' matches " +
+                           std::to_string(right_.size()) +
+                           ": left and right images must pair up one to one");
+      }
+      return;
+    }
+    std::string error;
+    if (!args.source.Check(&error)) {
+      throw InvalidConfiguration(
+          "live needs one source: --left and --right (two quoted globs), "
+          "--left-video and --right-video, --side-by-side-video, "
+          "--left-device and --right-device, or --side-by-side");
+    }
+    pairs_ = std::make_unique<calib::PairSource>(args.source);
+  }
+  bool is_camera() const { return pairs_ && pairs_->is_camera(); }
+  // The files it reads (never to be written).
+  std::vector<std::string> Files(const LiveArgs& args) const {
+    std::vector<std::string> files = left_;
+    files.insert(files.end(), right_.begin(), right_.end());
+    for (const auto& f : {args.source.left_video,
+                          args.source.right_video,
+                          args.source.side_by_side_video}) {
+      if (!f.empty()) files.push_back(f);
+    }
+    return files;
+  }
+  // The next pair; false at the end of the input (ended() says why, and
+  // whether that is an error).
+  bool Next(Frame* f) {
+    const auto t0 = Clock::now();
+    f->index = next_++;
+    f->error.clear();
+    if (!pairs_) {
+      if (static_cast<std::size_t>(f->index) >= left_.size()) {
+        ended_ = "the end of the image sequence";
+        return false;
+      }
+      const std::string& l = left_[f->index];
+      const std::string& r = right_[f->index];
+      f->source = {l, r};
+      f->name = l;
+      try {
+        StereoPair pair = ReadStereoPair(l, r, "", true);
+        f->left = pair.left;
+        f->right = pair.right;
+      } catch (const Error& e) {
+        // A broken file is that frame's error, not the end of the run.
+        f->error = e.what();
+      }
+    } else {
+      if (!pairs_->Next(&f->left, &f->right)) {
+        ended_ = pairs_->ended();
+        error_ = pairs_->error();
+        return false;
+      }
+      if (pairs_->is_camera()) {
+        f->source = {{"device_time_ms", MsSince(start_) - MsSince(t0)}};
+        f->name = pairs_->Describe() + " frame " + std::to_string(f->index);
+      } else {
+        f->source = {{"video_frame", f->index}};
+        f->name = pairs_->Describe() + " frame " + std::to_string(f->index);
+      }
+    }
+    f->read_at = Clock::now();
+    f->read_ms = MsSince(t0);
+    return true;
+  }
+  const std::string& ended() const { return ended_; }
+  bool error() const { return error_; }
+
+ private:
+  Clock::time_point start_;
+  std::vector<std::string> left_, right_;
+  std::unique_ptr<calib::PairSource> pairs_;
+  int next_ = 0;
+  std::string ended_;
+  bool error_ = false;
+};
+
+// The reader thread's hand-over: one frame, the newest. A frame not taken
+// before the next one comes is dropped (a camera does not wait).
+class Mailbox {
+ public:
+  void Put(Frame f) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (slot_) ++dropped_;
+      slot_ = std::move(f);
+    }
+    changed_.notify_one();
+  }
+  void End() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      ended_ = true;
+    }
+    changed_.notify_one();
+  }
+  // Waits for a frame; false at the end (or on a stop signal).
+  bool Take(Frame* f) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (!slot_ && !ended_ && !g_stop) {
+      changed_.wait_for(lock, std::chrono::milliseconds(100));
+    }
+    if (!slot_) return false;
+    *f = std::move(*slot_);
+    slot_.reset();
+    return true;
+  }
+  int dropped() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return dropped_;
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::optional<Frame> slot_;
+  bool ended_ = false;
+  int dropped_ = 0;
+};
+
+// The objects of an objects.json as the short list of a frames.jsonl line.
+nlohmann::json ObjectList(const nlohmann::json& scene) {
+  nlohmann::json found = nlohmann::json::array();
+  for (const auto& o : scene["objects"]) {
+    found.push_back({{"class", o["class"]},
+                     {"height_mm", o["height_mm"]},
+                     {"centre_mm", o["centre_mm"]}});
+  }
+  return found;
 }
 
 void RunLive(const LiveArgs& args) {
   ApplyCommonFlags(args.common);
-  const std::vector<std::string> left = io::ExpandGlob(args.left_glob);
-  const std::vector<std::string> right = io::ExpandGlob(args.right_glob);
-  if (left.size() != right.size()) {
-    throw InvalidInput("'" + args.left_glob + "' matches " +
-                       std::to_string(left.size()) + " files but '" +
-                       args.right_glob + "' matches " +
-                       std::to_string(right.size()) +
-                       ": left and right images must pair up one to one");
+  // Every frame allocates the same large buffers (images, disparities,
+  // masks); kept in the process rather than handed back to the system and
+  // faulted in again, zeroed, at the next frame (a tenth of a frame's time
+  // in the kernel on the real tables).
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  std::string why;
+  if (!args.changes.Check(&why)) throw InvalidConfiguration(why);
+  if (!(args.fps >= 0) || !(args.clearance_mm >= 0)) {
+    throw InvalidConfiguration("--fps and --clearance-mm must be >= 0");
   }
-  // The summary goes through the checks every command's outputs get (never
-  // one of the inputs, a writable place), before any work.
-  std::vector<std::string> inputs = left;
-  inputs.insert(inputs.end(), right.begin(), right.end());
+  const auto start = Clock::now();
+  Source source(args, start);
+  // Outputs go through the checks every command's get (never one of the
+  // inputs, a writable place), before any work.
+  std::vector<std::string> inputs = source.Files(args);
   inputs.push_back(args.rig);
+  if (!args.robot_from_table.empty()) inputs.push_back(args.robot_from_table);
   io::OutputSet outputs(inputs);
   if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
   namespace fs = std::filesystem;
@@ -80,60 +273,131 @@ void RunLive(const LiveArgs& args) {
       StageOptionsFromFlags(args.stage, args.matcher, rig);
   options.dense = !args.no_dense;
   options.quiet = true;
-  io::MakeDirectories(args.out);
-  const std::string frames_path = args.out + "/frames.jsonl";
-  const std::string scene_path = args.out + "/scene.json";
-  std::ofstream frames(frames_path, std::ios::trunc);
-  if (!frames) throw IoError("'" + frames_path + "': cannot be written");
+  // Reused between frames: the table plane, refined from the last frame's
+  // and fitted afresh only when it moved (unless the table was given).
+  objects::TableTrackOptions track_options;
+  track_options.moved_mm = args.table_moved_mm;
+  objects::TableTracker tracker(track_options);
+  const bool track = !options.table && !options.table_plane && options.dense;
+  if (track) options.table_tracker = &tracker;
+  cv::Matx44d robot = cv::Matx44d::eye();
+  if (!args.robot_from_table.empty()) {
+    robot = scene::ReadRigidTransform(args.robot_from_table);
+  }
   // Reused between frames: the rectification maps.
   std::unique_ptr<rectify::RectifyMaps> maps;
   if (!args.rectified) {
     maps =
         std::make_unique<rectify::RectifyMaps>(rectify::BuildRectifyMaps(rig));
   }
+  io::MakeDirectories(args.out);
+  if (args.keep_scenes) io::MakeDirectories(args.out + "/scenes");
+  const std::string frames_path = args.out + "/frames.jsonl";
+  const std::string scene_path = args.out + "/scene.json";
+  const std::string pick_path = args.out + "/pick.json";
+  std::ofstream frames(frames_path, std::ios::trunc);
+  if (!frames) throw IoError("'" + frames_path + "': cannot be written");
+  // The viewer, following the scene.
+  std::unique_ptr<ViewerServer> server;
+  std::thread server_thread;
+  if (args.serve_port >= 0) {
+    if (!fs::is_regular_file(fs::path(args.web_root) / "index.html")) {
+      throw IoError("'" + args.web_root +
+                    "': the viewer's page is not there (build the project, "
+                    "or give --web-root)");
+    }
+    server = std::make_unique<ViewerServer>(args.out, args.web_root);
+    server->MarkLive();
+    const int port = server->Bind(args.serve_port);
+    server_thread = std::thread([&server] { server->Listen(); });
+    std::printf("serving http://127.0.0.1:%d/ (live folder '%s')\n",
+                port,
+                args.out.c_str());
+    std::fflush(stdout);
+  }
   g_stop = false;
   const auto previous_int = std::signal(SIGINT, StopLive);
   const auto previous_term = std::signal(SIGTERM, StopLive);
+  // Two threads where frames come at their own pace (a camera, or a
+  // recording played at --fps): the reader's, which takes each frame as it
+  // comes and hands over the newest, and this one, which works on it.
+  // A recording played as fast as it can be is read here, frame by frame.
+  const bool paced = source.is_camera() || args.fps > 0;
+  Mailbox mailbox;
+  std::thread reader;
+  if (paced) {
+    reader = std::thread([&] {
+      Frame f;
+      for (int k = 0; !g_stop; ++k) {
+        if (args.fps > 0 && !source.is_camera()) {
+          std::this_thread::sleep_until(
+              start + std::chrono::duration_cast<Clock::duration>(
+                          std::chrono::duration<double>(k / args.fps)));
+        }
+        if (!source.Next(&f)) break;
+        mailbox.Put(std::move(f));
+        f = Frame();
+      }
+      mailbox.End();
+    });
+  }
   std::vector<double> latencies;
   int failed = 0;
-  const std::size_t n =
-      args.max_frames > 0
-          ? std::min(left.size(), static_cast<std::size_t>(args.max_frames))
-          : left.size();
-  for (std::size_t i = 0; i < n && !g_stop; ++i) {
-    const auto t0 = std::chrono::steady_clock::now();
-    nlohmann::json line = {{"frame", i}, {"source", {left[i], right[i]}}};
-    nlohmann::json stages;
+  std::optional<scene::StageScene> last_scene;
+  for (int processed = 0;
+       !g_stop && (args.max_frames == 0 || processed < args.max_frames);
+       ++processed) {
+    Frame frame;
+    if (!(paced ? mailbox.Take(&frame) : source.Next(&frame))) break;
+    nlohmann::json line = {{"frame", frame.index}, {"source", frame.source}};
+    nlohmann::json stages = {{"read", frame.read_ms}};
     try {
-      StereoPair pair = ReadStereoPair(left[i], right[i], "", true);
-      stages["read"] = MsSince(t0);
+      if (!frame.error.empty()) throw InvalidInput(frame.error);
       if (maps) {
-        const auto t = std::chrono::steady_clock::now();
+        const auto t = Clock::now();
         const auto rect = rectify::RectifyPair(
-            *maps, pair.left, pair.right, left[i], right[i]);
-        pair.left = rect.left;
-        pair.right = rect.right;
+            *maps, frame.left, frame.right, frame.name, frame.name);
+        frame.left = rect.left;
+        frame.right = rect.right;
         stages["rectify"] = MsSince(t);
       }
-      const auto t = std::chrono::steady_clock::now();
+      const auto t = Clock::now();
       const objects::StagePipelineResult run = objects::FindStageObjects(
-          pair.left, pair.right, rig, options, left[i]);
+          frame.left, frame.right, rig, options, frame.name);
       stages["objects"] = MsSince(t);
-      nlohmann::json scene = objects::StagePipelineJson(run, rig);
-      scene["frame"] = i;
-      scene["left_image"] = left[i];
-      scene["right_image"] = right[i];
-      nlohmann::json found = nlohmann::json::array();
-      for (const auto& o : scene["objects"]) {
-        found.push_back({{"class", o["class"]},
-                         {"height_mm", o["height_mm"]},
-                         {"centre_mm", o["centre_mm"]}});
+      for (const auto& [step, ms] : run.timings_ms) stages[step] = ms;
+      if (track) {
+        line["table"] = {{"how", tracker.how()},
+                         {"moved_mm", tracker.moved_mm()}};
       }
-      const auto tw = std::chrono::steady_clock::now();
+      const auto ts = Clock::now();
+      nlohmann::json scene = objects::StagePipelineJson(run, rig);
+      scene["frame"] = frame.index;
+      scene["source"] = frame.source;
+      // The scene model and the pick list; what changed since the last
+      // frame that had a scene.
+      const scene::StageScene model =
+          scene::SceneFromObjectsJson(scene, frame.name);
+      const nlohmann::json picks = scene::PickFile(
+          model, robot, !args.robot_from_table.empty(), args.clearance_mm);
+      if (last_scene) {
+        const scene::SceneChanges changes =
+            scene::CompareScenes(*last_scene, model, args.changes);
+        line["changes"] = scene::SceneChangesJson(changes);
+      }
+      last_scene = model;
+      stages["scene"] = MsSince(ts);
+      const auto tw = Clock::now();
       io::WriteFileAtomically(scene_path, scene.dump(2) + "\n");
+      io::WriteFileAtomically(pick_path, picks.dump(2) + "\n");
+      if (args.keep_scenes) {
+        char name[64];
+        std::snprintf(name, sizeof name, "/scenes/%06d.json", frame.index);
+        io::WriteFileAtomically(args.out + name, scene.dump(2) + "\n");
+      }
       stages["write"] = MsSince(tw);
       line["status"] = scene["status"];
-      line["objects"] = found;
+      line["objects"] = ObjectList(scene);
     } catch (const Error& e) {
       // One bad frame (a table that cannot be measured, a broken file)
       // does not end a live run: its line says why.
@@ -141,47 +405,77 @@ void RunLive(const LiveArgs& args) {
       line["status"] = "error";
       line["error"] = e.what();
     }
-    const double latency = MsSince(t0);
+    const double latency =
+        std::chrono::duration<double, std::milli>(Clock::now() - frame.read_at)
+            .count();
     line["latency_ms"] = latency;
     line["stages_ms"] = stages;
     latencies.push_back(latency);
     frames << line.dump() << "\n" << std::flush;
+    if (server) server->PublishFrame(line);
     if (!args.common.quiet) {
       std::fprintf(stderr,
-                   "frame %zu: %s, %zu objects, %.0f ms\n",
-                   i,
+                   "frame %d: %s, %zu objects, %zu changes, %.0f ms\n",
+                   frame.index,
                    line["status"].get<std::string>().c_str(),
                    line.contains("objects") ? line["objects"].size() : 0,
+                   line.contains("changes") ? line["changes"].size() : 0,
                    latency);
     }
   }
-  std::signal(SIGINT, previous_int);
-  std::signal(SIGTERM, previous_term);
+  const bool interrupted = g_stop.load();
+  g_stop = true;  // the reader stops too
+  if (reader.joinable()) reader.join();
+  const int dropped = mailbox.dropped();
   const nlohmann::json summary = {
       {"frames", latencies.size()},
-      {"dropped", 0},
+      {"dropped", dropped},
       {"failed", failed},
-      {"interrupted", g_stop.load()},
+      {"interrupted", interrupted},
+      {"ended", interrupted ? "interrupted" : source.ended()},
       {"median_latency_ms", Percentile(latencies, 0.5)},
       {"p95_latency_ms", Percentile(latencies, 0.95)},
       {"frames_file", frames_path},
-      {"scene_file", scene_path}};
+      {"scene_file", scene_path},
+      {"pick_file", pick_path}};
   if (!args.common.json_path.empty()) {
     WriteJson(&outputs, args.common.json_path, summary);
   }
   CommitAndReport(&outputs);
   ReportWritten(frames_path);
   if (fs::exists(scene_path)) ReportWritten(scene_path);
+  if (fs::exists(pick_path)) ReportWritten(pick_path);
   char text[256];
   std::snprintf(text,
                 sizeof(text),
-                "%zu frames (%d failed, 0 dropped), latency median %.0f ms, "
+                "%zu frames (%d failed, %d dropped), latency median %.0f ms, "
                 "95th percentile %.0f ms",
                 latencies.size(),
                 failed,
+                dropped,
                 Percentile(latencies, 0.5),
                 Percentile(latencies, 0.95));
   Say(args.common, text);
+  if (server) {
+    server->EndLive(summary);
+    if (!interrupted) {
+      Say(args.common, "still serving the last scene (Ctrl-C stops)");
+      g_stop = false;
+      while (!g_stop)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    server->Stop();
+    server_thread.join();
+  }
+  std::signal(SIGINT, previous_int);
+  std::signal(SIGTERM, previous_term);
+  // A camera that stopped, a video that ended before the other: what was
+  // written stays (each line and scene.json whole), and the run says so.
+  if (!interrupted && source.error()) {
+    throw IoError(source.ended() + "; the run ended there (" +
+                  std::to_string(latencies.size()) + " frames in '" +
+                  frames_path + "')");
+  }
 }
 
 }  // namespace live_command
@@ -190,15 +484,21 @@ void SetupLive(CLI::App* app) {
   auto args = std::make_shared<live_command::LiveArgs>();
   CLI::App* cmd = app->add_subcommand(
       "live",
-      "The objects on the table over a sequence of pairs -> frames.jsonl "
-      "(one JSON line a frame) and the latest scene.json, rewritten "
-      "atomically");
+      "The objects on the table kept up to date over a sequence of pairs "
+      "(image files, videos or cameras) -> frames.jsonl (one JSON line a "
+      "frame, with what changed) and the latest scene.json and pick.json, "
+      "rewritten atomically");
   cmd->add_option("--left",
                   args->left_glob,
-                  "Left images, a quoted glob, sorted and paired in order")
-      ->required();
-  cmd->add_option("--right", args->right_glob, "Right images, a quoted glob")
-      ->required();
+                  "Left images, a quoted glob, sorted and paired in order");
+  cmd->add_option("--right", args->right_glob, "Right images, a quoted glob");
+  AddPairSourceFlags(cmd, &args->source);
+  cmd->add_option("--fps",
+                  args->fps,
+                  "Play images or videos as a camera would, at this rate: "
+                  "frames that come while one is worked on are dropped (0: "
+                  "every frame, as fast as it goes)")
+      ->capture_default_str();
   cmd->add_option("--rig",
                   args->rig,
                   "Rig: rig.yaml from 'stereocell calibrate' or a Middlebury "
@@ -211,6 +511,25 @@ void SetupLive(CLI::App* app) {
                 "Shape cue only: no dense matching, no table plane from the "
                 "pair (needs --stage-distance-mm or --table)");
   AddMatcherFlags(cmd, &args->matcher);
+  cmd->add_option("--table-moved-mm",
+                  args->table_moved_mm,
+                  "Fit the table plane afresh when a check puts it this far "
+                  "from where it was (depth at an image corner)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  cmd->add_option("--moved-mm",
+                  args->changes.moved_mm,
+                  "An object whose top centre moved farther is reported "
+                  "moved")
+      ->capture_default_str();
+  cmd->add_option("--robot-from-table",
+                  args->robot_from_table,
+                  "4x4 rigid transform (16 numbers, row by row, text or "
+                  "JSON): picks in the robot's base frame");
+  cmd->add_option("--clearance-mm",
+                  args->clearance_mm,
+                  "Gripper clearance on each side of an object")
+      ->capture_default_str();
   cmd->add_option("-o,--out", args->out, "Output folder")
       ->capture_default_str();
   cmd->add_option("--max-frames",
@@ -218,6 +537,16 @@ void SetupLive(CLI::App* app) {
                   "Stop after this many frames (0: every pair)")
       ->capture_default_str()
       ->check(CLI::NonNegativeNumber);
+  cmd->add_flag("--keep-scenes",
+                args->keep_scenes,
+                "Also every frame's scene as scenes/NNNNNN.json");
+  cmd->add_option("--serve",
+                  args->serve_port,
+                  "Also serve the viewer on 127.0.0.1 at this port (0: any "
+                  "free one, printed), following the scene frame by frame")
+      ->check(CLI::Range(0, 65535));
+  cmd->add_option("--web-root", args->web_root, "The page's files")
+      ->capture_default_str();
   AddCommonFlags(cmd, &args->common);
   cmd->callback([args] { live_command::RunLive(*args); });
 }

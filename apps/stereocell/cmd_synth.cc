@@ -12,10 +12,13 @@
 #include "stereocell/synth/stage.h"
 
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "apps/stereocell/cli_common.h"
 #include <algorithm>
 #include <cstdio>
+#include <fstream>
 #include <memory>
 #include <random>
 
@@ -42,6 +45,9 @@ struct SynthArgs {
   double board_motion_mm = 2;
   BoardTypeFlags board_type;
   bool partly_out_of_view = false;
+  int frames = 8;
+  double fps = 10;
+  bool images = false;
   CommonFlags common;
 };
 
@@ -77,8 +83,7 @@ void AddRigOptions(CLI::App* cmd, SynthArgs* args) {
   AddCommonFlags(cmd, &args->common);
 }
 
-void RunStage(const SynthArgs& args) {
-  ApplyCommonFlags(args.common);
+synth::StageOptions StageOptionsOf(const SynthArgs& args) {
   synth::StageOptions stage_options;
   stage_options.objects = args.objects;
   stage_options.texture = args.texture == "low"     ? synth::TextureKind::kLow
@@ -96,6 +101,12 @@ void RunStage(const SynthArgs& args) {
       stage_options.board_spec = board;
     }
   }
+  return stage_options;
+}
+
+void RunStage(const SynthArgs& args) {
+  ApplyCommonFlags(args.common);
+  const synth::StageOptions stage_options = StageOptionsOf(args);
   const synth::SynthRig rig = MakeRig(args);
   const synth::Scene scene = synth::RandomStage(stage_options, rig, args.seed);
   synth::RenderOptions render;
@@ -244,6 +255,114 @@ void RunBoards(const SynthArgs& args) {
   CommitAndReport(&outputs);
 }
 
+// A sequence of stages (synth::StageSequence) as two videos and, with
+// --images, as numbered pairs, with each frame's truth.
+void RunSequence(const SynthArgs& args) {
+  ApplyCommonFlags(args.common);
+  if (args.frames < 1) throw InvalidConfiguration("--frames must be >= 1");
+  const synth::StageOptions stage_options = StageOptionsOf(args);
+  const synth::SynthRig rig = MakeRig(args);
+  const std::vector<synth::SequenceFrame> sequence =
+      synth::StageSequence(stage_options, rig, args.seed, args.frames);
+  const StereoRig rectified = rectify::WithRectification({}, rig.rig);
+  const std::string& dir = args.out_dir;
+  io::OutputSet outputs({});
+  outputs.Add(dir + "/left.avi");
+  outputs.Add(dir + "/right.avi");
+  outputs.Add(dir + "/rig.yaml");
+  outputs.Add(dir + "/sequence.json");
+  char name[64];
+  for (std::size_t f = 0; f < sequence.size(); ++f) {
+    std::snprintf(name, sizeof name, "/truth/%03zu.json", f);
+    outputs.Add(dir + name);
+    if (args.images) {
+      for (const char* side : {"left", "right"}) {
+        std::snprintf(name, sizeof name, "/images/%s_%03zu.png", side, f);
+        outputs.Add(dir + name);
+      }
+    }
+  }
+  if (!args.common.json_path.empty()) outputs.Add(args.common.json_path);
+  synth::RenderOptions render;
+  render.samples_per_axis = args.samples;
+  // Lossless (FFV1): the frames as rendered, so that a test of the live
+  // cell measures the cell and not the codec.
+  const int fourcc = cv::VideoWriter::fourcc('F', 'F', 'V', '1');
+  cv::VideoWriter writers[2];
+  std::string temps[2];
+  const char* sides[2] = {"left", "right"};
+  for (int side = 0; side < 2; ++side) {
+    outputs.Write(dir + "/" + sides[side] + ".avi",
+                  [&](const std::string& temp) {
+                    temps[side] = temp;
+                    std::ofstream(temp).close();  // claimed; opened below
+                  });
+    if (!writers[side].open(
+            temps[side], fourcc, args.fps, rig.rig.image_size, true)) {
+      throw IoError("'" + dir + "/" + sides[side] +
+                    ".avi': cannot be written (no FFV1 video encoder in "
+                    "this OpenCV)");
+    }
+  }
+  Progress progress("rendering frames", sequence.size(), args.common.quiet);
+  nlohmann::json frames = nlohmann::json::array();
+  for (std::size_t f = 0; f < sequence.size(); ++f) {
+    const synth::SequenceFrame& frame = sequence[f];
+    // Each frame its own sensor noise, as a camera's.
+    const synth::StereoViews views = synth::RenderStereo(
+        frame.scene, rig, render, args.seed * 1000u + static_cast<unsigned>(f));
+    const cv::Mat* images[2] = {&views.left.image, &views.right.image};
+    for (int side = 0; side < 2; ++side) {
+      cv::Mat bgr;
+      if (images[side]->channels() == 1) {
+        cv::cvtColor(*images[side], bgr, cv::COLOR_GRAY2BGR);
+      } else {
+        bgr = *images[side];
+      }
+      writers[side].write(bgr);
+      if (args.images) {
+        std::snprintf(
+            name, sizeof name, "/images/%s_%03zu.png", sides[side], f);
+        outputs.Write(dir + name, [&](const std::string& temp) {
+          io::WriteImage(temp, *images[side]);
+        });
+      }
+    }
+    nlohmann::json truth = synth::StageTruthJson(frame.scene, rig);
+    for (std::size_t k = 0; k < frame.ids.size(); ++k) {
+      truth["objects"][k]["id"] = frame.ids[k];
+    }
+    nlohmann::json changes = nlohmann::json::array();
+    for (const auto& c : frame.changes) {
+      changes.push_back({{"kind", c.kind}, {"id", c.id}});
+    }
+    truth["frame"] = f;
+    truth["changes"] = changes;
+    truth["seed"] = args.seed;
+    truth["rig_file"] = "../rig.yaml";
+    std::snprintf(name, sizeof name, "/truth/%03zu.json", f);
+    WriteJson(&outputs, dir + name, truth);
+    frames.push_back(
+        {{"frame", f}, {"objects", frame.ids.size()}, {"changes", changes}});
+    progress.Step();
+  }
+  progress.Done();
+  for (auto& w : writers) w.release();
+  outputs.Write(dir + "/rig.yaml", [&](const std::string& temp) {
+    io::WriteRigYaml(temp, rectified);
+  });
+  const nlohmann::json summary = {{"frames", frames},
+                                  {"fps", args.fps},
+                                  {"seed", args.seed},
+                                  {"videos", {"left.avi", "right.avi"}},
+                                  {"rig_file", "rig.yaml"}};
+  WriteJson(&outputs, dir + "/sequence.json", summary);
+  if (!args.common.json_path.empty()) {
+    WriteJson(&outputs, args.common.json_path, summary);
+  }
+  CommitAndReport(&outputs);
+}
+
 }  // namespace
 
 void SetupSynth(CLI::App* app) {
@@ -294,6 +413,39 @@ void SetupSynth(CLI::App* app) {
         ->capture_default_str()
         ->check(CLI::Range(1, 8));
     cmd->callback([args] { RunStage(*args); });
+  }
+  {
+    auto args = std::make_shared<SynthArgs>();
+    CLI::App* cmd = synth->add_subcommand(
+        "sequence",
+        "Stages on one table changing frame by frame (an object put down, "
+        "one moved, one taken away), for 'stereocell live' -> left.avi, "
+        "right.avi (lossless), rig.yaml, truth/NNN.json, sequence.json");
+    AddRigOptions(cmd, args.get());
+    cmd->add_option("--objects", args->objects, "Objects at the start")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 19));
+    cmd->add_option("--texture",
+                    args->texture,
+                    "high: textured table and objects; low: flat colours; "
+                    "plain: a white table without texture under a lamp, "
+                    "with shadows")
+        ->check(CLI::IsMember({"high", "low", "plain"}))
+        ->capture_default_str();
+    cmd->add_option("--frames", args->frames, "Number of frames")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000));
+    cmd->add_option("--fps", args->fps, "The videos' frame rate")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd->add_flag("--images",
+                  args->images,
+                  "Also the pairs as images/left_NNN.png, right_NNN.png");
+    cmd->add_option(
+           "--samples", args->samples, "Supersampling: SxS rays a pixel")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 8));
+    cmd->callback([args] { RunSequence(*args); });
   }
   {
     auto args = std::make_shared<SynthArgs>();

@@ -11,6 +11,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "apps/stereocell/viewer_api.h"
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <utility>
@@ -59,7 +60,69 @@ int ViewerServer::Bind(int port) {
 
 void ViewerServer::Listen() { server_.listen_after_bind(); }
 
-void ViewerServer::Stop() { server_.stop(); }
+void ViewerServer::Stop() {
+  {
+    std::lock_guard<std::mutex> lock(live_mutex_);
+    stopping_ = true;
+  }
+  live_changed_.notify_all();
+  server_.stop();
+}
+
+void ViewerServer::MarkLive() {
+  std::lock_guard<std::mutex> lock(live_mutex_);
+  live_ = true;
+}
+
+void ViewerServer::PublishFrame(const nlohmann::json& line) {
+  {
+    std::lock_guard<std::mutex> lock(live_mutex_);
+    live_ = true;
+    live_events_.push_back("event: frame\ndata: " + line.dump() + "\n\n");
+  }
+  live_changed_.notify_all();
+}
+
+void ViewerServer::EndLive(const nlohmann::json& summary) {
+  {
+    std::lock_guard<std::mutex> lock(live_mutex_);
+    live_ = true;
+    live_ended_ = true;
+    live_events_.push_back("event: end\ndata: " + summary.dump() + "\n\n");
+  }
+  live_changed_.notify_all();
+}
+
+void ViewerServer::LiveRoutes() {
+  server_.Get(
+      "/api/live", [this](const httplib::Request&, httplib::Response& res) {
+        res.set_header("Cache-Control", "no-cache");
+        // Each call sends the events the page has not had yet, waiting for the
+        // next one (a comment every 15 s keeps the connection open); the stream
+        // ends after the summary or when the server stops.
+        auto sent = std::make_shared<std::size_t>(0);
+        res.set_chunked_content_provider(
+            "text/event-stream",
+            [this, sent](std::size_t /*offset*/, httplib::DataSink& sink) {
+              std::unique_lock<std::mutex> lock(live_mutex_);
+              const bool more =
+                  live_changed_.wait_for(lock, std::chrono::seconds(15), [&] {
+                    return stopping_ || *sent < live_events_.size();
+                  });
+              if (stopping_) return false;
+              std::string chunk;
+              if (!more) chunk = ": waiting\n\n";
+              for (; *sent < live_events_.size(); ++*sent) {
+                chunk += live_events_[*sent];
+              }
+              const bool ended = live_ended_ && *sent == live_events_.size();
+              lock.unlock();
+              if (!sink.write(chunk.data(), chunk.size())) return false;
+              if (ended) sink.done();
+              return true;
+            });
+      });
+}
 
 void ViewerServer::Routes() {
   server_.set_payload_max_length(kMaxBody);
@@ -88,6 +151,7 @@ void ViewerServer::Routes() {
         }
       });
   server_.set_mount_point("/", web_root_);
+  LiveRoutes();
 
   server_.Get(
       "/api/run", [this](const httplib::Request&, httplib::Response& res) {
@@ -112,6 +176,10 @@ void ViewerServer::Routes() {
           }
         }
         j["files"] = files;
+        {
+          std::lock_guard<std::mutex> lock(live_mutex_);
+          j["live"] = live_;
+        }
         stereo::MatcherSpec spec;
         j["matcher"] = stereo::MatcherSpecToJson(spec);
         j["matcher"]["settings"] = stereo::MatcherSettings(spec);

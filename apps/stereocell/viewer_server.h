@@ -7,6 +7,11 @@
 //   GET  /api/run               run.json, the files of the folder, the
 //                               matcher's settings and their ranges
 //   GET  /api/files/<path>      a file of the run folder (no way out of it)
+//   GET  /api/live              the live cell (`stereocell live --serve`):
+//                               server-sent events, one `frame` event a
+//                               frame (its frames.jsonl line), every line
+//                               so far first to a page that joins late,
+//                               and an `end` event with the summary
 //   POST /api/disparity         {"matcher", "min_disparity",
 //                               "num_disparities", "settings": {...}}:
 //                               the disparity of the run's rectified pair
@@ -18,11 +23,14 @@
 #pragma once
 
 #include <httplib.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include <condition_variable>
 #include <memory>
 #include <mutex>
 #include <string>
+#include <vector>
 
 namespace stereocell::cli {
 
@@ -37,8 +45,21 @@ class ViewerServer {
   void Listen();
   void Stop();
 
+  // The live cell: `line` (one frame's frames.jsonl line) to every page
+  // following /api/live; EndLive sends the summary and ends the streams.
+  // Thread-safe; /api/run says "live": true once either was called.
+  void MarkLive();  // before the first frame: the page follows /api/live
+  void PublishFrame(const nlohmann::json& line);
+  void EndLive(const nlohmann::json& summary);
+
  private:
   void Routes();
+  void LiveRoutes();
+  // What /api/live has sent so far, in order (events as SSE text).
+  std::mutex live_mutex_;
+  std::condition_variable live_changed_;
+  std::vector<std::string> live_events_;
+  bool live_ = false, live_ended_ = false, stopping_ = false;
   std::string run_dir_;
   std::string web_root_;
   httplib::Server server_;

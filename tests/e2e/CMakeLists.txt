@@ -25,4 +25,7 @@ stereocell_add_test(NAME e2e/cli_capture_test SRCS cli_capture_test.cc
 stereocell_add_test(NAME e2e/cli_bad_input_test SRCS cli_bad_input_test.cc
                     LINK_LIBS stereocell_io opencv_imgcodecs)
 stereocell_add_test(NAME e2e/cli_flags_test SRCS cli_flags_test.cc)
-stereocell_add_test(NAME e2e/cli_live_test SRCS cli_live_test.cc)
+stereocell_add_test(NAME e2e/cli_live_test SRCS cli_live_test.cc
+                    LINK_LIBS opencv_videoio opencv_imgproc)
+stereocell_add_test(NAME e2e/cli_live_viewer_test SRCS cli_live_viewer_test.cc
+                    LINK_LIBS stereocell_io)

@@ -50,7 +50,13 @@ PairSource::PairSource(const PairSourceSpec& spec) : spec_(spec) {
   // OpenCV when its FFmpeg back end starts; a user's setting wins.
   setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", 0);
   auto open_device = [](cv::VideoCapture* c, int d) {
-    if (!c->open(d)) {
+    // OpenCV's back ends warn on stderr for a device they cannot open;
+    // the error below says it once.
+    const auto level = cv::utils::logging::getLogLevel();
+    cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+    const bool opened = c->open(d) && c->isOpened();
+    cv::utils::logging::setLogLevel(level);
+    if (!opened) {
       throw IoError("camera device " + std::to_string(d) +
                     " cannot be opened (is it /dev/video" + std::to_string(d) +
                     "?)");
@@ -71,31 +77,110 @@ PairSource::PairSource(const PairSourceSpec& spec) : spec_(spec) {
   if (spec.left_device >= 0) {
     open_device(&a_, spec.left_device);
     open_device(&b_, spec.right_device);
+    camera_ = true;
   } else if (spec.side_by_side_device >= 0) {
     open_device(&a_, spec.side_by_side_device);
     split_ = true;
+    camera_ = true;
   } else if (!spec.side_by_side_video.empty()) {
     open_file(&a_, spec.side_by_side_video);
     split_ = true;
   } else {
     open_file(&a_, spec.left_video);
     open_file(&b_, spec.right_video);
+    // Two videos of one rig pair up frame by frame: the same size, and the
+    // same length where the files say.
+    const auto prop = [](cv::VideoCapture& c, int p) {
+      return static_cast<long>(c.get(p));
+    };
+    const long wa = prop(a_, cv::CAP_PROP_FRAME_WIDTH),
+               ha = prop(a_, cv::CAP_PROP_FRAME_HEIGHT),
+               wb = prop(b_, cv::CAP_PROP_FRAME_WIDTH),
+               hb = prop(b_, cv::CAP_PROP_FRAME_HEIGHT);
+    if (wa != wb || ha != hb) {
+      throw InvalidInput("'" + spec.left_video + "' is " + std::to_string(wa) +
+                         "x" + std::to_string(ha) + " but '" +
+                         spec.right_video + "' is " + std::to_string(wb) + "x" +
+                         std::to_string(hb) +
+                         ": a rig's two videos have one frame size");
+    }
+    const long na = prop(a_, cv::CAP_PROP_FRAME_COUNT),
+               nb = prop(b_, cv::CAP_PROP_FRAME_COUNT);
+    if (na > 0 && nb > 0 && na != nb) {
+      throw InvalidInput("'" + spec.left_video + "' has " + std::to_string(na) +
+                         " frames but '" + spec.right_video + "' has " +
+                         std::to_string(nb) +
+                         ": a rig's two videos pair up frame by frame");
+    }
   }
 }
 
+std::string PairSource::Describe() const {
+  if (spec_.left_device >= 0) {
+    return "camera " + std::to_string(spec_.left_device) + " and camera " +
+           std::to_string(spec_.right_device);
+  }
+  if (spec_.side_by_side_device >= 0) {
+    return "side-by-side camera " + std::to_string(spec_.side_by_side_device);
+  }
+  if (!spec_.side_by_side_video.empty()) {
+    return "'" + spec_.side_by_side_video + "'";
+  }
+  return "'" + spec_.left_video + "' and '" + spec_.right_video + "'";
+}
+
+bool PairSource::Stop(const std::string& why, bool error) {
+  ended_ = why;
+  error_ = error;
+  return false;
+}
+
 bool PairSource::Next(cv::Mat* left, cv::Mat* right) {
+  if (!ended_.empty()) return false;
+  const std::string at = " after " + std::to_string(frames_) + " frames";
   if (split_) {
     cv::Mat frame;
-    if (!a_.read(frame) || frame.empty()) return false;
+    if (!a_.read(frame) || frame.empty()) {
+      return camera_ ? Stop(Describe() + " stopped delivering" + at, true)
+                     : Stop("the end of " + Describe(), false);
+    }
     const int half = frame.cols / 2;
     *left = frame(cv::Rect(0, 0, half, frame.rows)).clone();
     *right = frame(cv::Rect(half, 0, half, frame.rows)).clone();
+    ++frames_;
     return true;
   }
   // Both grabbed before either is decoded: the closest pair in time.
-  if (!a_.grab() || !b_.grab()) return false;
-  return a_.retrieve(*left) && b_.retrieve(*right) && !left->empty() &&
-         !right->empty();
+  const bool got_a = a_.grab();
+  const bool got_b = got_a && b_.grab();
+  const std::string name_a = camera_
+                                 ? "camera " + std::to_string(spec_.left_device)
+                                 : "'" + spec_.left_video + "'";
+  const std::string name_b =
+      camera_ ? "camera " + std::to_string(spec_.right_device)
+              : "'" + spec_.right_video + "'";
+  if (!got_a || !got_b) {
+    if (camera_) {
+      return Stop((got_a ? name_b : name_a) + " stopped delivering" + at, true);
+    }
+    // At the end of the left video the right one must end too.
+    if (!got_a && !b_.grab()) return Stop("the end of " + Describe(), false);
+    return Stop((got_a ? name_b : name_a) + " ended" + at + ", before " +
+                    (got_a ? name_a : name_b),
+                true);
+  }
+  if (!a_.retrieve(*left) || left->empty()) {
+    return Stop(
+        name_a + ": frame " + std::to_string(frames_) + " cannot be decoded",
+        true);
+  }
+  if (!b_.retrieve(*right) || right->empty()) {
+    return Stop(
+        name_b + ": frame " + std::to_string(frames_) + " cannot be decoded",
+        true);
+  }
+  ++frames_;
+  return true;
 }
 
 bool CaptureOptions::Check(std::string* error) const {

@@ -30,16 +30,29 @@ struct PairSourceSpec {
 
 class PairSource {
  public:
-  // Opens the sources; throws IoError naming the device or file.
+  // Opens the sources; throws IoError naming the device or file, and
+  // InvalidInput naming both videos when they differ in frame size or
+  // (where the files say) in length.
   explicit PairSource(const PairSourceSpec& spec);
   // The next pair (BGR); false at the end of a video or when a device
-  // stops delivering.
+  // stops delivering (ended() then says which, error() whether that is
+  // an error: a camera that stopped, one video ending before the other).
   bool Next(cv::Mat* left, cv::Mat* right);
+  // Cameras deliver frames whether or not they are read; videos wait.
+  bool is_camera() const { return camera_; }
+  const std::string& ended() const { return ended_; }
+  bool error() const { return error_; }
+  int frames_read() const { return frames_; }
+  // "camera 0 and camera 1", "'a.avi' and 'b.avi'", ...
+  std::string Describe() const;
 
  private:
+  bool Stop(const std::string& why, bool error);
   PairSourceSpec spec_;
   cv::VideoCapture a_, b_;
-  bool split_ = false;
+  bool split_ = false, camera_ = false, error_ = false;
+  int frames_ = 0;
+  std::string ended_;
 };
 
 struct CaptureOptions {

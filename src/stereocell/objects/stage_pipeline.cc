@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <tuple>
@@ -57,7 +58,10 @@ std::optional<TablePlane> MeasureTable(const cv::Mat& left,
   if (o.table) return o.table;
   if (o.table_plane) return DescribeTablePlane(*o.table_plane, rig, "given");
   try {
-    TablePlane t = FitTablePlaneOfPair(left, right, rig, o.table_fit, name);
+    TablePlane t =
+        o.table_tracker != nullptr
+            ? o.table_tracker->Update(left, right, rig, o.table_fit, name)
+            : FitTablePlaneOfPair(left, right, rig, o.table_fit, name);
     // A stage distance given says where the table is: a plane farther from
     // it than the tallest object is something else (a wall, a box's side).
     if (o.stage_distance_mm > 0 &&
@@ -176,8 +180,17 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
                                      const std::string& name) {
   CheckOptionsOrThrow(o);
   StagePipelineResult r;
+  auto t0 = std::chrono::steady_clock::now();
+  // The time since the last step, as `step`.
+  const auto lap = [&](const char* step) {
+    const auto now = std::chrono::steady_clock::now();
+    r.timings_ms.emplace_back(
+        step, std::chrono::duration<double, std::milli>(now - t0).count());
+    t0 = now;
+  };
   // 1. The table: given, else the plane of the pair.
   r.table = MeasureTable(left_image, right_image, rig, o, name, &r.table_note);
+  lap("table");
   std::tie(r.min_disparity_px, r.max_disparity_px) = StageDisparityRange(
       rig, o, left_image.cols, name, r.table ? &*r.table : nullptr);
   r.stage.stage_distance_mm = o.stage_distance_mm;
@@ -199,6 +212,7 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
       r.disparity = ComputeStageDisparity(left_image, right_image, spec);
       progress.Done();
     }
+    lap("match");
     cloud = cloud::Reproject(
         r.disparity, rig.rectification.disparity_to_depth, cv::Mat());
     const PointSet points = cloud::Flatten(cloud);
@@ -225,6 +239,7 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
       } catch (const NotConverged&) {
       }
     }
+    lap("cloud_plane");
   }
   // The reference of the heights, in this order: a plane given (or a
   // registered table), the plane of a textured table's points, a stage
@@ -288,6 +303,7 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
     left_cues.height_mm = height;
     right_cues.height_mm = WarpToRight(height, r.disparity);
   }
+  lap("foreground");
   // The two views are detected at once, one a thread: the detection (its
   // meanshift mostly) runs on one core, and this halves the step on two.
   DebugImages debug_left, debug_right;
@@ -302,6 +318,7 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
   });
   r.debug_left.merge(debug_left);
   r.debug_right.merge(debug_right);
+  lap("detect");
   // 4. In 3D. On a plain table each left top's height comes from the
   // pixels of its blob that stand off the table (or a sweep against the
   // right image), and the right top is paired where it puts it; on a
@@ -326,6 +343,7 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
                               left_image,
                               right_image,
                               o.max_height_mm);
+    lap("locate");
     return r;
   }
   MatchOptions match;
@@ -340,6 +358,7 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
                             r.disparity,
                             left_image,
                             right_image);
+  lap("locate");
   return r;
 }
 

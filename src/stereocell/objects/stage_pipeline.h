@@ -11,6 +11,7 @@
 #include "stereocell/objects/plane_parallax.h"
 #include "stereocell/objects/stage_objects.h"
 #include "stereocell/objects/table_plane.h"
+#include "stereocell/objects/table_tracker.h"
 #include "stereocell/stereo/matcher.h"
 
 #include <optional>
@@ -27,7 +28,10 @@ struct StagePipelineOptions {
   // own fit): wins over table_plane.
   std::optional<TablePlane> table;
   TablePlaneOptions table_fit;  // the plane of the pair, when not given
-  ParallaxOptions parallax;     // the foreground, once the plane is known
+  // A sequence of pairs (not owned; may be null): the plane of the pair
+  // refined from the last frame's, fitted afresh when it moved.
+  TableTracker* table_tracker = nullptr;
+  ParallaxOptions parallax;  // the foreground, once the plane is known
   // The tallest object: sets the disparity range above the table (a tool
   // case on its end is about 400 mm).
   double max_height_mm = 450;
@@ -53,6 +57,9 @@ struct StagePipelineResult {
   cv::Mat disparity;  // dense, left rectified, NaN unmeasured (may be empty)
   double min_disparity_px = 0, max_disparity_px = 0;
   DebugImages debug_left, debug_right;
+  // Where the time went, ms, in order: "table", "match", "cloud_plane",
+  // "foreground", "detect", "locate".
+  std::vector<std::pair<std::string, double>> timings_ms;
 };
 
 // The table plane for FindStageObjects: the one given (o.table, then

@@ -151,11 +151,14 @@ bool PlausibleTable(const TablePlane& t,
   return true;
 }
 
-TablePlane FitTablePlaneOfPair(const cv::Mat& left,
-                               const cv::Mat& right,
-                               const StereoRig& rig,
-                               const TablePlaneOptions& options,
-                               const std::string& name) {
+namespace {
+
+// The disparity plane options of `options` for `rig`: the search range
+// from the working range.
+stereo::DisparityPlaneOptions PlaneFitOptions(const StereoRig& rig,
+                                              const TablePlaneOptions& options,
+                                              int width,
+                                              const std::string& name) {
   CheckOptionsOrThrow(options);
   STEREOCELL_CHECK(rig.has_rectification);
   const double fb = rig.rectification.f_px() * rig.rectification.baseline_mm();
@@ -163,20 +166,22 @@ TablePlane FitTablePlaneOfPair(const cv::Mat& left,
   stereo::DisparityPlaneOptions fit = options.fit;
   fit.min_disparity = std::max(0.0, fb / options.max_distance_mm - doffs);
   fit.max_disparity =
-      std::min(fb / options.min_distance_mm - doffs, 0.9 * left.cols);
+      std::min(fb / options.min_distance_mm - doffs, 0.9 * width);
   if (!(fit.max_disparity > fit.min_disparity + 1)) {
     throw InvalidConfiguration(
         "a table " + std::to_string(options.min_distance_mm) + " to " +
         std::to_string(options.max_distance_mm) +
         " mm away has no disparity inside '" + name + "' for this rig");
   }
-  stereo::DisparityPlaneFit f;
-  try {
-    f = stereo::FitDisparityPlane(left, right, fit);
-  } catch (const NotConverged& e) {
-    throw NotConverged("'" + name + "': no table plane in the pair (" +
-                       e.what() + ")");
-  }
+  return fit;
+}
+
+// The table of a disparity plane fit (method "pair"); InvalidInput naming
+// `name` when it cannot be a work table.
+TablePlane TableOfFit(const stereo::DisparityPlaneFit& f,
+                      const StereoRig& rig,
+                      const TablePlaneOptions& options,
+                      const std::string& name) {
   TablePlane t =
       DescribeTablePlane(PlaneOfDisparity(f.plane, rig), rig, "pair");
   t.disparity = f.plane;
@@ -189,6 +194,62 @@ TablePlane FitTablePlaneOfPair(const cv::Mat& left,
     throw InvalidInput("'" + name + "': " + why);
   }
   return t;
+}
+
+}  // namespace
+
+TablePlane FitTablePlaneOfPair(const cv::Mat& left,
+                               const cv::Mat& right,
+                               const StereoRig& rig,
+                               const TablePlaneOptions& options,
+                               const std::string& name) {
+  const stereo::DisparityPlaneOptions fit =
+      PlaneFitOptions(rig, options, left.cols, name);
+  stereo::DisparityPlaneFit f;
+  try {
+    f = stereo::FitDisparityPlane(left, right, fit);
+  } catch (const NotConverged& e) {
+    throw NotConverged("'" + name + "': no table plane in the pair (" +
+                       e.what() + ")");
+  }
+  return TableOfFit(f, rig, options, name);
+}
+
+TablePlane RefineTablePlaneOfPair(const cv::Mat& left,
+                                  const cv::Mat& right,
+                                  const StereoRig& rig,
+                                  const TablePlaneOptions& options,
+                                  const TablePlane& start,
+                                  const std::string& name,
+                                  bool uncertainty) {
+  const stereo::DisparityPlaneOptions fit =
+      PlaneFitOptions(rig, options, left.cols, name);
+  stereo::DisparityPlaneFit f;
+  try {
+    f = stereo::RefineDisparityPlane(
+        left, right, start.disparity, fit, uncertainty);
+  } catch (const NotConverged& e) {
+    throw NotConverged("'" + name + "': the table plane lost (" + e.what() +
+                       ")");
+  }
+  return TableOfFit(f, rig, options, name);
+}
+
+double TablePlanesApartMm(const TablePlane& a,
+                          const TablePlane& b,
+                          const StereoRig& rig) {
+  const double w = rig.image_size.width - 1, h = rig.image_size.height - 1;
+  double apart = 0;
+  for (const cv::Point2d c : {cv::Point2d(0, 0),
+                              cv::Point2d(w, 0),
+                              cv::Point2d(0, h),
+                              cv::Point2d(w, h),
+                              cv::Point2d(w / 2, h / 2)}) {
+    apart = std::max(apart,
+                     std::abs(PlaneDepthAt(a.plane, rig, c.x, c.y) -
+                              PlaneDepthAt(b.plane, rig, c.x, c.y)));
+  }
+  return apart;
 }
 
 nlohmann::json TablePlaneJson(const TablePlane& t) {

@@ -89,6 +89,26 @@ TablePlane FitTablePlaneOfPair(const cv::Mat& left,
                                const TablePlaneOptions& options,
                                const std::string& name);
 
+// The table plane of a pair near `start` (the last frame's, in a sequence
+// from a fixed rig): the fit's last step alone from there
+// (stereo::RefineDisparityPlane), a fraction of its time. Throws as
+// FitTablePlaneOfPair does; the caller compares the result with `start`
+// (TablePlanesApartMm) and fits afresh when it moved. Without
+// `uncertainty`, distance_sd_mm and halves_spread_mm are 0.
+TablePlane RefineTablePlaneOfPair(const cv::Mat& left,
+                                  const cv::Mat& right,
+                                  const StereoRig& rectified_rig,
+                                  const TablePlaneOptions& options,
+                                  const TablePlane& start,
+                                  const std::string& name,
+                                  bool uncertainty = true);
+
+// How far apart two table planes are: the largest difference of their
+// depths (mm, along the optical axis) at the image's corners and centre.
+double TablePlanesApartMm(const TablePlane& a,
+                          const TablePlane& b,
+                          const StereoRig& rectified_rig);
+
 // Whether `table` can be a work table under the rig: within the working
 // range at the image centre and tilted at most max_tilt_deg; *why says
 // what is wrong when not.

@@ -140,7 +140,8 @@ SceneCounts WriteSceneFiles(io::OutputSet* outputs,
       scene::SceneFromObjectsJson(objects, objects_name);
   const TriangleMesh mesh = scene::StageMesh(stage);
   const PointSet points = scene::StagePoints(stage, spacing_mm);
-  const nlohmann::json picks = scene::PickList(stage, robot, clearance_mm);
+  const nlohmann::json picks =
+      scene::PickFile(stage, robot, in_robot, clearance_mm);
   const SceneCounts counts{
       stage.objects.size(), mesh.faces.size(), points.size()};
   if (outputs == nullptr) return counts;
@@ -150,16 +151,7 @@ SceneCounts WriteSceneFiles(io::OutputSet* outputs,
   outputs->Write(dir + "/stage.xyz", [&](const std::string& t) {
     io::WritePointSet(t, points, io::CloudFormat::kXyz);
   });
-  nlohmann::json robot_json = nlohmann::json::array();
-  for (int r = 0; r < 4; ++r) {
-    robot_json.push_back({robot(r, 0), robot(r, 1), robot(r, 2), robot(r, 3)});
-  }
-  WriteJsonFile(outputs,
-                dir + "/pick.json",
-                {{"frame", in_robot ? "robot" : "table"},
-                 {"robot_from_table", robot_json},
-                 {"units", "mm"},
-                 {"picks", picks}});
+  WriteJsonFile(outputs, dir + "/pick.json", picks);
   outputs->Write(dir + "/stage_top.png", [&](const std::string& t) {
     io::WriteImage(t, scene::TopViewPicture(stage));
   });

@@ -205,6 +205,13 @@ StageScene SceneFromObjectsJson(const nlohmann::json& j,
       so.size_mm = Numbers(o.at("size_mm"));
       so.yaw_deg = o.value("yaw_deg", 0.0);
       so.confidence = o.value("confidence", 0.0);
+      if (o.contains("top_centre_camera_mm")) {
+        const auto t = Numbers(o.at("top_centre_camera_mm"));
+        if (t.size() != 3) {
+          throw InvalidInput("top_centre_camera_mm needs 3 numbers");
+        }
+        so.top_camera_mm = cv::Point3d(t[0], t[1], t[2]);
+      }
       if (o.contains("top_vertices_mm")) {
         for (const auto& v : o.at("top_vertices_mm")) {
           so.corners_mm.emplace_back(v.at(0).get<double>(),
@@ -374,6 +381,20 @@ nlohmann::json PickList(const StageScene& scene,
                      {"opening_mm", width + 2 * clearance}});
   }
   return picks;
+}
+
+nlohmann::json PickFile(const StageScene& scene,
+                        const cv::Matx44d& robot,
+                        bool in_robot_frame,
+                        double clearance_mm) {
+  nlohmann::json robot_json = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) {
+    robot_json.push_back({robot(r, 0), robot(r, 1), robot(r, 2), robot(r, 3)});
+  }
+  return {{"frame", in_robot_frame ? "robot" : "table"},
+          {"robot_from_table", robot_json},
+          {"units", "mm"},
+          {"picks", PickList(scene, robot, clearance_mm)}};
 }
 
 cv::Mat TopViewPicture(const StageScene& scene, double px_per_mm) {

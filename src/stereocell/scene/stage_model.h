@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,9 @@ struct SceneObject {
   std::vector<cv::Point2d> corners_mm;  // of the top (polygons)
   cv::Vec3b colour_rgb{180, 180, 180};
   double confidence = 0;
+  // The top's centre in the left rectified camera frame, when objects.json
+  // gives it: unlike the table frame, it does not move with the plane.
+  std::optional<cv::Point3d> top_camera_mm;
 };
 
 // NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json members.
@@ -79,6 +83,13 @@ cv::Matx44d ReadRigidTransform(const std::string& path);
 // opening (width + 2 * clearance_mm), all through robot_from_table.
 nlohmann::json PickList(const StageScene& scene,
                         const cv::Matx44d& robot_from_table,
+                        double clearance_mm = 10);
+
+// pick.json: {"frame": "robot" or "table", "robot_from_table" (4x4),
+// "units": "mm", "picks": PickList}.
+nlohmann::json PickFile(const StageScene& scene,
+                        const cv::Matx44d& robot_from_table,
+                        bool in_robot_frame,
                         double clearance_mm = 10);
 
 // A top-down picture of the model (table frame, x right, y up), the

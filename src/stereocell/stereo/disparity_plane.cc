@@ -942,6 +942,60 @@ double StructureCost(const Level& lv,
 }
 }  // namespace
 
+// The pyramid of a pair: levels from four times the coarse scale (while at
+// least 64 px wide) down to `finest`, coarse first.
+std::vector<Level> Pyramid(const cv::Mat& lg,
+                           const cv::Mat& rg,
+                           int coarse,
+                           int finest) {
+  std::vector<Level> pyramid;
+  for (int s = coarse * 4; s > coarse; s /= 2) {
+    if (lg.cols / s >= 64) pyramid.push_back(MakeLevel(lg, rg, s));
+  }
+  for (int s = coarse; s >= finest; s /= 2) {
+    pyramid.push_back(MakeLevel(lg, rg, s));
+    if (s == 1) break;
+  }
+  return pyramid;
+}
+
+// Step 4 of the fit: from `start`, every level of the pyramid at once (the
+// coarser levels, down to about 80 px wide, carry the table's smooth
+// shading), then the plane's covariance, its halves' spread and its
+// uncertainty at the centre into *fit.
+void FinishFit(const std::vector<Level>& pyramid,
+               const DisparityPlane& start,
+               cv::Size size,
+               DisparityPlaneFit* fit,
+               bool uncertainty = true) {
+  std::vector<const Level*> all;
+  all.reserve(pyramid.size());
+  for (const Level& lv : pyramid) all.push_back(&lv);
+  const Alignment best = Align(all, start, 20);
+  const DisparityPlane full = best.plane;
+  fit->plane = full;
+  fit->support = best.support;
+  fit->residual_sigma = best.sigma;
+  if (!uncertainty) return;
+  fit->covariance = ClusterCovariance(all, full, size);
+  const double cx = (size.width - 1) / 2.0, cy = (size.height - 1) / 2.0;
+  const cv::Vec3d at(cx, cy, 1);
+  fit->centre_disparity_px = full.At(cx, cy);
+  // The halves: the same fit over the left and over the right half.
+  const int mid = size.width / 2;
+  const Alignment a = Align(all, full, 3, 0, mid);
+  const Alignment b = Align(all, full, 3, mid, size.width);
+  fit->halves_spread_px = std::abs(a.plane.At(cx, cy) - b.plane.At(cx, cy));
+  // The uncertainty at the centre: the random part (the cluster-robust
+  // covariance), the halves' disagreement (two fits of half the pixels:
+  // the whole one's standard deviation is about half their difference)
+  // and the floor of kSystematicPx.
+  const double random = std::max(0.0, at.dot(fit->covariance * at));
+  fit->centre_sd_px =
+      std::sqrt(random + std::pow(fit->halves_spread_px / 2, 2) +
+                kSystematicPx * kSystematicPx);
+}
+
 DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
                                     const cv::Mat& right,
                                     const DisparityPlaneOptions& o) {
@@ -1154,40 +1208,38 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   double sigma = 0;
   const DisparityPlane start =
       coarse_to_fine(chosen, compare_at + 1, pyramid.size(), &sigma);
-  // 4. Every level at once: the coarser levels (down to about 80 px wide)
-  // carry the table's smooth shading.
-  std::vector<const Level*> all;
-  all.reserve(pyramid.size());
-  for (const Level& lv : pyramid) all.push_back(&lv);
-  const Alignment best = Align(all, start, 20);
-  const DisparityPlane full = best.plane;
-  fit.plane = full;
+  // 4. Every level at once, and the plane's uncertainty.
+  FinishFit(pyramid, start, left.size(), &fit);
   {
-    const DisparityPlane at_coarse = ToLevel(full, coarse);
+    const DisparityPlane at_coarse = ToLevel(fit.plane, coarse);
     fit.coarse_inliers = 0;
     for (const Match& m : matches) {
       fit.coarse_inliers +=
           std::abs(at_coarse.At(m.x, m.y) - m.d) < o.ransac_inlier_px;
     }
   }
-  fit.support = best.support;
-  fit.residual_sigma = best.sigma;
-  fit.covariance = ClusterCovariance(all, full, left.size());
-  const double cx = (left.cols - 1) / 2.0, cy = (left.rows - 1) / 2.0;
-  const cv::Vec3d at(cx, cy, 1);
-  fit.centre_disparity_px = full.At(cx, cy);
-  // The halves: the same fit over the left and over the right half.
-  const int mid = left.cols / 2;
-  const Alignment a = Align(all, full, 3, 0, mid);
-  const Alignment b = Align(all, full, 3, mid, left.cols);
-  fit.halves_spread_px = std::abs(a.plane.At(cx, cy) - b.plane.At(cx, cy));
-  // The uncertainty at the centre: the random part (the cluster-robust
-  // covariance), the halves' disagreement (two fits of half the pixels:
-  // the whole one's standard deviation is about half their difference)
-  // and the floor of kSystematicPx.
-  const double random = std::max(0.0, at.dot(fit.covariance * at));
-  fit.centre_sd_px = std::sqrt(random + std::pow(fit.halves_spread_px / 2, 2) +
-                               kSystematicPx * kSystematicPx);
+  return fit;
+}
+
+DisparityPlaneFit RefineDisparityPlane(const cv::Mat& left,
+                                       const cv::Mat& right,
+                                       const DisparityPlane& start,
+                                       const DisparityPlaneOptions& o,
+                                       bool uncertainty) {
+  CheckOptionsOrThrow(o);
+  if (left.empty() || left.size() != right.size() ||
+      left.type() != right.type() || left.depth() != CV_8U) {
+    throw InvalidInput("the plane fit needs two 8-bit images of one size");
+  }
+  const cv::Mat lg = Grey32(left), rg = Grey32(right);
+  const int coarse = std::max(1, cvRound(left.cols / double(o.coarse_width)));
+  const int finest = std::min(o.finest_level, coarse);
+  DisparityPlaneFit fit;
+  FinishFit(
+      Pyramid(lg, rg, coarse, finest), start, left.size(), &fit, uncertainty);
+  if (!(fit.support > 0)) {
+    throw NotConverged("the plane aligns with no pixel of the pair");
+  }
   return fit;
 }
 

@@ -105,6 +105,21 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
                                     const cv::Mat& right,
                                     const DisparityPlaneOptions& options);
 
+// The plane of a pair near `start` (the last frame's, in a sequence from a
+// fixed rig, where the table stays put): step 4 of FitDisparityPlane alone,
+// every level at once from `start`, with the same uncertainty figures; no
+// coarse matches (coarse_matches and coarse_inliers 0). A start farther
+// than a coarse pixel or two from the pair's plane may end in another
+// plane: the caller compares the result with `start`. Without
+// `uncertainty` the plane alone (covariance, centre_sd_px and
+// halves_spread_px 0; a third of the time). Throws InvalidInput for a
+// mismatched pair and NotConverged when no pixel aligns.
+DisparityPlaneFit RefineDisparityPlane(const cv::Mat& left,
+                                       const cv::Mat& right,
+                                       const DisparityPlane& start,
+                                       const DisparityPlaneOptions& options,
+                                       bool uncertainty = true);
+
 // `right` (any type remap takes) sampled at (x - d(x, y), y): aligned with
 // the left image wherever the plane is; `border` where that falls outside.
 cv::Mat WarpByPlane(const cv::Mat& right,

@@ -134,6 +134,44 @@ TEST(DisparityPlane, TiltedFaintPlaneOnAnOddSizeWithObjects) {
             3 * fit.centre_sd_px);
 }
 
+TEST(DisparityPlane, RefinedFromANearbyPlaneItIsTheFitsPlane) {
+  // The live cell refines the last frame's plane instead of fitting
+  // afresh: from a start 0.8 px off at the corners (a table a few mm
+  // away), the refinement lands where the full fit does, on a pair of an
+  // odd size with boxes on the plane; with the uncertainty, as the fit
+  // reports it; a start beyond the basin is not this test's business.
+  const cv::Size size(641, 479);
+  const DisparityPlane truth{0.012, 0.051, 71.3};
+  const std::vector<Box> boxes = {{{150, 100, 140, 110}, 118.0, 120},
+                                  {{400, 260, 120, 130}, 101.5, 60}};
+  const auto [l, r] = RenderPair(size, truth, boxes, 2.0, 1.0, 5);
+  DisparityPlaneOptions o;
+  o.min_disparity = 20;
+  o.max_disparity = 200;
+  const DisparityPlaneFit fit = FitDisparityPlane(l, r, o);
+  const DisparityPlane start{truth.a + 0.0008, truth.b - 0.001, truth.c + 0.5};
+  const DisparityPlaneFit refined = RefineDisparityPlane(l, r, start, o);
+  // Both stop at a step under 0.01 px: they agree to a few hundredths.
+  EXPECT_LT(CentreError(refined, fit.plane, size), 0.06);
+  EXPECT_LT(CentreError(refined, truth, size), 0.1);
+  EXPECT_NEAR(refined.centre_sd_px, fit.centre_sd_px, 0.2 * fit.centre_sd_px);
+  EXPECT_EQ(refined.coarse_matches, 0);
+  // Without the uncertainty: the same plane, no sigma.
+  const DisparityPlaneFit bare = RefineDisparityPlane(l, r, start, o, false);
+  EXPECT_LT(CentreError(bare, refined.plane, size), 1e-9);
+  EXPECT_EQ(bare.centre_sd_px, 0);
+  // A coarser finest level (the live cell's check, half size): within a
+  // quarter of a pixel still (measured 0.17).
+  DisparityPlaneOptions coarse = o;
+  coarse.finest_level = 2;
+  EXPECT_LT(CentreError(
+                RefineDisparityPlane(l, r, start, coarse, false), truth, size),
+            0.25);
+  // A mismatched pair: InvalidInput.
+  EXPECT_THROW(RefineDisparityPlane(l, r(cv::Rect(0, 0, 640, 479)), start, o),
+               InvalidInput);
+}
+
 TEST(DisparityPlane, TheReportedUncertaintyCoversTheTrueError) {
   // Eight faint tilted tables (a pattern at the noise level, each its own
   // pattern, noise, sub-pixel offset and a low box a pixel above the

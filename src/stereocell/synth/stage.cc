@@ -272,6 +272,83 @@ Scene RandomStage(const StageOptions& options,
   return scene;
 }
 
+std::vector<SequenceFrame> StageSequence(const StageOptions& options,
+                                         const SynthRig& rig,
+                                         uint32_t seed,
+                                         int frames) {
+  STEREOCELL_CHECK(frames >= 1);
+  // The object put down later is RandomStage's last: placed where it
+  // overlaps none of the others.
+  StageOptions more = options;
+  more.objects = options.objects + 1;
+  more.white_objects = std::min(options.white_objects, options.objects);
+  const Scene all = RandomStage(more, rig, seed);
+  const cv::Rect2d area = SharedTableArea(rig, 0.8);
+  const auto radius = [](const StageObject& o) {
+    return 0.5 * std::hypot(o.size_mm.x, o.size_mm.y);
+  };
+  // Whether object k of `scene` may stand at c without touching the
+  // others (RandomStage's 15 mm gap) and inside the shared view.
+  const auto free_at = [&](const Scene& scene, std::size_t k, cv::Point2d c) {
+    const double r = radius(scene.objects[k]);
+    if (c.x - r < area.x || c.x + r > area.x + area.width || c.y - r < area.y ||
+        c.y + r > area.y + area.height) {
+      return false;
+    }
+    for (std::size_t j = 0; j < scene.objects.size(); ++j) {
+      if (j == k) continue;
+      if (cv::norm(scene.objects[j].centre_mm - c) <
+          radius(scene.objects[j]) + r + 15) {
+        return false;
+      }
+    }
+    return true;
+  };
+  std::mt19937 rng(seed * 2654435761u + 97u);
+  std::uniform_real_distribution<double> uni(0, 1);
+  SequenceFrame current;
+  current.scene = all;
+  current.scene.objects.pop_back();
+  current.scene.board.reset();
+  for (int i = 0; i < options.objects; ++i) current.ids.push_back(i);
+  std::vector<SequenceFrame> out;
+  for (int f = 0; f < frames; ++f) {
+    current.changes.clear();
+    if (f == 2) {
+      current.scene.objects.push_back(all.objects.back());
+      current.ids.push_back(options.objects);
+      current.changes.push_back({"added", options.objects});
+    } else if (f == 4 && !current.scene.objects.empty()) {
+      bool moved = false;
+      for (int attempt = 0; attempt < 500 && !moved; ++attempt) {
+        const auto k = static_cast<std::size_t>(
+            uni(rng) * static_cast<double>(current.scene.objects.size()));
+        StageObject& o = current.scene.objects[k];
+        const double angle = 2 * CV_PI * uni(rng);
+        const double step = 40 + 40 * uni(rng);
+        const cv::Point2d c =
+            o.centre_mm + step * cv::Point2d(std::cos(angle), std::sin(angle));
+        if (!free_at(current.scene, k, c)) continue;
+        o.centre_mm = c;
+        if (o.type != ObjectType::kCylinder) o.yaw_deg += 30 * uni(rng) - 15;
+        current.changes.push_back({"moved", current.ids[k]});
+        moved = true;
+      }
+      if (!moved) {
+        throw NotConverged(
+            "no room on the table to move an object by 40 "
+            "to 80 mm; ask for fewer objects");
+      }
+    } else if (f == 6 && !current.scene.objects.empty()) {
+      current.changes.push_back({"removed", current.ids.front()});
+      current.scene.objects.erase(current.scene.objects.begin());
+      current.ids.erase(current.ids.begin());
+    }
+    out.push_back(current);
+  }
+  return out;
+}
+
 std::vector<Scene> RandomBoardScenes(const BoardViewOptions& options,
                                      const SynthRig& synth_rig,
                                      uint32_t seed) {

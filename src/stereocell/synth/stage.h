@@ -40,6 +40,26 @@ Scene RandomStage(const StageOptions& options,
                   const SynthRig& rig,
                   uint32_t seed);
 
+// A sequence of stages on one table, for the live cell: RandomStage's
+// objects (options.objects of them), then one change every other frame in
+// turn (frames 2, 4, 6): another object put down, one object moved by
+// 40-80 mm to where it overlaps nothing, one taken away; the frames
+// between show the same stage. Throws NotConverged when the table has no
+// room for the object put down or for the move.
+struct SequenceChange {
+  std::string kind;  // "added", "moved", "removed"
+  int id = -1;       // the object's id in the frames' scenes' truth
+};
+struct SequenceFrame {
+  Scene scene;
+  std::vector<int> ids;  // of scene.objects: their ids over the sequence
+  std::vector<SequenceChange> changes;  // since the frame before
+};
+std::vector<SequenceFrame> StageSequence(const StageOptions& options,
+                                         const SynthRig& rig,
+                                         uint32_t seed,
+                                         int frames);
+
 struct BoardViewOptions {
   int views = 12;
   int cols = 9, rows = 6;  // inner corners

@@ -184,7 +184,9 @@ TEST(Stage, EveryBoardTypeIsFoundWhereItIsRendered) {
       EXPECT_LT(worst, 0.5) << "view " << v << ", " << truth.size()
                             << " points, mean offset " << mean;
     }
-    if (spec.type == calib::BoardType::kCharuco) EXPECT_GE(partial, 1);
+    if (spec.type == calib::BoardType::kCharuco) {
+      EXPECT_GE(partial, 1);
+    }
   }
 }
 
