@@ -4,10 +4,9 @@
 #include "stereocell/core/error.h"
 #include "stereocell/io/file_util.h"
 #include "stereocell/io/rig_file.h"
-#include "stereocell/objects/stage_pipeline.h"
 #include "stereocell/objects/table_tracker.h"
+#include "stereocell/pipeline/live_cell.h"
 #include "stereocell/rectify/rectification.h"
-#include "stereocell/scene/scene_changes.h"
 #include "stereocell/scene/stage_model.h"
 
 #include <nlohmann/json.hpp>
@@ -230,17 +229,6 @@ class Mailbox {
   int dropped_ = 0;
 };
 
-// The objects of an objects.json as the short list of a frames.jsonl line.
-nlohmann::json ObjectList(const nlohmann::json& scene) {
-  nlohmann::json found = nlohmann::json::array();
-  for (const auto& o : scene["objects"]) {
-    found.push_back({{"class", o["class"]},
-                     {"height_mm", o["height_mm"]},
-                     {"centre_mm", o["centre_mm"]}});
-  }
-  return found;
-}
-
 void RunLive(const LiveArgs& args) {
   ApplyCommonFlags(args.common);
   // Every frame allocates the same large buffers (images, disparities,
@@ -267,29 +255,23 @@ void RunLive(const LiveArgs& args) {
   if (fs::exists(args.out) && !fs::is_directory(args.out)) {
     throw InvalidInput("'" + args.out + "': -o names a file, not a folder");
   }
+  pipeline::LiveCellOptions cell_options;
+  cell_options.rectified = args.rectified;
+  cell_options.track.moved_mm = args.table_moved_mm;
+  cell_options.changes = args.changes;
+  cell_options.clearance_mm = args.clearance_mm;
+  if (!args.robot_from_table.empty()) {
+    cell_options.robot_from_table =
+        scene::ReadRigidTransform(args.robot_from_table);
+    cell_options.in_robot_frame = true;
+  }
   StereoRig rig = io::ReadAnyRig(args.rig);
   if (!rig.has_rectification) rig = rectify::WithRectification({}, rig);
-  objects::StagePipelineOptions options =
-      StageOptionsFromFlags(args.stage, args.matcher, rig);
-  options.dense = !args.no_dense;
-  options.quiet = true;
-  // Reused between frames: the table plane, refined from the last frame's
-  // and fitted afresh only when it moved (unless the table was given).
-  objects::TableTrackOptions track_options;
-  track_options.moved_mm = args.table_moved_mm;
-  objects::TableTracker tracker(track_options);
-  const bool track = !options.table && !options.table_plane && options.dense;
-  if (track) options.table_tracker = &tracker;
-  cv::Matx44d robot = cv::Matx44d::eye();
-  if (!args.robot_from_table.empty()) {
-    robot = scene::ReadRigidTransform(args.robot_from_table);
-  }
-  // Reused between frames: the rectification maps.
-  std::unique_ptr<rectify::RectifyMaps> maps;
-  if (!args.rectified) {
-    maps =
-        std::make_unique<rectify::RectifyMaps>(rectify::BuildRectifyMaps(rig));
-  }
+  cell_options.objects = StageOptionsFromFlags(args.stage, args.matcher, rig);
+  cell_options.objects.dense = !args.no_dense;
+  // Reused between frames: the rectification maps, the table plane (kept
+  // while a check finds it in place, unless a table was given).
+  pipeline::LiveCell cell(rig, cell_options);
   io::MakeDirectories(args.out);
   if (args.keep_scenes) io::MakeDirectories(args.out + "/scenes");
   const std::string frames_path = args.out + "/frames.jsonl";
@@ -343,73 +325,49 @@ void RunLive(const LiveArgs& args) {
   }
   std::vector<double> latencies;
   int failed = 0;
-  std::optional<scene::StageScene> last_scene;
   for (int processed = 0;
        !g_stop && (args.max_frames == 0 || processed < args.max_frames);
        ++processed) {
     Frame frame;
     if (!(paced ? mailbox.Take(&frame) : source.Next(&frame))) break;
-    nlohmann::json line = {{"frame", frame.index}, {"source", frame.source}};
-    nlohmann::json stages = {{"read", frame.read_ms}};
-    try {
-      if (!frame.error.empty()) throw InvalidInput(frame.error);
-      if (maps) {
-        const auto t = Clock::now();
-        const auto rect = rectify::RectifyPair(
-            *maps, frame.left, frame.right, frame.name, frame.name);
-        frame.left = rect.left;
-        frame.right = rect.right;
-        stages["rectify"] = MsSince(t);
-      }
-      const auto t = Clock::now();
-      const objects::StagePipelineResult run = objects::FindStageObjects(
-          frame.left, frame.right, rig, options, frame.name);
-      stages["objects"] = MsSince(t);
-      for (const auto& [step, ms] : run.timings_ms) stages[step] = ms;
-      if (track) {
-        line["table"] = {{"how", tracker.how()},
-                         {"moved_mm", tracker.moved_mm()}};
-      }
-      const auto ts = Clock::now();
-      nlohmann::json scene = objects::StagePipelineJson(run, rig);
-      scene["frame"] = frame.index;
-      scene["source"] = frame.source;
-      // The scene model and the pick list; what changed since the last
-      // frame that had a scene.
-      const scene::StageScene model =
-          scene::SceneFromObjectsJson(scene, frame.name);
-      const nlohmann::json picks = scene::PickFile(
-          model, robot, !args.robot_from_table.empty(), args.clearance_mm);
-      if (last_scene) {
-        const scene::SceneChanges changes =
-            scene::CompareScenes(*last_scene, model, args.changes);
-        line["changes"] = scene::SceneChangesJson(changes);
-      }
-      last_scene = model;
-      stages["scene"] = MsSince(ts);
-      const auto tw = Clock::now();
-      io::WriteFileAtomically(scene_path, scene.dump(2) + "\n");
-      io::WriteFileAtomically(pick_path, picks.dump(2) + "\n");
-      if (args.keep_scenes) {
-        char name[64];
-        std::snprintf(name, sizeof name, "/scenes/%06d.json", frame.index);
-        io::WriteFileAtomically(args.out + name, scene.dump(2) + "\n");
-      }
-      stages["write"] = MsSince(tw);
-      line["status"] = scene["status"];
-      line["objects"] = ObjectList(scene);
-    } catch (const Error& e) {
-      // One bad frame (a table that cannot be measured, a broken file)
-      // does not end a live run: its line says why.
+    nlohmann::json line;
+    if (!frame.error.empty()) {
+      // A broken file is that frame's error, not the end of the run.
+      line = {{"frame", frame.index},
+              {"source", frame.source},
+              {"status", "error"},
+              {"error", frame.error},
+              {"stages_ms", nlohmann::json::object()}};
       ++failed;
-      line["status"] = "error";
-      line["error"] = e.what();
+    } else {
+      const pipeline::LiveFrame done = cell.Process(
+          frame.left, frame.right, frame.index, frame.source, frame.name);
+      line = done.line;
+      if (done.scene.is_null()) {
+        ++failed;
+      } else {
+        try {
+          const auto tw = Clock::now();
+          io::WriteFileAtomically(scene_path, done.scene.dump(2) + "\n");
+          io::WriteFileAtomically(pick_path, done.picks.dump(2) + "\n");
+          if (args.keep_scenes) {
+            char name[64];
+            std::snprintf(name, sizeof name, "/scenes/%06d.json", frame.index);
+            io::WriteFileAtomically(args.out + name, done.scene.dump(2) + "\n");
+          }
+          line["stages_ms"]["write"] = MsSince(tw);
+        } catch (const Error& e) {
+          ++failed;
+          line["status"] = "error";
+          line["error"] = e.what();
+        }
+      }
     }
+    line["stages_ms"]["read"] = frame.read_ms;
     const double latency =
         std::chrono::duration<double, std::milli>(Clock::now() - frame.read_at)
             .count();
     line["latency_ms"] = latency;
-    line["stages_ms"] = stages;
     latencies.push_back(latency);
     frames << line.dump() << "\n" << std::flush;
     if (server) server->PublishFrame(line);
