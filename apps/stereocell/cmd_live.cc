@@ -23,7 +23,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <malloc.h>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -231,12 +230,6 @@ class Mailbox {
 
 void RunLive(const LiveArgs& args) {
   ApplyCommonFlags(args.common);
-  // Every frame allocates the same large buffers (images, disparities,
-  // masks); kept in the process rather than handed back to the system and
-  // faulted in again, zeroed, at the next frame (a tenth of a frame's time
-  // in the kernel on the real tables).
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   std::string why;
   if (!args.changes.Check(&why)) throw InvalidConfiguration(why);
   if (!(args.fps >= 0) || !(args.clearance_mm >= 0)) {
