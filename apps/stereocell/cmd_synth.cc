@@ -363,6 +363,22 @@ void RunSequence(const SynthArgs& args) {
   CommitAndReport(&outputs);
 }
 
+// --texture and --samples of the stage renderings.
+void AddTextureOption(CLI::App* cmd, SynthArgs* args) {
+  cmd->add_option("--texture",
+                  args->texture,
+                  "high: textured table and objects; low: flat colours; "
+                  "plain: a white table without texture under a lamp, "
+                  "with shadows")
+      ->check(CLI::IsMember({"high", "low", "plain"}))
+      ->capture_default_str();
+}
+void AddSamplesOption(CLI::App* cmd, SynthArgs* args) {
+  cmd->add_option("--samples", args->samples, "Supersampling: SxS rays a pixel")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 8));
+}
+
 }  // namespace
 
 void SetupSynth(CLI::App* app) {
@@ -380,13 +396,7 @@ void SetupSynth(CLI::App* app) {
     cmd->add_option("--objects", args->objects, "Number of objects")
         ->capture_default_str()
         ->check(CLI::Range(0, 20));
-    cmd->add_option("--texture",
-                    args->texture,
-                    "high: textured table and objects; low: flat colours; "
-                    "plain: a white table without texture under a lamp, "
-                    "with shadows")
-        ->check(CLI::IsMember({"high", "low", "plain"}))
-        ->capture_default_str();
+    AddTextureOption(cmd, args.get());
     cmd->add_option("--tilt-deg",
                     args->tilt_deg,
                     "The rig tilted this much from looking straight down "
@@ -408,10 +418,7 @@ void SetupSynth(CLI::App* app) {
         ->check(CLI::PositiveNumber);
     AddBoardTypeFlags(cmd, &args->board_type);
     cmd->add_flag("--walls", args->walls, "Walls at the table's edges");
-    cmd->add_option(
-           "--samples", args->samples, "Supersampling: SxS rays a pixel")
-        ->capture_default_str()
-        ->check(CLI::Range(1, 8));
+    AddSamplesOption(cmd, args.get());
     cmd->callback([args] { RunStage(*args); });
   }
   {
@@ -425,13 +432,7 @@ void SetupSynth(CLI::App* app) {
     cmd->add_option("--objects", args->objects, "Objects at the start")
         ->capture_default_str()
         ->check(CLI::Range(1, 19));
-    cmd->add_option("--texture",
-                    args->texture,
-                    "high: textured table and objects; low: flat colours; "
-                    "plain: a white table without texture under a lamp, "
-                    "with shadows")
-        ->check(CLI::IsMember({"high", "low", "plain"}))
-        ->capture_default_str();
+    AddTextureOption(cmd, args.get());
     cmd->add_option("--frames", args->frames, "Number of frames")
         ->capture_default_str()
         ->check(CLI::Range(1, 1000));
@@ -441,10 +442,7 @@ void SetupSynth(CLI::App* app) {
     cmd->add_flag("--images",
                   args->images,
                   "Also the pairs as images/left_NNN.png, right_NNN.png");
-    cmd->add_option(
-           "--samples", args->samples, "Supersampling: SxS rays a pixel")
-        ->capture_default_str()
-        ->check(CLI::Range(1, 8));
+    AddSamplesOption(cmd, args.get());
     cmd->callback([args] { RunSequence(*args); });
   }
   {
@@ -485,10 +483,7 @@ void SetupSynth(CLI::App* app) {
                     "0.2 degrees a mm)")
         ->capture_default_str()
         ->check(CLI::PositiveNumber);
-    cmd->add_option(
-           "--samples", args->samples, "Supersampling: SxS rays a pixel")
-        ->capture_default_str()
-        ->check(CLI::Range(1, 8));
+    AddSamplesOption(cmd, args.get());
     cmd->callback([args] { RunBoards(*args); });
   }
 }

@@ -65,6 +65,22 @@ const RealTables& Tables() {
   return tables;
 }
 
+// OpenCV's SGBM 3-way, 5 x 5 blocks, over 128 disparities, its usual
+// penalties.
+cv::Ptr<cv::StereoSGBM> Sgbm3Way() {
+  return cv::StereoSGBM::create(0,
+                                128,
+                                5,
+                                8 * 3 * 25,
+                                32 * 3 * 25,
+                                1,
+                                0,
+                                10,
+                                100,
+                                2,
+                                cv::StereoSGBM::MODE_SGBM_3WAY);
+}
+
 double Median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
   return v.empty() ? 0 : v[v.size() / 2];
@@ -207,17 +223,7 @@ void BM_LiveFrameOpenCvDepth(benchmark::State& state) {
   cv::setNumThreads(2);
   const StereoRig rig = rectify::WithRectification({}, t.rig);
   const rectify::RectifyMaps maps = rectify::BuildRectifyMaps(rig);
-  const auto sgbm = cv::StereoSGBM::create(0,
-                                           128,
-                                           5,
-                                           8 * 3 * 25,
-                                           32 * 3 * 25,
-                                           1,
-                                           0,
-                                           10,
-                                           100,
-                                           2,
-                                           cv::StereoSGBM::MODE_SGBM_3WAY);
+  const auto sgbm = Sgbm3Way();
   const cv::Mat q(rig.rectification.disparity_to_depth);
   cv::Mat left, right, disparity, points;
   std::size_t k = 0;
@@ -238,17 +244,7 @@ void BM_RealTableOpenCvSgbm(benchmark::State& state) {
     state.SkipWithError("no real-tables/lattermann-dev in the data folder");
     return;
   }
-  const auto sgbm = cv::StereoSGBM::create(0,
-                                           128,
-                                           5,
-                                           8 * 3 * 25,
-                                           32 * 3 * 25,
-                                           1,
-                                           0,
-                                           10,
-                                           100,
-                                           2,
-                                           cv::StereoSGBM::MODE_SGBM_3WAY);
+  const auto sgbm = Sgbm3Way();
   cv::Mat disparity;
   for (auto _ : state) {
     sgbm->compute(t.scenes[0].left, t.scenes[0].right, disparity);

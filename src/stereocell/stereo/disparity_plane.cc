@@ -942,6 +942,28 @@ double StructureCost(const Level& lv,
 }
 }  // namespace
 
+// The pair as both fits take it (checked, grey, float) and the scales of
+// the coarse and finest levels.
+struct PairLevels {
+  cv::Mat left, right;
+  int coarse = 1, finest = 1;
+};
+PairLevels PreparePair(const cv::Mat& left,
+                       const cv::Mat& right,
+                       const DisparityPlaneOptions& o) {
+  CheckOptionsOrThrow(o);
+  if (left.empty() || left.size() != right.size() ||
+      left.type() != right.type() || left.depth() != CV_8U) {
+    throw InvalidInput("the plane fit needs two 8-bit images of one size");
+  }
+  PairLevels p;
+  p.left = Grey32(left);
+  p.right = Grey32(right);
+  p.coarse = std::max(1, cvRound(left.cols / double(o.coarse_width)));
+  p.finest = std::min(o.finest_level, p.coarse);
+  return p;
+}
+
 // The pyramid of a pair: levels from four times the coarse scale (while at
 // least 64 px wide) down to `finest`, coarse first.
 std::vector<Level> Pyramid(const cv::Mat& lg,
@@ -999,14 +1021,9 @@ void FinishFit(const std::vector<Level>& pyramid,
 DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
                                     const cv::Mat& right,
                                     const DisparityPlaneOptions& o) {
-  CheckOptionsOrThrow(o);
-  if (left.empty() || left.size() != right.size() ||
-      left.type() != right.type() || left.depth() != CV_8U) {
-    throw InvalidInput("the plane fit needs two 8-bit images of one size");
-  }
-  const cv::Mat lg = Grey32(left), rg = Grey32(right);
-  const int coarse = std::max(1, cvRound(left.cols / double(o.coarse_width)));
-  const int finest = std::min(o.finest_level, coarse);
+  const PairLevels p = PreparePair(left, right, o);
+  const cv::Mat &lg = p.left, &rg = p.right;
+  const int coarse = p.coarse, finest = p.finest;
   // 1. The coarse level's confident matches and their planes.
   const Level top = MakeLevel(lg, rg, coarse);
   cv::Mat coarse_peak;
@@ -1226,14 +1243,9 @@ DisparityPlaneFit RefineDisparityPlane(const cv::Mat& left,
                                        const DisparityPlane& start,
                                        const DisparityPlaneOptions& o,
                                        bool uncertainty) {
-  CheckOptionsOrThrow(o);
-  if (left.empty() || left.size() != right.size() ||
-      left.type() != right.type() || left.depth() != CV_8U) {
-    throw InvalidInput("the plane fit needs two 8-bit images of one size");
-  }
-  const cv::Mat lg = Grey32(left), rg = Grey32(right);
-  const int coarse = std::max(1, cvRound(left.cols / double(o.coarse_width)));
-  const int finest = std::min(o.finest_level, coarse);
+  const PairLevels p = PreparePair(left, right, o);
+  const cv::Mat &lg = p.left, &rg = p.right;
+  const int coarse = p.coarse, finest = p.finest;
   DisparityPlaneFit fit;
   FinishFit(
       Pyramid(lg, rg, coarse, finest), start, left.size(), &fit, uncertainty);
