@@ -15,3 +15,6 @@ stereocell_add_test(NAME objects/table_tracker_test
                     SRCS table_tracker_test.cc
                     LINK_LIBS stereocell_objects stereocell_rectify
                               stereocell_synth)
+stereocell_add_test(NAME objects/stage_pipeline_test
+                    SRCS stage_pipeline_test.cc
+                    LINK_LIBS stereocell_objects)

@@ -134,12 +134,29 @@ std::pair<double, double> StageDisparityRange(const StereoRig& rig,
   return {lo, hi};
 }
 
+stereo::Matcher& MatcherCache::Get(const stereo::MatcherSpec& spec) {
+  const std::string key = stereo::MatcherSpecToJson(spec).dump();
+  if (!matcher_ || key != key_) {
+    matcher_ = stereo::MakeMatcher(spec);
+    key_ = key;
+  }
+  return *matcher_;
+}
+
 cv::Mat ComputeStageDisparity(const cv::Mat& left,
                               const cv::Mat& right,
-                              const stereo::MatcherSpec& spec) {
+                              const stereo::MatcherSpec& spec,
+                              MatcherCache* cache) {
   cv::Mat confidence, disparity;
+  std::unique_ptr<stereo::Matcher> made;
+  // The cached matcher, else one made for this call.
+  const auto matcher = [&](const stereo::MatcherSpec& s) -> stereo::Matcher& {
+    if (cache != nullptr) return cache->Get(s);
+    made = stereo::MakeMatcher(s);
+    return *made;
+  };
   if (spec.range.num_disparities <= kMaxFullSizeDisparities) {
-    disparity = stereo::MakeMatcher(spec)->Compute(left, right, &confidence);
+    disparity = matcher(spec).Compute(left, right, &confidence);
     disparity.setTo(NAN, confidence == 0);
     return disparity;
   }
@@ -151,7 +168,7 @@ cv::Mat ComputeStageDisparity(const cv::Mat& left,
   const cv::Size size(left.cols / 2, left.rows / 2);
   cv::resize(left, l, size, 0, 0, cv::INTER_AREA);
   cv::resize(right, r, size, 0, 0, cv::INTER_AREA);
-  cv::Mat d = stereo::MakeMatcher(half)->Compute(l, r, &confidence);
+  cv::Mat d = matcher(half).Compute(l, r, &confidence);
   d.setTo(NAN, confidence == 0);
   // Back to full size: each value twice the half-size disparity.
   cv::resize(d, disparity, left.size(), 0, 0, cv::INTER_NEAREST);
@@ -209,7 +226,8 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
       const stereo::MatcherSpec spec =
           StageMatcherSpec(o, {r.min_disparity_px, r.max_disparity_px});
       Progress progress("matching (" + spec.name + ")", 1, o.quiet);
-      r.disparity = ComputeStageDisparity(left_image, right_image, spec);
+      r.disparity =
+          ComputeStageDisparity(left_image, right_image, spec, o.matcher_cache);
       progress.Done();
     }
     lap("match");

@@ -14,10 +14,24 @@
 #include "stereocell/objects/table_tracker.h"
 #include "stereocell/stereo/matcher.h"
 
+#include <memory>
 #include <optional>
+#include <string>
 #include <utility>
 
 namespace stereocell::objects {
+
+// The last matcher made, kept between calls (the live cell): its buffers
+// (the SGM's sum and cost volumes, hundreds of MB at 1280x960) are reused
+// instead of allocated and faulted in again every frame. Not thread-safe.
+class MatcherCache {
+ public:
+  stereo::Matcher& Get(const stereo::MatcherSpec& spec);
+
+ private:
+  std::string key_;
+  std::unique_ptr<stereo::Matcher> matcher_;
+};
 
 struct StagePipelineOptions {
   double stage_distance_mm = 0;  // 0: measure the table plane
@@ -31,6 +45,8 @@ struct StagePipelineOptions {
   // A sequence of pairs (not owned; may be null): the plane of the pair
   // refined from the last frame's, fitted afresh when it moved.
   TableTracker* table_tracker = nullptr;
+  // A sequence of pairs (not owned; may be null): the matcher kept.
+  MatcherCache* matcher_cache = nullptr;
   ParallaxOptions parallax;  // the foreground, once the plane is known
   // The tallest object: sets the disparity range above the table (a tool
   // case on its end is about 400 mm).
@@ -89,9 +105,11 @@ std::pair<double, double> StageDisparityRange(
 // spans 430) is matched at half size and scaled back: the matcher's time
 // grows with pixels times disparities, and the heights it gives there (a
 // blob's highest pixels) need no sub-pixel of the full size.
+// `cache` (may be null) keeps the matcher for the next call.
 cv::Mat ComputeStageDisparity(const cv::Mat& left,
                               const cv::Mat& right,
-                              const stereo::MatcherSpec& spec);
+                              const stereo::MatcherSpec& spec,
+                              MatcherCache* cache = nullptr);
 
 // The matcher over that range (unless o.fixed_range).
 stereo::MatcherSpec StageMatcherSpec(const StagePipelineOptions& o,

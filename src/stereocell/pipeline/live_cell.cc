@@ -3,9 +3,8 @@
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
 
-#include <malloc.h>
-
 #include <chrono>
+#include <malloc.h>
 
 namespace stereocell::pipeline {
 
@@ -49,6 +48,7 @@ LiveCell::LiveCell(const StereoRig& rig, const LiveCellOptions& options)
   objects::StagePipelineOptions& o = options_.objects;
   track_ = !o.table && !o.table_plane && o.dense;
   o.table_tracker = track_ ? &tracker_ : nullptr;
+  o.matcher_cache = &matchers_;
   o.quiet = true;
 }
 

@@ -66,6 +66,7 @@ class LiveCell {
   LiveCellOptions options_;
   std::unique_ptr<rectify::RectifyMaps> maps_;
   objects::TableTracker tracker_;
+  objects::MatcherCache matchers_;
   bool track_ = false;
   std::optional<scene::StageScene> last_scene_;
 };

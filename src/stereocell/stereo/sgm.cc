@@ -234,14 +234,27 @@ std::vector<uint16_t> P2Table(const SgmOptions& o) {
 
 // A block of 16-bit lanes that grows on demand and is kept between calls;
 // large blocks are 2 MB aligned and advised as huge pages, which makes
-// their first touch several times cheaper.
+// their first touch several times cheaper. A matcher's blocks go back to a
+// pool of the process when it is destroyed, and the next matcher takes
+// them: a caller that makes a matcher a pair (the objects stage, the
+// bench's scenes) then touches no fresh memory either (its first touch,
+// the kernel zeroing each page, was a tenth of the matcher's time on the
+// Middlebury scenes). The pool keeps one block of each use, the largest.
 class LaneBuffer {
  public:
+  explicit LaneBuffer(int use) : use_(use) {}
+  ~LaneBuffer() { Give(use_, std::move(data_), capacity_); }
+  LaneBuffer(const LaneBuffer&) = delete;
+  LaneBuffer& operator=(const LaneBuffer&) = delete;
+
   uint16_t* Reserve(std::size_t lanes) {
+    if (lanes > capacity_) Take(use_, lanes, &data_, &capacity_);
     if (lanes > capacity_) {
       constexpr std::size_t kHuge = std::size_t{2} << 20;
       const std::size_t bytes =
           (lanes * sizeof(uint16_t) + kHuge - 1) / kHuge * kHuge;
+      data_.reset();  // before the new one: not both at once
+      capacity_ = 0;
       void* p = std::aligned_alloc(kHuge, bytes);
       if (p == nullptr) throw std::bad_alloc();
 #ifdef MADV_HUGEPAGE
@@ -257,7 +270,39 @@ class LaneBuffer {
   struct Free {
     void operator()(uint16_t* p) const { std::free(p); }
   };
-  std::unique_ptr<uint16_t, Free> data_;
+  using Block = std::unique_ptr<uint16_t, Free>;
+  struct Pool {
+    std::mutex mutex;
+    Block block[2];
+    std::size_t capacity[2] = {0, 0};
+  };
+  static Pool& ThePool() {
+    static Pool pool;
+    return pool;
+  }
+  // The pooled block of `use` into *data when it holds `lanes` (and is
+  // larger than *data's).
+  static void Take(int use,
+                   std::size_t lanes,
+                   Block* data,
+                   std::size_t* capacity) {
+    Pool& pool = ThePool();
+    std::lock_guard<std::mutex> lock(pool.mutex);
+    if (pool.capacity[use] >= lanes) {
+      std::swap(*data, pool.block[use]);
+      std::swap(*capacity, pool.capacity[use]);
+    }
+  }
+  static void Give(int use, Block data, std::size_t capacity) {
+    Pool& pool = ThePool();
+    std::lock_guard<std::mutex> lock(pool.mutex);
+    if (capacity > pool.capacity[use]) {
+      pool.block[use] = std::move(data);
+      pool.capacity[use] = capacity;
+    }
+  }
+  int use_;
+  Block data_;
   std::size_t capacity_ = 0;
 };
 
@@ -356,7 +401,7 @@ class SweepMerger {
 
 // What a matcher keeps between calls.
 struct Workspace {
-  LaneBuffer sums, costs;
+  LaneBuffer sums{0}, costs{1};
   sgm_internal::SweepScratch sweeps[2];
   cv::Mat census[2];
 };

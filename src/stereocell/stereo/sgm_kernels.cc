@@ -408,6 +408,10 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
     uint16_t* rc = scratch->right_cost.data() + q0;
     int16_t* rl = scratch->right_lane.data() + q0;
     __m256i vmin = ones;
+    // Each lane's first smallest value's disparity, so that the winner
+    // needs no second pass (equal values: the smallest disparity, as the
+    // scalar kernel takes it).
+    __m256i vbest_k = ones;
     for (std::ptrdiff_t i = 0; i < vectors; ++i) {
       const __m256i k = _mm256_add_epi16(lane, _mm256_set1_epi16(16 * i));
       const __m256i invalid = _mm256_or_si256(
@@ -416,6 +420,10 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
       const __m256i v = _mm256_or_si256(
           _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * i)),
           invalid);
+      const __m256i smaller =
+          _mm256_andnot_si256(_mm256_cmpeq_epi16(v, vmin),
+                              _mm256_cmpeq_epi16(_mm256_min_epu16(v, vmin), v));
+      vbest_k = _mm256_blendv_epi8(vbest_k, k, smaller);
       vmin = _mm256_min_epu16(vmin, v);
       auto* rcp = reinterpret_cast<__m256i*>(rc + 16 * i);
       auto* rlp = reinterpret_cast<__m256i*>(rl + 16 * i);
@@ -430,7 +438,13 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
     }
     const uint16_t best_value = HorizontalMin(vmin);
     const __m256i vbest = _mm256_set1_epi16(static_cast<int16_t>(best_value));
+    // Of the lanes holding the smallest value, the smallest disparity; a
+    // winner of 0xFFFF (every valid cost saturated) is searched for below.
     int k_best = -1;
+    if (best_value != 0xFFFF) {
+      k_best = HorizontalMin(
+          _mm256_blendv_epi8(ones, vbest_k, _mm256_cmpeq_epi16(vmin, vbest)));
+    }
     for (std::ptrdiff_t i = 0; i < vectors && k_best < 0; ++i) {
       const __m256i k = _mm256_add_epi16(lane, _mm256_set1_epi16(16 * i));
       const __m256i valid = _mm256_andnot_si256(
