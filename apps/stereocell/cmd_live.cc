@@ -21,11 +21,13 @@
 #include <condition_variable>
 #include <csignal>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <signal.h>
 #include <thread>
 
 namespace stereocell::cli {
@@ -113,10 +115,17 @@ class Source {
     }
     std::string error;
     if (!args.source.Check(&error)) {
+      const calib::PairSourceSpec& p = args.source;
+      const bool some = p.left_device >= 0 || p.right_device >= 0 ||
+                        p.side_by_side_device >= 0 ||
+                        !p.side_by_side_video.empty() ||
+                        !p.left_video.empty() || !p.right_video.empty();
       throw InvalidConfiguration(
-          "live needs one source: --left and --right (two quoted globs), "
-          "--left-video and --right-video, --side-by-side-video, "
-          "--left-device and --right-device, or --side-by-side");
+          some ? error
+               : "live needs one source: --left and --right (two quoted "
+                 "globs), --left-video and --right-video, "
+                 "--side-by-side-video, --left-device and --right-device, "
+                 "or --side-by-side");
     }
     pairs_ = std::make_unique<calib::PairSource>(args.source);
   }
@@ -162,7 +171,7 @@ class Source {
         return false;
       }
       if (pairs_->is_camera()) {
-        f->source = {{"device_time_ms", MsSince(start_) - MsSince(t0)}};
+        f->source = {{"device_time_ms", MsSince(start_)}};
         f->name = pairs_->Describe() + " frame " + std::to_string(f->index);
       } else {
         f->source = {{"video_frame", f->index}};
@@ -265,16 +274,9 @@ void RunLive(const LiveArgs& args) {
   // Reused between frames: the rectification maps, the table plane (kept
   // while a check finds it in place, unless a table was given).
   pipeline::LiveCell cell(rig, cell_options);
-  io::MakeDirectories(args.out);
-  if (args.keep_scenes) io::MakeDirectories(args.out + "/scenes");
-  const std::string frames_path = args.out + "/frames.jsonl";
-  const std::string scene_path = args.out + "/scene.json";
-  const std::string pick_path = args.out + "/pick.json";
-  std::ofstream frames(frames_path, std::ios::trunc);
-  if (!frames) throw IoError("'" + frames_path + "': cannot be written");
-  // The viewer, following the scene.
+  // The viewer first (a busy port fails before anything is written).
   std::unique_ptr<ViewerServer> server;
-  std::thread server_thread;
+  int port = 0;
   if (args.serve_port >= 0) {
     if (!fs::is_regular_file(fs::path(args.web_root) / "index.html")) {
       throw IoError("'" + args.web_root +
@@ -283,44 +285,100 @@ void RunLive(const LiveArgs& args) {
     }
     server = std::make_unique<ViewerServer>(args.out, args.web_root);
     server->MarkLive();
-    const int port = server->Bind(args.serve_port);
-    server_thread = std::thread([&server] { server->Listen(); });
+    port = server->Bind(args.serve_port);
+  }
+  io::MakeDirectories(args.out);
+  const std::string frames_path = args.out + "/frames.jsonl";
+  const std::string scene_path = args.out + "/scene.json";
+  const std::string pick_path = args.out + "/pick.json";
+  // What an earlier run left: a robot must not take it for this one's.
+  std::error_code ec;
+  fs::remove(scene_path, ec);
+  fs::remove(pick_path, ec);
+  fs::remove_all(args.out + "/scenes", ec);
+  if (args.keep_scenes) io::MakeDirectories(args.out + "/scenes");
+  std::ofstream frames(frames_path, std::ios::trunc);
+  if (!frames) throw IoError("'" + frames_path + "': cannot be written");
+  bool wrote_scene = false;
+  // Two threads where frames come at their own pace (a camera, or a
+  // recording played at --fps): the reader's, which takes each frame as it
+  // comes and hands over the newest, and this one, which works on it.
+  // A recording played as fast as it can be is read here, frame by frame.
+  // The guard stops and joins every thread however this function ends.
+  const bool paced = source.is_camera() || args.fps > 0;
+  Mailbox mailbox;
+  std::exception_ptr reader_error;
+  struct Threads {
+    std::thread reader, server;
+    ViewerServer* viewer = nullptr;
+    struct sigaction previous_int {
+    }, previous_term{};
+    ~Threads() {
+      g_stop = true;
+      if (reader.joinable()) reader.join();
+      if (viewer != nullptr) viewer->Stop();
+      if (server.joinable()) server.join();
+      sigaction(SIGINT, &previous_int, nullptr);
+      sigaction(SIGTERM, &previous_term, nullptr);
+    }
+  } threads;
+  g_stop = false;
+  // A second Ctrl-C ends the process at once (a camera's read that hangs).
+  struct sigaction stop {};
+  stop.sa_handler = StopLive;
+  stop.sa_flags = SA_RESETHAND;
+  sigemptyset(&stop.sa_mask);
+  sigaction(SIGINT, &stop, &threads.previous_int);
+  sigaction(SIGTERM, &stop, &threads.previous_term);
+  if (server) {
+    threads.viewer = server.get();
+    threads.server = std::thread([&server] { server->Listen(); });
+    server->WaitUntilListening();
     std::printf("serving http://127.0.0.1:%d/ (live folder '%s')\n",
                 port,
                 args.out.c_str());
     std::fflush(stdout);
   }
-  g_stop = false;
-  const auto previous_int = std::signal(SIGINT, StopLive);
-  const auto previous_term = std::signal(SIGTERM, StopLive);
-  // Two threads where frames come at their own pace (a camera, or a
-  // recording played at --fps): the reader's, which takes each frame as it
-  // comes and hands over the newest, and this one, which works on it.
-  // A recording played as fast as it can be is read here, frame by frame.
-  const bool paced = source.is_camera() || args.fps > 0;
-  Mailbox mailbox;
-  std::thread reader;
   if (paced) {
-    reader = std::thread([&] {
-      Frame f;
-      for (int k = 0; !g_stop; ++k) {
-        if (args.fps > 0 && !source.is_camera()) {
-          std::this_thread::sleep_until(
-              start + std::chrono::duration_cast<Clock::duration>(
-                          std::chrono::duration<double>(k / args.fps)));
+    threads.reader = std::thread([&] {
+      try {
+        // A recording played at --fps: frame k is due k / fps after the
+        // first is read.
+        const auto first = Clock::now();
+        Frame f;
+        for (int k = 0; !g_stop; ++k) {
+          if (args.fps > 0 && !source.is_camera()) {
+            const auto due =
+                first + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(k / args.fps));
+            while (!g_stop && Clock::now() < due) {
+              std::this_thread::sleep_until(
+                  std::min(due, Clock::now() + std::chrono::milliseconds(50)));
+            }
+            if (g_stop) break;
+          }
+          if (!source.Next(&f)) break;
+          mailbox.Put(std::move(f));
+          f = Frame();
         }
-        if (!source.Next(&f)) break;
-        mailbox.Put(std::move(f));
-        f = Frame();
+      } catch (...) {
+        reader_error = std::current_exception();
       }
       mailbox.End();
     });
   }
+  // JSON text of file names that are not UTF-8 is written with U+FFFD.
+  const auto text = [](const nlohmann::json& j, int indent) {
+    return j.dump(indent, ' ', false, nlohmann::json::error_handler_t::replace);
+  };
   std::vector<double> latencies;
   int failed = 0;
-  for (int processed = 0;
-       !g_stop && (args.max_frames == 0 || processed < args.max_frames);
-       ++processed) {
+  bool max_frames = false;
+  for (int processed = 0; !g_stop; ++processed) {
+    if (args.max_frames > 0 && processed >= args.max_frames) {
+      max_frames = true;
+      break;
+    }
     Frame frame;
     if (!(paced ? mailbox.Take(&frame) : source.Next(&frame))) break;
     nlohmann::json line;
@@ -333,7 +391,7 @@ void RunLive(const LiveArgs& args) {
               {"stages_ms", nlohmann::json::object()}};
       ++failed;
     } else {
-      const pipeline::LiveFrame done = cell.Process(
+      pipeline::LiveFrame done = cell.Process(
           frame.left, frame.right, frame.index, frame.source, frame.name);
       line = done.line;
       if (done.scene.is_null()) {
@@ -341,12 +399,16 @@ void RunLive(const LiveArgs& args) {
       } else {
         try {
           const auto tw = Clock::now();
-          io::WriteFileAtomically(scene_path, done.scene.dump(2) + "\n");
-          io::WriteFileAtomically(pick_path, done.picks.dump(2) + "\n");
+          done.picks["frame_index"] = frame.index;
+          done.picks["source"] = frame.source;
+          io::WriteFileAtomically(scene_path, text(done.scene, 2) + "\n");
+          io::WriteFileAtomically(pick_path, text(done.picks, 2) + "\n");
+          wrote_scene = true;
           if (args.keep_scenes) {
             char name[64];
             std::snprintf(name, sizeof name, "/scenes/%06d.json", frame.index);
-            io::WriteFileAtomically(args.out + name, done.scene.dump(2) + "\n");
+            io::WriteFileAtomically(args.out + name,
+                                    text(done.scene, 2) + "\n");
           }
           line["stages_ms"]["write"] = MsSince(tw);
         } catch (const Error& e) {
@@ -362,7 +424,7 @@ void RunLive(const LiveArgs& args) {
             .count();
     line["latency_ms"] = latency;
     latencies.push_back(latency);
-    frames << line.dump() << "\n" << std::flush;
+    frames << text(line, -1) << "\n" << std::flush;
     if (server) server->PublishFrame(line);
     if (!args.common.quiet) {
       std::fprintf(stderr,
@@ -376,14 +438,18 @@ void RunLive(const LiveArgs& args) {
   }
   const bool interrupted = g_stop.load();
   g_stop = true;  // the reader stops too
-  if (reader.joinable()) reader.join();
+  if (threads.reader.joinable()) threads.reader.join();
+  if (reader_error) std::rethrow_exception(reader_error);
   const int dropped = mailbox.dropped();
+  const std::string ended = interrupted  ? std::string("interrupted")
+                            : max_frames ? std::string("--max-frames reached")
+                                         : source.ended();
   const nlohmann::json summary = {
       {"frames", latencies.size()},
       {"dropped", dropped},
       {"failed", failed},
       {"interrupted", interrupted},
-      {"ended", interrupted ? "interrupted" : source.ended()},
+      {"ended", ended},
       {"median_latency_ms", Percentile(latencies, 0.5)},
       {"p95_latency_ms", Percentile(latencies, 0.95)},
       {"frames_file", frames_path},
@@ -394,11 +460,13 @@ void RunLive(const LiveArgs& args) {
   }
   CommitAndReport(&outputs);
   ReportWritten(frames_path);
-  if (fs::exists(scene_path)) ReportWritten(scene_path);
-  if (fs::exists(pick_path)) ReportWritten(pick_path);
-  char text[256];
-  std::snprintf(text,
-                sizeof(text),
+  if (wrote_scene) {
+    ReportWritten(scene_path);
+    ReportWritten(pick_path);
+  }
+  char said[256];
+  std::snprintf(said,
+                sizeof(said),
                 "%zu frames (%d failed, %d dropped), latency median %.0f ms, "
                 "95th percentile %.0f ms",
                 latencies.size(),
@@ -406,23 +474,22 @@ void RunLive(const LiveArgs& args) {
                 dropped,
                 Percentile(latencies, 0.5),
                 Percentile(latencies, 0.95));
-  Say(args.common, text);
+  Say(args.common, said);
+  // A camera that stopped, a video that ended before the other: what was
+  // written stays (each line and scene.json whole), and the run says so.
+  const bool stopped = !interrupted && !max_frames && source.error();
   if (server) {
     server->EndLive(summary);
     if (!interrupted) {
+      if (stopped) std::fprintf(stderr, "%s\n", source.ended().c_str());
       Say(args.common, "still serving the last scene (Ctrl-C stops)");
       g_stop = false;
-      while (!g_stop)
+      while (!g_stop) {
         std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      }
     }
-    server->Stop();
-    server_thread.join();
   }
-  std::signal(SIGINT, previous_int);
-  std::signal(SIGTERM, previous_term);
-  // A camera that stopped, a video that ended before the other: what was
-  // written stays (each line and scene.json whole), and the run says so.
-  if (!interrupted && source.error()) {
+  if (stopped) {
     throw IoError(source.ended() + "; the run ended there (" +
                   std::to_string(latencies.size()) + " frames in '" +
                   frames_path + "')");

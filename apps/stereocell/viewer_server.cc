@@ -11,9 +11,11 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "apps/stereocell/viewer_api.h"
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 #include <utility>
 
 namespace stereocell::cli {
@@ -60,12 +62,16 @@ int ViewerServer::Bind(int port) {
 
 void ViewerServer::Listen() { server_.listen_after_bind(); }
 
-void ViewerServer::Stop() {
-  {
-    std::lock_guard<std::mutex> lock(live_mutex_);
-    stopping_ = true;
+void ViewerServer::WaitUntilListening() {
+  for (int i = 0; i < 500 && !server_.is_running(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
-  live_changed_.notify_all();
+}
+
+void ViewerServer::Stop() {
+  // No lock (a signal handler calls this): the live streams see the flag
+  // within their wait's timeout.
+  stopping_ = true;
   server_.stop();
 }
 
@@ -78,7 +84,16 @@ void ViewerServer::PublishFrame(const nlohmann::json& line) {
   {
     std::lock_guard<std::mutex> lock(live_mutex_);
     live_ = true;
-    live_events_.push_back("event: frame\ndata: " + line.dump() + "\n\n");
+    live_events_.push_back(
+        "event: frame\ndata: " +
+        line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) +
+        "\n\n");
+    // A camera running for days: the last kLiveKept lines are kept.
+    constexpr std::size_t kLiveKept = 1000;
+    if (live_events_.size() > kLiveKept) {
+      live_events_.erase(live_events_.begin());
+      ++live_dropped_;
+    }
   }
   live_changed_.notify_all();
 }
@@ -88,7 +103,10 @@ void ViewerServer::EndLive(const nlohmann::json& summary) {
     std::lock_guard<std::mutex> lock(live_mutex_);
     live_ = true;
     live_ended_ = true;
-    live_events_.push_back("event: end\ndata: " + summary.dump() + "\n\n");
+    live_events_.push_back(
+        "event: end\ndata: " +
+        summary.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) +
+        "\n\n");
   }
   live_changed_.notify_all();
 }
@@ -100,24 +118,37 @@ void ViewerServer::LiveRoutes() {
         // Each call sends the events the page has not had yet, waiting for the
         // next one (a comment every 15 s keeps the connection open); the stream
         // ends after the summary or when the server stops.
+        // `sent`: how many events of the whole run this page has had (the
+        // oldest may no longer be kept).
         auto sent = std::make_shared<std::size_t>(0);
+        auto idle = std::make_shared<int>(0);
         res.set_chunked_content_provider(
             "text/event-stream",
-            [this, sent](std::size_t /*offset*/, httplib::DataSink& sink) {
+            [this, sent, idle](std::size_t /*offset*/,
+                               httplib::DataSink& sink) {
               std::unique_lock<std::mutex> lock(live_mutex_);
+              const auto total = [&] {
+                return live_dropped_ + live_events_.size();
+              };
               const bool more =
-                  live_changed_.wait_for(lock, std::chrono::seconds(15), [&] {
-                    return stopping_ || *sent < live_events_.size();
+                  live_changed_.wait_for(lock, std::chrono::seconds(1), [&] {
+                    return stopping_ || *sent < total();
                   });
               if (stopping_) return false;
               std::string chunk;
-              if (!more) chunk = ": waiting\n\n";
-              for (; *sent < live_events_.size(); ++*sent) {
-                chunk += live_events_[*sent];
+              // A comment every 15 s of nothing keeps the connection open.
+              if (!more && ++*idle % 15 == 0) chunk = ": waiting\n\n";
+              *sent = std::max(*sent, live_dropped_);
+              for (; *sent < total(); ++*sent) {
+                chunk += live_events_[*sent - live_dropped_];
               }
-              const bool ended = live_ended_ && *sent == live_events_.size();
+              const bool ended = live_ended_;
               lock.unlock();
-              if (!sink.write(chunk.data(), chunk.size())) return false;
+              // Nothing to send: call again (an empty chunk would end it).
+              if (chunk.empty() && !ended) return true;
+              if (!chunk.empty() && !sink.write(chunk.data(), chunk.size())) {
+                return false;
+              }
               if (ended) sink.done();
               return true;
             });

@@ -9,8 +9,8 @@
 //   GET  /api/files/<path>      a file of the run folder (no way out of it)
 //   GET  /api/live              the live cell (`stereocell live --serve`):
 //                               server-sent events, one `frame` event a
-//                               frame (its frames.jsonl line), every line
-//                               so far first to a page that joins late,
+//                               frame (its frames.jsonl line), the last
+//                               1000 lines first to a page that joins late,
 //                               and an `end` event with the summary
 //   POST /api/disparity         {"matcher", "min_disparity",
 //                               "num_disparities", "settings": {...}}:
@@ -26,6 +26,7 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
+#include <atomic>
 #include <condition_variable>
 #include <memory>
 #include <mutex>
@@ -43,6 +44,9 @@ class ViewerServer {
   int Bind(int port);
   // Serves until Stop() (from another thread or a signal handler).
   void Listen();
+  // Waits (up to 5 s) until Listen serves: a Stop before that is lost.
+  void WaitUntilListening();
+  // Safe from a signal handler: sets a flag and stops the listener.
   void Stop();
 
   // The live cell: `line` (one frame's frames.jsonl line) to every page
@@ -59,7 +63,9 @@ class ViewerServer {
   std::mutex live_mutex_;
   std::condition_variable live_changed_;
   std::vector<std::string> live_events_;
-  bool live_ = false, live_ended_ = false, stopping_ = false;
+  bool live_ = false, live_ended_ = false;
+  std::atomic<bool> stopping_{false};
+  std::size_t live_dropped_ = 0;  // events no longer kept (the oldest)
   std::string run_dir_;
   std::string web_root_;
   httplib::Server server_;

@@ -41,6 +41,10 @@ std::vector<nlohmann::json> ReadLines(const std::string& path) {
 TEST(CliLive, EachFrameHasTheObjectsOfTheOneShotCommand) {
   STEREOCELL_REQUIRE_DATA(data, "real-tables/lattermann-dev");
   testing::TempDir dir;
+  // What an earlier run left is not taken for this one's.
+  fs::create_directories(dir / "live/scenes");
+  std::ofstream(dir / "live/pick.json") << "{\"stale\": true}\n";
+  std::ofstream(dir / "live/scenes/000009.json") << "{}\n";
   const auto run = testing::RunCli({"live",
                                     "--left",
                                     data + "/[chs]*_upright/*_left_img.png",
@@ -97,9 +101,12 @@ TEST(CliLive, EachFrameHasTheObjectsOfTheOneShotCommand) {
   EXPECT_EQ(scene["frame"], 2);
   EXPECT_EQ(scene["objects"].size(),
             ReadJson(dir / "one.json")["objects"].size());
-  // And the pick list of that scene.
-  EXPECT_EQ(ReadJson(dir / "live/pick.json")["picks"].size(),
-            scene["objects"].size());
+  // And the pick list of that scene, saying which frame it is of.
+  const nlohmann::json picks = ReadJson(dir / "live/pick.json");
+  EXPECT_EQ(picks["picks"].size(), scene["objects"].size());
+  EXPECT_EQ(picks["frame_index"], 2);
+  EXPECT_FALSE(picks.contains("stale"));
+  EXPECT_FALSE(fs::exists(dir / "live/scenes"));
 }
 
 // A rendered sequence (synth sequence: 4 objects, another put down at

@@ -78,8 +78,15 @@ TablePlane TableTracker::Update(const cv::Mat& left,
   // A failed fit forgets the plane: the next frame starts afresh.
   Reset();
   TablePlane t = FitTablePlaneOfPair(left, right, rig, fit, name);
-  checked_ = Check(left, right, rig, fit, t, name);
   fitted_ = t;
+  // Without a check of its own frame the next one is fitted again.
+  try {
+    checked_ = Check(left, right, rig, fit, t, name);
+  } catch (const NotConverged&) {
+    checked_.reset();
+  } catch (const InvalidInput&) {
+    checked_.reset();
+  }
   return done(t);
 }
 

@@ -4,7 +4,9 @@
 #include "stereocell/core/options.h"
 
 #include <chrono>
+#ifdef __GLIBC__
 #include <malloc.h>
+#endif
 
 namespace stereocell::pipeline {
 
@@ -38,8 +40,10 @@ LiveCell::LiveCell(const StereoRig& rig, const LiveCellOptions& options)
   // of a frame's time was spent in the kernel on the real tables, and the
   // foreground step took 110 ms instead of 55). Process-wide, harmless to
   // the rest: freed memory stays for reuse.
+#ifdef __GLIBC__
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
+#endif
   if (!rig_.has_rectification) rig_ = rectify::WithRectification({}, rig_);
   if (!options_.rectified) {
     maps_ =
@@ -103,9 +107,10 @@ LiveFrame LiveCell::Process(const cv::Mat& left_image,
                        {"centre_mm", o["centre_mm"]}});
     }
     out.line["objects"] = found;
-  } catch (const Error& e) {
-    // One bad frame (a table that cannot be measured, a broken pair)
-    // does not end a live run: its line says why.
+  } catch (const std::exception& e) {
+    // One bad frame (a table that cannot be measured, a pair of another
+    // size than the rig's, OpenCV failing on it) does not end a live run:
+    // its line says why.
     out.line["status"] = "error";
     out.line["error"] = e.what();
     out.scene = nullptr;

@@ -276,9 +276,10 @@ class LaneBuffer {
     Block block[2];
     std::size_t capacity[2] = {0, 0};
   };
+  // Never destroyed: a matcher may outlive static destruction.
   static Pool& ThePool() {
-    static Pool pool;
-    return pool;
+    static Pool* pool = new Pool;
+    return *pool;
   }
   // The pooled block of `use` into *data when it holds `lanes` (and is
   // larger than *data's).
