@@ -21,6 +21,12 @@ namespace {
 // Beyond this range a pair is matched at half size (see
 // ComputeStageDisparity).
 constexpr int kMaxFullSizeDisparities = 256;
+// Rows matched above and below the tops (DisparityOverTops): the paths
+// of the matcher that come down or up the image start there, and reach
+// the tops settled (48 rows: the live cell's heights on the 18 real scenes
+// within 1 mm of the one-shot command's, which matches the whole image and
+// fits each pair's own plane).
+constexpr int kTopsMarginRows = 48;
 }  // namespace
 
 bool StagePipelineOptions::Check(std::string* error) const {
@@ -176,6 +182,30 @@ cv::Mat ComputeStageDisparity(const cv::Mat& left,
   return disparity;
 }
 
+cv::Mat DisparityOverTops(const cv::Mat& left,
+                          const cv::Mat& right,
+                          const std::vector<Detection>& tops,
+                          const stereo::MatcherSpec& spec,
+                          MatcherCache* cache) {
+  cv::Mat disparity(left.size(), CV_32F, cv::Scalar(NAN));
+  int y0 = left.rows, y1 = 0;
+  for (const Detection& d : tops) {
+    const std::vector<cv::Point>& outline =
+        d.blob_outline.empty() ? d.outline : d.blob_outline;
+    if (outline.empty()) continue;
+    const cv::Rect box = cv::boundingRect(outline);
+    y0 = std::min(y0, box.y);
+    y1 = std::max(y1, box.y + box.height);
+  }
+  y0 = std::max(0, y0 - kTopsMarginRows);
+  y1 = std::min(left.rows, y1 + kTopsMarginRows);
+  if (y1 <= y0) return disparity;
+  const cv::Range rows(y0, y1);
+  ComputeStageDisparity(left.rowRange(rows), right.rowRange(rows), spec, cache)
+      .copyTo(disparity.rowRange(rows));
+  return disparity;
+}
+
 stereo::MatcherSpec StageMatcherSpec(const StagePipelineOptions& o,
                                      std::pair<double, double> range) {
   stereo::MatcherSpec spec = o.matcher;
@@ -217,7 +247,15 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
   // fitted to its points.
   bool textured = false;  // the matcher measured the table itself
   cloud::OrganizedCloud cloud;
-  if (o.dense) {
+  // A table known to be plain (a sequence from one cell, after its first
+  // frame) with its plane kept: no test of the table's texture, and the
+  // dense disparity, which serves only the tops' heights there, matched
+  // after the detection over the rows the left tops span.
+  const bool match_tops_only =
+      o.dense && o.disparity.empty() && o.plain_table && r.table &&
+      r.table->method == "pair" &&
+      (o.table_tracker == nullptr || o.table_tracker->how() == "kept");
+  if (o.dense && !match_tops_only) {
     if (!o.disparity.empty()) {
       STEREOCELL_CHECK(o.disparity.size() == left_image.size() &&
                        o.disparity.type() == CV_32F);
@@ -337,6 +375,15 @@ StagePipelineResult FindStageObjects(const cv::Mat& left_image,
   r.debug_left.merge(debug_left);
   r.debug_right.merge(debug_right);
   lap("detect");
+  if (match_tops_only) {
+    r.disparity = DisparityOverTops(
+        left_image,
+        right_image,
+        r.left,
+        StageMatcherSpec(o, {r.min_disparity_px, r.max_disparity_px}),
+        o.matcher_cache);
+    lap("match");
+  }
   // 4. In 3D. On a plain table each left top's height comes from the
   // pixels of its blob that stand off the table (or a sweep against the
   // right image), and the right top is paired where it puts it; on a

@@ -47,6 +47,11 @@ struct StagePipelineOptions {
   TableTracker* table_tracker = nullptr;
   // A sequence of pairs (not owned; may be null): the matcher kept.
   MatcherCache* matcher_cache = nullptr;
+  // The table is known to be plain (the live cell, after a frame that
+  // found it so): while its plane is kept (table_tracker "kept") or given
+  // by the pair, no test of its texture, and the dense disparity matched
+  // only over the rows of the left tops (DisparityOverTops).
+  bool plain_table = false;
   ParallaxOptions parallax;  // the foreground, once the plane is known
   // The tallest object: sets the disparity range above the table (a tool
   // case on its end is about 400 mm).
@@ -110,6 +115,15 @@ cv::Mat ComputeStageDisparity(const cv::Mat& left,
                               const cv::Mat& right,
                               const stereo::MatcherSpec& spec,
                               MatcherCache* cache = nullptr);
+
+// The dense disparity of the rows the tops span (their blobs' bounding
+// boxes and kTopsMarginRows above and below), NaN elsewhere: on a plain
+// table nothing else of it is used.
+cv::Mat DisparityOverTops(const cv::Mat& left,
+                          const cv::Mat& right,
+                          const std::vector<Detection>& tops,
+                          const stereo::MatcherSpec& spec,
+                          MatcherCache* cache = nullptr);
 
 // The matcher over that range (unless o.fixed_range).
 stereo::MatcherSpec StageMatcherSpec(const StagePipelineOptions& o,

@@ -1,5 +1,6 @@
 // The stage's dense disparity with its matcher kept between calls (the
-// live cell) against one made for each call: the same maps, bit for bit.
+// live cell) against one made for each call: the same maps, bit for bit;
+// matched over the tops' rows only, as over the whole pair there.
 #include "stereocell/objects/stage_pipeline.h"
 
 #include <gtest/gtest.h>
@@ -56,6 +57,39 @@ TEST(MatcherCache, TheKeptMatcherGivesTheMapsOfFreshOnes) {
   stereo::MatcherSpec other = spec;
   other.range = {0, 64};
   EXPECT_NE(&cache.Get(other), first);
+}
+
+TEST(DisparityOverTops, TheTopsRowsAsAWholeImageMatchGivesThem) {
+  // A 301 x 401 pair, two tops spanning rows 150-200 and 170-230: the
+  // rows 102 to 278 (48 above and below, inclusive) matched, NaN elsewhere, and
+  // the tops' own rows as a match of the whole pair gives them.
+  const auto [l, r] = ShiftedPair({301, 401}, 13, 3);
+  stereo::MatcherSpec spec;
+  spec.range = {0, 32};
+  Detection a, b;
+  a.blob_outline = {{40, 150}, {90, 150}, {90, 200}, {40, 200}};
+  b.outline = {{200, 170}, {260, 170}, {260, 230}, {200, 230}};
+  const cv::Mat tops = DisparityOverTops(l, r, {a, b}, spec);
+  const cv::Mat whole = ComputeStageDisparity(l, r, spec);
+  ASSERT_EQ(tops.size(), l.size());
+  int outside = 0, inside = 0, same = 0;
+  for (int y = 0; y < tops.rows; ++y) {
+    for (int x = 40; x < tops.cols; ++x) {
+      const float t = tops.at<float>(y, x), w = whole.at<float>(y, x);
+      if (y < 102 || y > 278) {
+        outside += !std::isnan(t);
+      } else if (y >= 150 && y < 230 && !std::isnan(w)) {
+        ++inside;
+        same += std::abs(t - w) < 0.25f;
+      }
+    }
+  }
+  EXPECT_EQ(outside, 0);
+  EXPECT_GT(inside, 15000);
+  EXPECT_GE(same, 0.99 * inside) << same << " of " << inside;
+  // No tops: nothing matched.
+  const cv::Mat none = DisparityOverTops(l, r, {}, spec);
+  EXPECT_EQ(cv::countNonZero(none == none), 0);
 }
 
 }  // namespace

@@ -79,6 +79,11 @@ LiveFrame LiveCell::Process(const cv::Mat& left_image,
         objects::FindStageObjects(left, right, rig_, options_.objects, name);
     stages["objects"] = MsSince(t);
     for (const auto& [step, ms] : run.timings_ms) stages[step] = ms;
+    // A table the pair's plane measured and the matcher did not (plain):
+    // so it stays in this cell, until a frame's table is another.
+    if (run.table) {
+      options_.objects.plain_table = run.table->method == "pair";
+    }
     if (track_) {
       out.line["table"] = {{"how", tracker_.how()},
                            {"moved_mm", tracker_.moved_mm()}};
