@@ -36,6 +36,7 @@ struct LiveCellOptions {
   bool Check(std::string* error) const;
 };
 
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json members.
 struct LiveFrame {
   // The frames.jsonl line but for latency_ms: frame, source, status
   // ("ok", "empty" or "error" with "error"), objects (class, height_mm,
