@@ -12,7 +12,7 @@ import { spawn } from 'node:child_process';
 import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { chromium } from 'playwright-core';
+import { openChromium, printedAddress } from './browser.mjs';
 
 const [cli, left, right, rig, dir, fps, ...rest] = process.argv.slice(2);
 let shot = null;
@@ -30,24 +30,8 @@ const exited = new Promise((resolve) => server.on('exit', (code, signal) => reso
 let browser;
 const profile = mkdtempSync(join(tmpdir(), 'stereocell-chromium-'));
 try {
-  const url = await new Promise((resolve, reject) => {
-    let out = '';
-    server.stdout.on('data', (d) => {
-      out += d;
-      const m = out.match(/http:\/\/127\.0\.0\.1:\d+\//);
-      if (m) resolve(m[0]);
-    });
-    server.on('exit', (code) => reject(new Error(`live exited ${code}: ${serverErr}`)));
-    setTimeout(() => reject(new Error('live printed no address')), 20000);
-  });
-  browser = await chromium.launchPersistentContext(profile, {
-    executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-    headless: true,
-    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync',
-      '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
-    viewport: { width: 1400, height: 1300 },
-  });
+  const url = await printedAddress(server, 'live', () => serverErr);
+  browser = await openChromium(profile);
   const page = browser.pages()[0] || await browser.newPage();
   const consoleErrors = [];
   page.on('pageerror', (e) => consoleErrors.push(String(e)));

@@ -8,34 +8,18 @@ import { spawn } from 'node:child_process';
 import { mkdtempSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { chromium } from 'playwright-core';
+import { openChromium, printedAddress } from './browser.mjs';
 
 const [cli, dir, shot] = process.argv.slice(2);
 const result = { ok: false };
 const server = spawn(cli, ['serve', dir, '--port', '0'], { stdio: ['ignore', 'pipe', 'pipe'] });
 let serverErr = '';
 server.stderr.on('data', (d) => { serverErr += d; });
-const url = await new Promise((resolve, reject) => {
-  let out = '';
-  server.stdout.on('data', (d) => {
-    out += d;
-    const m = out.match(/http:\/\/127\.0\.0\.1:\d+\//);
-    if (m) resolve(m[0]);
-  });
-  server.on('exit', (code) => reject(new Error(`serve exited ${code}: ${serverErr}`)));
-  setTimeout(() => reject(new Error('serve printed no address')), 20000);
-});
+const url = await printedAddress(server, 'serve', () => serverErr);
 const profile = mkdtempSync(join(tmpdir(), 'stereocell-chromium-'));
 let browser;
 try {
-  browser = await chromium.launchPersistentContext(profile, {
-    executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-    headless: true,
-    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-      '--disable-background-networking', '--disable-component-update', '--disable-sync',
-      '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
-    viewport: { width: 1400, height: 1300 },
-  });
+  browser = await openChromium(profile);
   const page = browser.pages()[0] || await browser.newPage();
   const consoleErrors = [];
   page.on('pageerror', (e) => consoleErrors.push(String(e)));

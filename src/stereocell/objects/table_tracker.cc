@@ -4,7 +4,6 @@
 #include "stereocell/core/options.h"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 
 namespace stereocell::objects {
@@ -52,13 +51,6 @@ TablePlane TableTracker::Update(const cv::Mat& left,
                                 const StereoRig& rig,
                                 const TablePlaneOptions& fit,
                                 const std::string& name) {
-  const auto start = std::chrono::steady_clock::now();
-  const auto done = [&](TablePlane t) {
-    elapsed_ms_ = std::chrono::duration<double, std::milli>(
-                      std::chrono::steady_clock::now() - start)
-                      .count();
-    return t;
-  };
   moved_mm_ = 0;
   if (fitted_ && checked_) {
     try {
@@ -66,7 +58,7 @@ TablePlane TableTracker::Update(const cv::Mat& left,
       moved_mm_ = TablePlanesApartMm(now, *checked_, rig);
       if (moved_mm_ <= options_.moved_mm) {
         how_ = "kept";
-        return done(*fitted_);
+        return *fitted_;
       }
     } catch (const NotConverged&) {
     } catch (const InvalidInput&) {
@@ -87,7 +79,7 @@ TablePlane TableTracker::Update(const cv::Mat& left,
   } catch (const InvalidInput&) {
     checked_.reset();
   }
-  return done(t);
+  return t;
 }
 
 }  // namespace stereocell::objects

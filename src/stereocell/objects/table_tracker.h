@@ -42,8 +42,6 @@ class TableTracker {
   const std::string& how() const { return how_; }
   // How far the check put the plane from where it was (0 when fitted).
   double moved_mm() const { return moved_mm_; }
-  // The last Update's time, ms.
-  double elapsed_ms() const { return elapsed_ms_; }
   // Forgets the plane: the next frame is fitted.
   void Reset();
 
@@ -59,7 +57,6 @@ class TableTracker {
   std::optional<TablePlane> checked_;  // the check on the fitted frame
   std::string how_;
   double moved_mm_ = 0;
-  double elapsed_ms_ = 0;
 };
 
 }  // namespace stereocell::objects

@@ -60,7 +60,6 @@ class LiveCell {
                     int index,
                     const nlohmann::json& source,
                     const std::string& name);
-  const StereoRig& rig() const { return rig_; }
 
  private:
   StereoRig rig_;

@@ -965,17 +965,20 @@ PairLevels PreparePair(const cv::Mat& left,
 }
 
 // The pyramid of a pair: levels from four times the coarse scale (while at
-// least 64 px wide) down to `finest`, coarse first.
+// least 64 px wide) down to `finest`, coarsest first; `top`, when given,
+// is the coarse level already made.
 std::vector<Level> Pyramid(const cv::Mat& lg,
                            const cv::Mat& rg,
                            int coarse,
-                           int finest) {
+                           int finest,
+                           const Level* top = nullptr) {
   std::vector<Level> pyramid;
   for (int s = coarse * 4; s > coarse; s /= 2) {
     if (lg.cols / s >= 64) pyramid.push_back(MakeLevel(lg, rg, s));
   }
   for (int s = coarse; s >= finest; s /= 2) {
-    pyramid.push_back(MakeLevel(lg, rg, s));
+    pyramid.push_back(s == coarse && top != nullptr ? *top
+                                                    : MakeLevel(lg, rg, s));
     if (s == 1) break;
   }
   return pyramid;
@@ -1129,16 +1132,9 @@ DisparityPlaneFit FitDisparityPlane(const cv::Mat& left,
   // stains, the shadows' edges and the objects' contact lines, the only
   // pixels where a plain table's planes differ. The one with the smallest
   // difference at its structure wins (StructureCost).
-  std::vector<Level> pyramid;
-  for (int s = coarse * 4; s > coarse; s /= 2) {
-    if (left.cols / s >= 64) pyramid.push_back(MakeLevel(lg, rg, s));
-  }
-  pyramid.push_back(top);
-  const std::size_t first_fine = pyramid.size();
-  for (int s = coarse / 2; s >= finest; s /= 2) {
-    pyramid.push_back(MakeLevel(lg, rg, s));
-    if (s == 1) break;
-  }
+  std::vector<Level> pyramid = Pyramid(lg, rg, coarse, finest, &top);
+  std::size_t first_fine = 0;  // the first level finer than the coarse one
+  while (pyramid[first_fine].scale >= coarse) ++first_fine;
   // The candidates are compared at the last level but one (a quarter of
   // the pixels of the finest, and the same choice on the stages above),
   // the winner alone refined further.
