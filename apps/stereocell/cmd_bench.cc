@@ -130,6 +130,7 @@ void RunBench(const BenchArgs& args) {
     std::vector<double> peaks;
     for (auto& bm : matchers) {
       bm.spec.range = {0, scene.num_disparities};
+      ReleaseFreedMemory();  // the peak then counts what this call adds
       ResetPeakResident();
       const double before = ResidentMb();
       instances.push_back(stereo::MakeMatcher(bm.spec));

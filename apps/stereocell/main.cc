@@ -3,6 +3,7 @@
 // Exit codes: 0 ok, 1 failure, 2 usage, 3 bad input or I/O. Errors are one
 // line on stderr: "stereocell <command>: error: <message>".
 #include "stereocell/core/error.h"
+#include "stereocell/core/process_memory.h"
 
 #include <CLI/CLI.hpp>
 #include <opencv2/core.hpp>
@@ -128,6 +129,9 @@ int Run(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Every command allocates large images and volumes over and over: kept
+  // in the process instead of faulted in afresh (see KeepFreedMemory).
+  stereocell::KeepFreedMemory();
   try {
     return Run(argc, argv);
   } catch (...) {

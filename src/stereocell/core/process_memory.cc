@@ -3,6 +3,10 @@
 #include <cstdio>
 #include <string>
 
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
+
 namespace stereocell {
 namespace {
 
@@ -31,5 +35,18 @@ void ResetPeakResident() {
 double ResidentMb() { return StatusMb("VmRSS"); }
 
 double PeakResidentMb() { return StatusMb("VmHWM"); }
+
+void KeepFreedMemory() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // glibc's largest
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+#endif
+}
+
+void ReleaseFreedMemory() {
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
+}
 
 }  // namespace stereocell

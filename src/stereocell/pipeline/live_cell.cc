@@ -2,10 +2,10 @@
 
 #include "stereocell/core/error.h"
 #include "stereocell/core/options.h"
+#include "stereocell/core/process_memory.h"
 
 #include <chrono>
 #ifdef __GLIBC__
-#include <malloc.h>
 #endif
 
 namespace stereocell::pipeline {
@@ -40,10 +40,7 @@ LiveCell::LiveCell(const StereoRig& rig, const LiveCellOptions& options)
   // of a frame's time was spent in the kernel on the real tables, and the
   // foreground step took 110 ms instead of 55). Process-wide, harmless to
   // the rest: freed memory stays for reuse.
-#ifdef __GLIBC__
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
-#endif
+  KeepFreedMemory();
   if (!rig_.has_rectification) rig_ = rectify::WithRectification({}, rig_);
   if (!options_.rectified) {
     maps_ =

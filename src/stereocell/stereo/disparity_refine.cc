@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <vector>
 
 namespace stereocell::stereo {
@@ -116,6 +117,40 @@ struct TwoLowest {
   float SecondOrOnly() const { return std::isnan(second) ? lowest : second; }
 };
 
+// The rays of one row that start at (x, y) and go back towards the
+// previous row at offset dx: where src is valid the ray ends here (age 0),
+// else it carries the previous row's ray at x + dx one step older (a ray
+// leaving the image offers nothing). Branch-free over the inner columns, so
+// that the compiler vectorises it: the whole fill took 16 ms on a 718 x 496
+// map with 15 % holes, 4x the median's time, with a branch per pixel.
+void AdvanceRay(const float* __restrict src,
+                const float* __restrict prev,
+                const int* __restrict prev_age,
+                int dx,
+                int w,
+                int limit,
+                float* __restrict ray,
+                int* __restrict age) {
+  const int x0 = std::max(0, -dx), x1 = std::min(w, w - dx);
+  for (int x : {0, w - 1}) {  // the columns whose ray leaves the image
+    if (x >= x0 && x < x1) continue;
+    ray[x] = src[x];  // NaN: no valid pixel on this ray
+    age[x] = 0;
+  }
+  // NaN tested on the bits: a float comparison would keep the branch.
+  const auto* s = reinterpret_cast<const uint32_t*>(src);
+  const auto* p = reinterpret_cast<const uint32_t*>(prev);
+  auto* r = reinterpret_cast<uint32_t*>(ray);
+  for (int x = x0; x < x1; ++x) {
+    const uint32_t v = s[x], pv = p[x + dx];
+    const int a = std::min(prev_age[x + dx], limit) + 1;
+    const uint32_t valid =
+        0u - static_cast<uint32_t>((v & 0x7FFFFFFFu) <= 0x7F800000u);
+    r[x] = (v & valid) | (pv & ~valid);
+    age[x] = static_cast<int>(static_cast<uint32_t>(a) & ~valid);
+  }
+}
+
 // One vertical pass over the rows (down when dy = 1, up when dy = -1):
 // ray[j][x] is the first valid pixel at (x, y) - t * (dx_j, dy), t >= 0,
 // for dx_j = 0, 1, -1, kept for the previous row only, with t in age[j][x];
@@ -137,24 +172,21 @@ void OfferRays(const cv::Mat& d,
     TwoLowest* row = best->data() + static_cast<std::size_t>(y) * wz;
     for (int j = 0; j < 3; ++j) {
       const int dx = j == 0 ? 0 : j == 1 ? -1 : 1;  // previous-row offset
-      float* c = cur.data() + j * wz;
-      int* ca = cur_age.data() + j * wz;
-      const float* p = prev.data() + j * wz;
-      const int* pa = prev_age.data() + j * wz;
-      for (int x = 0; x < w; ++x) {
-        const int xp = x + dx;
-        if (!std::isnan(src[x])) {
-          c[x] = src[x];
-          ca[x] = 0;
-        } else if (xp >= 0 && xp < w) {
-          c[x] = p[xp];
-          ca[x] = std::min(pa[xp], limit) + 1;
-        } else {
-          c[x] = NAN;
-          ca[x] = 0;
-        }
-      }
+      AdvanceRay(src,
+                 prev.data() + j * wz,
+                 prev_age.data() + j * wz,
+                 dx,
+                 w,
+                 limit,
+                 cur.data() + j * wz,
+                 cur_age.data() + j * wz);
     }
+    std::swap(prev, cur);
+    std::swap(prev_age, cur_age);
+    // prev now holds this row's rays.
+    bool holes = false;
+    for (int x = 0; x < w; ++x) holes |= std::isnan(src[x]);
+    if (!holes) continue;
     if (with_rows) {
       float last = NAN;
       int age = 0;
@@ -185,15 +217,13 @@ void OfferRays(const cv::Mat& d,
       if (!std::isnan(src[x])) continue;
       TwoLowest& t = row[x];
       for (int j = 0; j < 3; ++j) {
-        if (cur_age[j * wz + x] <= limit) t.Offer(cur[j * wz + x]);
+        if (prev_age[j * wz + x] <= limit) t.Offer(prev[j * wz + x]);
       }
       if (with_rows) {
         if (along_age[x] <= limit) t.Offer(along[x]);
         if (along_age[wz + x] <= limit) t.Offer(along[wz + x]);
       }
     }
-    std::swap(prev, cur);
-    std::swap(prev_age, cur_age);
   }
 }
 

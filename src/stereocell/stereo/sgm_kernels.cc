@@ -322,11 +322,17 @@ SGM_AVX2 void CostRowAvx2(const SweepInput& in,
   }
 }
 
-// All paths of one pixel at once, 16 disparities per vector: each path's
-// L(d -+ 1) comes from loads one lane off (the guard lanes make the ends
-// 0xFFFF), the sum is written once. Measured on eval3 Adirondack (718 x
-// 496, 80 lanes): the fused loop takes about half the time of one path at
-// a time with in-register lane shifts.
+// All paths of one pixel at once, 16 disparities per vector: the sum is
+// written once. Path 0 (along the row) reads what the previous pixel has
+// just stored: its L(d -+ 1) are built in registers from whole-vector
+// loads, which the store buffer forwards; a load one lane off spans two
+// stores, is not forwarded and waited about 15 cycles a vector (perf:
+// 32 % of the sweep on sgm_bench's pair). The other paths read the
+// previous row, long stored, with loads one lane off (the guard lanes make
+// the ends 0xFFFF). min(L(d - 1), L(d + 1)) + P1 takes one saturating add
+// for the two. Measured on eval3 Adirondack (718 x 496, 80 lanes): the
+// fused loop takes about half the time of one path at a time with
+// in-register lane shifts.
 template <int kPaths>
 SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
                                const uint16_t* min_prev,
@@ -348,24 +354,37 @@ SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
     vjump[p] = _mm256_set1_epi16(static_cast<int16_t>(min_prev[p] + p2[p]));
     acc[p] = ones;
   }
+  // Path 0's previous L: vectors i - 1, i and i + 1 (0xFFFF past the ends).
+  __m256i row_before = ones;
+  __m256i row_at = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lp[0]));
   for (std::ptrdiff_t i = 0; i < vectors; ++i) {
     const __m256i cost = _mm256_cvtepu8_epi16(
         _mm_loadu_si128(reinterpret_cast<const __m128i*>(c + 16 * i)));
+    const __m256i row_after =
+        i + 1 < vectors ? _mm256_loadu_si256(reinterpret_cast<const __m256i*>(
+                              lp[0] + 16 * (i + 1)))
+                        : ones;
     __m256i total = _mm256_setzero_si256();
     for (int p = 0; p < kPaths; ++p) {
-      const uint16_t* q = lp[p] + 16 * i;
-      __m256i t = _mm256_min_epu16(
-          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q)), vjump[p]);
-      t = _mm256_min_epu16(
-          t,
-          _mm256_adds_epu16(
-              _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q - 1)),
-              vp1));
-      t = _mm256_min_epu16(
-          t,
-          _mm256_adds_epu16(
-              _mm256_loadu_si256(reinterpret_cast<const __m256i*>(q + 1)),
-              vp1));
+      __m256i q, neighbours;
+      if (p == 0) {
+        q = row_at;
+        // Lanes d - 1: the previous vector's last lane, then d = 0..14.
+        const __m256i below = _mm256_alignr_epi8(
+            q, _mm256_permute2x128_si256(row_before, q, 0x21), 14);
+        // Lanes d + 1: d = 1..15, then the next vector's first lane.
+        const __m256i above = _mm256_alignr_epi8(
+            _mm256_permute2x128_si256(q, row_after, 0x21), q, 2);
+        neighbours = _mm256_min_epu16(below, above);
+      } else {
+        const uint16_t* at = lp[p] + 16 * i;
+        q = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(at));
+        neighbours = _mm256_min_epu16(
+            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(at - 1)),
+            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(at + 1)));
+      }
+      __m256i t = _mm256_min_epu16(q, vjump[p]);
+      t = _mm256_min_epu16(t, _mm256_adds_epu16(neighbours, vp1));
       t = _mm256_add_epi16(_mm256_sub_epi16(t, vmin[p]), cost);
       if (i == vectors - 1) t = _mm256_or_si256(t, pad);
       _mm256_storeu_si256(reinterpret_cast<__m256i*>(l[p] + 16 * i), t);
@@ -373,6 +392,8 @@ SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
       total = _mm256_adds_epu16(total, t);
     }
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(s + 16 * i), total);
+    row_before = row_at;
+    row_at = row_after;
   }
   for (int p = 0; p < kPaths; ++p) min_new[p] = HorizontalMin(acc[p]);
 }
