@@ -69,6 +69,7 @@ struct RowSink {
 struct SweepScratch {
   std::vector<uint8_t> planes;
   std::vector<uint16_t> sum, paths, zero, mins;
+  std::vector<uint8_t> paths8, zero8, mins8;  // 8-bit path values
 };
 
 void Sweep(const SweepInput& input,

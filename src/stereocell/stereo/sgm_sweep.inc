@@ -40,21 +40,25 @@ SGM_TARGET void SGM_FN(CensusRows)(const cv::Mat& padded,
 // the buffer), so the kernels read L(d - 1) and L(d + 1) with plain
 // offset loads; a path without a previous pixel reads the zero block with
 // min 0, which gives L = C.
+// Lane is the type of the path values (uint16_t, or uint8_t where the
+// suffix has an 8-bit Pixel).
+template <class Lane>
 SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
                                   bool forward,
                                   const SweepBuffers& b,
+                                  const PathBuffers<Lane>& pb,
                                   const RowSink& sink) {
   static constexpr int kPreviousDx[3] = {0, -1, 1};
   const int w = in.width, h = in.height, n = in.num_disparities,
             stride = in.stride, p1 = in.p1;
-  const std::size_t block = static_cast<std::size_t>(stride) + 16;
+  const std::size_t block = pb.block;
   const int dir = forward ? 1 : -1;
   const int row_paths = in.diagonals ? 3 : 1;
   const uint16_t* p2 = in.p2_by_intensity_step;
-  uint16_t* prev[3] = {b.prev[0], b.prev[1], b.prev[2]};
-  uint16_t* cur[3] = {b.cur[0], b.cur[1], b.cur[2]};
-  uint16_t* min_prev[3] = {b.min_prev[0], b.min_prev[1], b.min_prev[2]};
-  uint16_t* min_cur[3] = {b.min_cur[0], b.min_cur[1], b.min_cur[2]};
+  Lane* prev[3] = {pb.prev[0], pb.prev[1], pb.prev[2]};
+  Lane* cur[3] = {pb.cur[0], pb.cur[1], pb.cur[2]};
+  Lane* min_prev[3] = {pb.min_prev[0], pb.min_prev[1], pb.min_prev[2]};
+  Lane* min_cur[3] = {pb.min_cur[0], pb.min_cur[1], pb.min_cur[2]};
   for (int i = 0; i < h; ++i) {
     const int y = forward ? i : h - 1 - i;
     const RowBuffers row = sink.begin(sink.context, y, b.sum);
@@ -66,25 +70,26 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
     const uint8_t* cost = row.cost;
     const uint8_t* g = in.gray->ptr<uint8_t>(y);
     const uint8_t* gp = i > 0 ? in.gray->ptr<uint8_t>(y - dir) : nullptr;
-    uint16_t h_min = 0;
+    Lane h_min = 0;
     int h_buffer = 0;
     for (int xi = 0; xi < w; ++xi) {
       const int x = forward ? xi : w - 1 - xi;
       const std::size_t at = static_cast<std::size_t>(x) * stride;
-      const uint16_t* from[4];
-      uint16_t* to[4];
-      uint16_t mins[4], p2s[4] = {0, 0, 0, 0}, new_mins[4];
+      const Lane* from[4];
+      Lane* to[4];
+      Lane mins[4], new_mins[4];
+      uint16_t p2s[4] = {0, 0, 0, 0};
       // Path 0: along the row.
-      from[0] = xi == 0 ? b.zero : b.horizontal[h_buffer ^ 1];
+      from[0] = xi == 0 ? pb.zero : pb.horizontal[h_buffer ^ 1];
       mins[0] = xi == 0 ? 0 : h_min;
       if (xi > 0) p2s[0] = p2[std::abs(g[x] - g[x - dir])];
-      to[0] = b.horizontal[h_buffer];
+      to[0] = pb.horizontal[h_buffer];
       // Paths 1..: from the previous row.
       for (int j = 0; j < row_paths; ++j) {
         const int xp = x + kPreviousDx[j];
         const bool start = i == 0 || xp < 0 || xp >= w;
         from[j + 1] =
-            start ? b.zero : prev[j] + static_cast<std::size_t>(xp) * block;
+            start ? pb.zero : prev[j] + static_cast<std::size_t>(xp) * block;
         mins[j + 1] = start ? 0 : min_prev[j][xp];
         if (!start) p2s[j + 1] = p2[std::abs(g[x] - gp[xp])];
         to[j + 1] = cur[j] + static_cast<std::size_t>(x) * block;
