@@ -156,27 +156,31 @@ TEST(SgmFast, CensusEqualsTheReferenceOnOddSizes) {
   }
 }
 
+// P2 60: the AVX2 sweep keeps its path values in 8 bits (64 + P2 < 128);
+// P2 100: in 16 bits.
 TEST(SgmFast, AggregationEqualsTheReferenceOnOddSizes) {
   const auto [left, right] = ShiftedPair(131, 67, 12);
-  for (int paths : {4, 8})
-    for (int n : {13, 32, 37})
-      for (int min_d : {0, 3})
-        for (bool simd : {false, true})
-          for (int threads : {1, 2}) {
-            SgmOptions o;
-            o.paths = paths;
-            o.range = {min_d, n};
-            o.use_simd = simd;
-            o.threads = threads;
-            const cv::Mat cl = CensusTransform(left, 9, 7);
-            const cv::Mat cr = CensusTransform(right, 9, 7);
-            const cv::Mat reference =
-                AggregateCosts(CostVolume(cl, cr, o.range), left, o);
-            const cv::Mat fast = AggregateCensusFast(cl, cr, left, o);
-            ASSERT_EQ(cv::norm(fast != reference, cv::NORM_L1), 0)
-                << "paths " << paths << " n " << n << " min " << min_d
-                << " simd " << simd << " threads " << threads;
-          }
+  for (int p2 : {60, 100})
+    for (int paths : {4, 8})
+      for (int n : {13, 32, 37, 70})
+        for (int min_d : {0, 3})
+          for (bool simd : {false, true})
+            for (int threads : {1, 2}) {
+              SgmOptions o;
+              o.p2 = p2;
+              o.paths = paths;
+              o.range = {min_d, n};
+              o.use_simd = simd;
+              o.threads = threads;
+              const cv::Mat cl = CensusTransform(left, 9, 7);
+              const cv::Mat cr = CensusTransform(right, 9, 7);
+              const cv::Mat reference =
+                  AggregateCosts(CostVolume(cl, cr, o.range), left, o);
+              const cv::Mat fast = AggregateCensusFast(cl, cr, left, o);
+              ASSERT_EQ(cv::norm(fast != reference, cv::NORM_L1), 0)
+                  << "p2 " << p2 << " paths " << paths << " n " << n << " min "
+                  << min_d << " simd " << simd << " threads " << threads;
+            }
 }
 
 // Bitwise equal maps, NaN in the same places.
