@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace stereocell::stereo {
@@ -155,21 +156,19 @@ void AdvanceRay(const float* __restrict src,
 // ray[j][x] is the first valid pixel at (x, y) - t * (dx_j, dy), t >= 0,
 // for dx_j = 0, 1, -1, kept for the previous row only, with t in age[j][x];
 // every hole offers the three rays, plus the two along its row when
-// `with_rows`, that end within max_ray steps (0: any).
-void OfferRays(const cv::Mat& d,
-               int dy,
-               bool with_rows,
-               int max_ray,
-               std::vector<TwoLowest>* best) {
+// `with_rows`, that end within max_ray steps (0: any), to its entry of
+// `best` (only the holes' entries are written).
+void OfferRays(
+    const cv::Mat& d, int dy, bool with_rows, int max_ray, TwoLowest* best) {
   const int w = d.cols, h = d.rows;
   const auto wz = static_cast<std::size_t>(w);
   const int limit = max_ray > 0 ? max_ray : std::numeric_limits<int>::max();
-  std::vector<float> prev(3 * wz, NAN), cur(3 * wz), along(2 * wz);
-  std::vector<int> prev_age(3 * wz, 0), cur_age(3 * wz), along_age(2 * wz);
+  std::vector<float> prev(3 * wz, NAN), cur(3 * wz);
+  std::vector<int> prev_age(3 * wz, 0), cur_age(3 * wz);
   for (int i = 0; i < h; ++i) {
     const int y = dy > 0 ? i : h - 1 - i;
     const float* src = d.ptr<float>(y);
-    TwoLowest* row = best->data() + static_cast<std::size_t>(y) * wz;
+    TwoLowest* row = best + static_cast<std::size_t>(y) * wz;
     for (int j = 0; j < 3; ++j) {
       const int dx = j == 0 ? 0 : j == 1 ? -1 : 1;  // previous-row offset
       AdvanceRay(src,
@@ -183,45 +182,26 @@ void OfferRays(const cv::Mat& d,
     }
     std::swap(prev, cur);
     std::swap(prev_age, cur_age);
-    // prev now holds this row's rays.
-    bool holes = false;
-    for (int x = 0; x < w; ++x) holes |= std::isnan(src[x]);
-    if (!holes) continue;
-    if (with_rows) {
-      float last = NAN;
-      int age = 0;
-      for (int x = 0; x < w; ++x) {
-        if (!std::isnan(src[x])) {
-          last = src[x];
-          age = 0;
-        } else {
-          age = std::min(age, limit) + 1;
+    // prev now holds this row's rays; the holes come in runs [a, x), whose
+    // rays along the row end at a - 1 and x.
+    for (int x = 0; x < w;) {
+      if (!std::isnan(src[x])) {
+        ++x;
+        continue;
+      }
+      const int a = x;
+      while (x < w && std::isnan(src[x])) ++x;
+      const float left = a > 0 ? src[a - 1] : NAN;
+      const float right = x < w ? src[x] : NAN;
+      for (int k = a; k < x; ++k) {
+        TwoLowest& t = row[k] = TwoLowest{};
+        for (int j = 0; j < 3; ++j) {
+          if (prev_age[j * wz + k] <= limit) t.Offer(prev[j * wz + k]);
         }
-        along[x] = last;
-        along_age[x] = age;
-      }
-      last = NAN;
-      age = 0;
-      for (int x = w - 1; x >= 0; --x) {
-        if (!std::isnan(src[x])) {
-          last = src[x];
-          age = 0;
-        } else {
-          age = std::min(age, limit) + 1;
+        if (with_rows) {
+          if (k - a + 1 <= limit) t.Offer(left);
+          if (x - k <= limit) t.Offer(right);
         }
-        along[wz + x] = last;
-        along_age[wz + x] = age;
-      }
-    }
-    for (int x = 0; x < w; ++x) {
-      if (!std::isnan(src[x])) continue;
-      TwoLowest& t = row[x];
-      for (int j = 0; j < 3; ++j) {
-        if (prev_age[j * wz + x] <= limit) t.Offer(prev[j * wz + x]);
-      }
-      if (with_rows) {
-        if (along_age[x] <= limit) t.Offer(along[x]);
-        if (along_age[wz + x] <= limit) t.Offer(along[wz + x]);
       }
     }
   }
@@ -240,13 +220,16 @@ cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity,
   // candidates. On a 718 x 496 map with 12 % holes this takes about a
   // third of the time of eight full-image ray maps.
   // The two passes run in parallel, each keeping its own two smallest.
-  std::vector<TwoLowest> down(static_cast<std::size_t>(w) * h),
-      up(static_cast<std::size_t>(w) * h);
+  // Only the holes' entries are written, and read.
+  const auto down = std::make_unique_for_overwrite<TwoLowest[]>(
+      static_cast<std::size_t>(w) * h);
+  const auto up = std::make_unique_for_overwrite<TwoLowest[]>(
+      static_cast<std::size_t>(w) * h);
   ParallelFor(2, [&](std::size_t i) {
     if (i == 0) {
-      OfferRays(disparity, 1, true, max_ray_px, &down);
+      OfferRays(disparity, 1, true, max_ray_px, down.get());
     } else {
-      OfferRays(disparity, -1, false, max_ray_px, &up);
+      OfferRays(disparity, -1, false, max_ray_px, up.get());
     }
   });
   cv::Mat out = disparity.clone();
@@ -292,21 +275,29 @@ cv::Mat MedianFilterDisparity(const cv::Mat& disparity, int size) {
     }
   }
   cv::Mat out(disparity.size(), CV_32F, cv::Scalar(NAN));
+  // The whole windows at once (a masked copy); then the rest one by one.
+  if (!fast.empty()) {
+    const cv::Rect inner(r, r, w - 2 * r, h - 2 * r);
+    if (full_window.empty()) {
+      fast(inner).copyTo(out(inner));
+    } else {
+      fast(inner).copyTo(out(inner), full_window(inner));
+    }
+  }
   std::vector<float> window;
   window.reserve(static_cast<std::size_t>(size) * size);
   for (int y = 0; y < h; ++y) {
     const float* src = disparity.ptr<float>(y);
     const uchar* whole = full_window.empty() ? nullptr : full_window.ptr(y);
-    const float* quick = fast.empty() ? nullptr : fast.ptr<float>(y);
-    const bool inner_row = y >= r && y < h - r;
+    const bool inner_row = !fast.empty() && y >= r && y < h - r;
     float* dst = out.ptr<float>(y);
     for (int x = 0; x < w; ++x) {
-      if (std::isnan(src[x])) continue;
-      if (quick != nullptr && inner_row && x >= r && x < w - r &&
+      if (inner_row && x >= r && x < w - r &&
           (whole == nullptr || whole[x] != 0)) {
-        dst[x] = quick[x];
+        if (whole == nullptr) x = w - r - 1;  // the inner part is done
         continue;
       }
+      if (std::isnan(src[x])) continue;
       window.clear();
       for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
         const float* s = disparity.ptr<float>(yy);

@@ -551,45 +551,55 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
   const __m256i ones = _mm256_set1_epi16(-1);
   const __m256i lane =
       _mm256_setr_epi16(0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15);
+  // A pixel whose right pixels all exist masks only the lanes past
+  // num_disparities, in the vectors that have them.
+  const __m256i last_lane =
+      _mm256_set1_epi16(static_cast<int16_t>(o.num_disparities - 1));
+  alignas(32) uint16_t low[16], next[16];
   for (int x = 0; x < w; ++x) {
     out[x] = NAN;
     const uint16_t* s = sum + static_cast<std::size_t>(x) * o.stride;
     const auto [k_lo, k_hi] = ValidLanes(x, o);
     if (k_lo >= k_hi) continue;
+    const bool all_valid = k_lo == 0 && k_hi == o.num_disparities;
     const __m256i lo = _mm256_set1_epi16(static_cast<int16_t>(k_lo));
-    const __m256i hi = _mm256_set1_epi16(static_cast<int16_t>(k_hi));
+    const __m256i hi_last = _mm256_set1_epi16(static_cast<int16_t>(k_hi - 1));
     // q of lane 0: origin - (x - min_disparity).
     const int q0 = origin - x + o.min_disparity;
     uint16_t* rc = scratch->right_cost.data() + q0;
     int16_t* rl = scratch->right_lane.data() + q0;
-    __m256i vmin = ones;
-    // Each lane's first smallest value's disparity, so that the winner
-    // needs no second pass (equal values: the smallest disparity, as the
-    // scalar kernel takes it).
-    __m256i vbest_k = ones;
+    // Per lane position, over the vectors: the smallest value, the first
+    // disparity holding it (equal values: the smallest disparity, as the
+    // scalar kernel takes it), and the second smallest value (the smallest
+    // once one copy of the smallest is left out), from which the best
+    // non-adjacent lane follows without a second pass.
+    __m256i vmin = ones, vnext = ones, vbest_k = ones;
     for (std::ptrdiff_t i = 0; i < vectors; ++i) {
       const __m256i k = _mm256_add_epi16(lane, _mm256_set1_epi16(16 * i));
-      const __m256i invalid = _mm256_or_si256(
-          _mm256_cmpgt_epi16(lo, k),
-          _mm256_cmpgt_epi16(k, _mm256_sub_epi16(hi, _mm256_set1_epi16(1))));
-      const __m256i v = _mm256_or_si256(
-          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * i)),
-          invalid);
-      const __m256i smaller =
-          _mm256_andnot_si256(_mm256_cmpeq_epi16(v, vmin),
-                              _mm256_cmpeq_epi16(_mm256_min_epu16(v, vmin), v));
-      vbest_k = _mm256_blendv_epi8(vbest_k, k, smaller);
-      vmin = _mm256_min_epu16(vmin, v);
+      __m256i v =
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * i));
+      if (!all_valid) {
+        v = _mm256_or_si256(v,
+                            _mm256_or_si256(_mm256_cmpgt_epi16(lo, k),
+                                            _mm256_cmpgt_epi16(k, hi_last)));
+      } else if (16 * (i + 1) > o.num_disparities) {
+        v = _mm256_or_si256(v, _mm256_cmpgt_epi16(k, last_lane));
+      }
+      const __m256i smaller = _mm256_min_epu16(v, vmin);
+      vnext = _mm256_min_epu16(vnext, _mm256_max_epu16(v, vmin));
+      // Where the minimum did not change, the old disparity stays.
+      vbest_k =
+          _mm256_blendv_epi8(k, vbest_k, _mm256_cmpeq_epi16(smaller, vmin));
+      vmin = smaller;
       auto* rcp = reinterpret_cast<__m256i*>(rc + 16 * i);
       auto* rlp = reinterpret_cast<__m256i*>(rl + 16 * i);
       const __m256i old = _mm256_loadu_si256(rcp);
-      // v < old, unsigned: min(v, old) == v and v != old.
-      const __m256i less =
-          _mm256_andnot_si256(_mm256_cmpeq_epi16(v, old),
-                              _mm256_cmpeq_epi16(_mm256_min_epu16(v, old), v));
-      _mm256_storeu_si256(rcp, _mm256_min_epu16(v, old));
-      _mm256_storeu_si256(rlp,
-                          _mm256_blendv_epi8(_mm256_loadu_si256(rlp), k, less));
+      const __m256i least = _mm256_min_epu16(v, old);
+      _mm256_storeu_si256(rcp, least);
+      _mm256_storeu_si256(
+          rlp,
+          _mm256_blendv_epi8(
+              k, _mm256_loadu_si256(rlp), _mm256_cmpeq_epi16(least, old)));
     }
     const uint16_t best_value = HorizontalMin(vmin);
     const __m256i vbest = _mm256_set1_epi16(static_cast<int16_t>(best_value));
@@ -602,11 +612,10 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
     }
     for (std::ptrdiff_t i = 0; i < vectors && k_best < 0; ++i) {
       const __m256i k = _mm256_add_epi16(lane, _mm256_set1_epi16(16 * i));
-      const __m256i valid = _mm256_andnot_si256(
-          _mm256_or_si256(_mm256_cmpgt_epi16(lo, k),
-                          _mm256_cmpgt_epi16(
-                              k, _mm256_sub_epi16(hi, _mm256_set1_epi16(1)))),
-          ones);
+      const __m256i valid =
+          _mm256_andnot_si256(_mm256_or_si256(_mm256_cmpgt_epi16(lo, k),
+                                              _mm256_cmpgt_epi16(k, hi_last)),
+                              ones);
       const __m256i v =
           _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * i));
       const auto mask = static_cast<uint32_t>(_mm256_movemask_epi8(
@@ -614,25 +623,19 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
       if (mask != 0) k_best = 16 * i + __builtin_ctz(mask) / 2;
     }
     scratch->best[static_cast<std::size_t>(x)] = k_best;
-    const __m256i vk = _mm256_set1_epi16(static_cast<int16_t>(k_best));
-    const __m256i two = _mm256_set1_epi16(2);
-    __m256i vsecond = ones;
-    for (std::ptrdiff_t i = 0; i < vectors; ++i) {
-      const __m256i k = _mm256_add_epi16(lane, _mm256_set1_epi16(16 * i));
-      const __m256i excluded = _mm256_or_si256(
-          _mm256_or_si256(_mm256_cmpgt_epi16(lo, k),
-                          _mm256_cmpgt_epi16(
-                              k, _mm256_sub_epi16(hi, _mm256_set1_epi16(1)))),
-          _mm256_cmpgt_epi16(two, _mm256_abs_epi16(_mm256_sub_epi16(k, vk))));
-      vsecond = _mm256_min_epu16(
-          vsecond,
-          _mm256_or_si256(
-              _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * i)),
-              excluded));
+    // The best non-adjacent lane: every lane position's smallest, where the
+    // three lanes around the winner are left out of theirs.
+    _mm256_store_si256(reinterpret_cast<__m256i*>(low), vmin);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(next), vnext);
+    for (int k = std::max(k_lo, k_best - 1); k <= k_best + 1 && k < k_hi; ++k) {
+      uint16_t& at = low[k % 16];
+      if (s[k] == at) at = next[k % 16];
     }
+    const uint16_t second =
+        HorizontalMin(_mm256_load_si256(reinterpret_cast<const __m256i*>(low)));
     out[x] = Decide(s,
                     k_best,
-                    HorizontalMin(vsecond),
+                    second,
                     k_lo,
                     k_hi,
                     o,

@@ -195,6 +195,49 @@ void ExpectSameDisparity(const cv::Mat& a, const cv::Mat& b) {
   EXPECT_EQ(differ, 0);
 }
 
+// The AVX2 winner against the portable one on random rows of sums: small
+// values (many ties), values up to the 16-bit limit (saturated lanes), odd
+// widths and ranges with and without a minimum disparity; winners,
+// uniqueness, sub-pixel values, left-right check and confidence alike.
+TEST(SgmFast, WinnerTakesAllEqualsThePortableOneOnRandomSums) {
+  if (!sgm_internal::CpuHasAvx2()) GTEST_SKIP() << "no AVX2 on this CPU";
+  cv::RNG rng(7);
+  int rows = 0;
+  for (int n : {1, 5, 16, 37, 64, 100})
+    for (int min_d : {0, 4, -3})
+      for (int top : {8, 400, 0xFFFF})
+        for (double uniqueness : {1.0, 0.9}) {
+          sgm_internal::WtaInput in;
+          in.width = 53 + n;
+          in.min_disparity = min_d;
+          in.num_disparities = n;
+          in.stride = sgm_internal::PaddedStride(n);
+          in.uniqueness = uniqueness;
+          in.lr_max_diff = n % 2 == 0 ? 1 : -1;
+          std::vector<uint16_t> sum(static_cast<std::size_t>(in.width) *
+                                    in.stride);
+          for (auto& v : sum) {
+            v = static_cast<uint16_t>(rng.uniform(0, top + 1));
+            if (top == 0xFFFF && rng.uniform(0, 4) == 0) v = 0xFFFF;
+          }
+          std::vector<float> fast(in.width), portable(in.width);
+          std::vector<uint8_t> fast_c(in.width), portable_c(in.width);
+          sgm_internal::WinnerTakesAllRow(
+              sum.data(), in, true, fast.data(), fast_c.data());
+          sgm_internal::WinnerTakesAllRow(
+              sum.data(), in, false, portable.data(), portable_c.data());
+          for (int x = 0; x < in.width; ++x) {
+            const float a = fast[x], b = portable[x];
+            ASSERT_TRUE((std::isnan(a) && std::isnan(b)) || a == b)
+                << "n " << n << " min " << min_d << " top " << top << " x " << x
+                << ": " << a << " against " << b;
+            ASSERT_EQ(fast_c[x], portable_c[x]) << "n " << n << " x " << x;
+          }
+          ++rows;
+        }
+  EXPECT_EQ(rows, 6 * 3 * 3 * 2);
+}
+
 TEST(SgmFast, DisparityEqualsTheReferenceOn631x479) {
   const auto [left, right] = ShiftedPair(631, 479, 13);
   for (const DisparityRange range : {DisparityRange{0, 48}, {3, 45}}) {
