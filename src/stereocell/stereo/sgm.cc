@@ -309,10 +309,10 @@ class LaneBuffer {
 
 // Where the two sweeps meet. The first sweep to reach a row computes its
 // costs into the cost volume and writes its sums straight into the sum
-// volume; the second waits for those costs (only where the sweeps cross:
-// elsewhere they are long done), fills its own row buffer, waits for the
-// first's sums, adds them, and hands the complete row on. Sharing the costs
-// saves the second sweep a quarter of its work.
+// volume; the second waits for those sums (only where the sweeps cross:
+// elsewhere they are long done), adds them to its own as it goes (one pass
+// less over the row than adding afterwards), and hands the complete row
+// on. Sharing the costs saves the second sweep a quarter of its work.
 class SweepMerger {
  public:
   using Complete = std::function<void(int y, const uint16_t* row)>;
@@ -363,8 +363,8 @@ class SweepMerger {
       StateOf(y) = kClaimed;
       return {SumRow(y), CostRow(y), true};
     }
-    changed_.wait(lock, [&] { return StateOf(y) >= kCostReady; });
-    return {own, CostRow(y), false};
+    changed_.wait(lock, [&] { return StateOf(y) == kParked; });
+    return {own, CostRow(y), false, SumRow(y)};
   }
 
   void Advance(int y, State state) {
@@ -376,19 +376,11 @@ class SweepMerger {
   }
 
   void End(int y, uint16_t* row) {
-    const uint16_t* parked = SumRow(y);
-    if (row == parked) {
+    if (row == SumRow(y)) {
       Advance(y, kParked);
-      return;
+    } else {
+      complete_(y, row);
     }
-    {
-      std::unique_lock<std::mutex> lock(mutex_);
-      changed_.wait(lock, [&] { return StateOf(y) == kParked; });
-    }
-    for (std::size_t i = 0; i < lanes_; ++i) {
-      row[i] = static_cast<uint16_t>(row[i] + parked[i]);
-    }
-    complete_(y, row);
   }
 
   std::size_t lanes_, cost_pitch_;

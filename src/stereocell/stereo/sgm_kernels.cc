@@ -206,10 +206,15 @@ inline void PixelGeneric(const uint16_t* const* lp,
                          uint16_t* const* l,
                          uint16_t* min_new,
                          uint16_t* s,
+                         const uint16_t* add,
                          int p1,
                          int n,
                          int stride) {
-  std::fill(s, s + n, uint16_t{0});
+  if (add != nullptr) {
+    std::copy(add, add + n, s);
+  } else {
+    std::fill(s, s + n, uint16_t{0});
+  }
   for (int p = 0; p < kPaths; ++p) {
     min_new[p] =
         StepGeneric(lp[p], min_prev[p], c, l[p], s, p1, p2[p], n, stride);
@@ -349,6 +354,7 @@ SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
                                uint16_t* const* l,
                                uint16_t* min_new,
                                uint16_t* s,
+                               const uint16_t* add,
                                int p1,
                                int n,
                                int stride) {
@@ -399,6 +405,12 @@ SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
       acc[p] = _mm256_min_epu16(acc[p], t);
       total = _mm256_adds_epu16(total, t);
     }
+    if (add != nullptr) {  // the other sweep's paths (wrapping, as the
+                           // reference adds)
+      total = _mm256_add_epi16(
+          total,
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(add + 16 * i)));
+    }
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(s + 16 * i), total);
     row_before = row_at;
     row_at = row_after;
@@ -433,6 +445,7 @@ SGM_AVX2 inline void PixelAvx2(const uint8_t* const* lp,
                                uint8_t* const* l,
                                uint8_t* min_new,
                                uint16_t* s,
+                               const uint16_t* add,
                                int p1,
                                int n,
                                int stride) {
@@ -522,8 +535,19 @@ SGM_AVX2 inline void PixelAvx2(const uint8_t* const* lp,
       hi = _mm256_add_epi16(
           hi, _mm256_cvtepu8_epi16(_mm256_extracti128_si256(pair[1], 1)));
     }
+    if (add != nullptr) {
+      lo = _mm256_add_epi16(
+          lo,
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(add + 32 * i)));
+    }
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(s + 32 * i), lo);
     if (32 * i + 16 < stride) {
+      if (add != nullptr) {
+        hi = _mm256_add_epi16(
+            hi,
+            _mm256_loadu_si256(
+                reinterpret_cast<const __m256i*>(add + 32 * i + 16)));
+      }
       _mm256_storeu_si256(reinterpret_cast<__m256i*>(s + 32 * i + 16), hi);
     }
     row_before = row_at;

@@ -49,11 +49,14 @@ struct SweepInput {
 // begin(y, own) returns the sum buffer to fill (`own` or one of the sink's)
 // and the cost row (W * stride lanes, plus 32 bytes of slack) with
 // compute_cost telling the sweep to compute it and then call
-// cost_ready(y); end receives the filled sums and may modify them.
+// cost_ready(y), and `add` (may be null): sums the sweep adds to its own
+// (W * stride lanes, wrapping as the reference adds); end receives the
+// filled sums.
 struct RowBuffers {
   uint16_t* sum = nullptr;
   uint8_t* cost = nullptr;
   bool compute_cost = false;
+  const uint16_t* add = nullptr;
 };
 struct RowSink {
   RowBuffers (*begin)(void* context, int y, uint16_t* own) = nullptr;

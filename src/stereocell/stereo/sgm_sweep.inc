@@ -67,6 +67,7 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
       sink.cost_ready(sink.context, y);
     }
     uint16_t* sum = row.sum;
+    const uint16_t* add = row.add;
     const uint8_t* cost = row.cost;
     const uint8_t* g = in.gray->ptr<uint8_t>(y);
     const uint8_t* gp = i > 0 ? in.gray->ptr<uint8_t>(y - dir) : nullptr;
@@ -96,10 +97,12 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
       }
       if (row_paths == 3) {
         SGM_FN(Pixel)<4>(from, mins, p2s, cost + at, to, new_mins,
-                         sum + at, p1, n, stride);
+                         sum + at, add == nullptr ? nullptr : add + at, p1, n,
+                         stride);
       } else {
         SGM_FN(Pixel)<2>(from, mins, p2s, cost + at, to, new_mins,
-                         sum + at, p1, n, stride);
+                         sum + at, add == nullptr ? nullptr : add + at, p1, n,
+                         stride);
       }
       h_min = new_mins[0];
       for (int j = 0; j < row_paths; ++j) min_cur[j][x] = new_mins[j + 1];
