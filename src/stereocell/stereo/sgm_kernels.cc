@@ -28,6 +28,7 @@ struct SweepBuffers {
   uint8_t* planes = nullptr;
   std::size_t plane_size = 0;
   std::size_t plane_offset = 0;
+  bool bitalg = false;  // the AVX2 cost row may use AVX-512 BITALG
 };
 
 // The path values L of one sweep, in 16-bit lanes or (when they fit, see
@@ -247,6 +248,64 @@ SGM_AVX2 inline __m256i PaddingMask(int n) {
   return _mm256_cmpgt_epi16(lane, _mm256_set1_epi16(real - 1));
 }
 
+// The per-pixel part of CostRowAvx2 where the CPU counts the bits of each
+// byte itself (AVX-512 BITALG, on 256-bit vectors): one instruction per
+// plane instead of the nibble table's six. Measured on sgm_bench's pair:
+// the cost rows in half the time.
+#define SGM_BITALG                                               \
+  __attribute__((target("avx2,popcnt,avx512f,avx512vl,avx512bw," \
+                        "avx512bitalg")))
+SGM_BITALG void CostPixelsBitalg(const SweepInput& in,
+                                 int y,
+                                 uint8_t* out,
+                                 const SweepBuffers& b) {
+  const auto* cl = in.census_left->ptr<uint64_t>(y);
+  const int w = in.width, n = in.num_disparities, stride = in.stride,
+            dmin = in.min_disparity;
+  const std::size_t plane = b.plane_size;
+  const int vectors = (stride + 31) / 32;
+  for (int x = 0; x < w; ++x) {
+    uint8_t* o = out + static_cast<std::size_t>(x) * stride;
+    const uint64_t l = cl[x];
+    __m256i lb[8];
+    for (int k = 0; k < 8; ++k) {
+      lb[k] = _mm256_set1_epi8(static_cast<char>(l >> (8 * k)));
+    }
+    const std::size_t j0 =
+        static_cast<std::size_t>(w - 1 - x + dmin) + b.plane_offset;
+    for (std::ptrdiff_t i = 0; i < vectors; ++i) {
+      __m256i acc = _mm256_setzero_si256();
+      for (int k = 0; k < 8; ++k) {
+        acc = _mm256_add_epi8(
+            acc,
+            _mm256_popcnt_epi8(_mm256_xor_si256(
+                _mm256_loadu_si256(reinterpret_cast<const __m256i*>(
+                    b.planes + plane * k + j0 + 32 * i)),
+                lb[k])));
+      }
+      _mm256_storeu_si256(reinterpret_cast<__m256i*>(o + 32 * i), acc);
+    }
+    const int k_lo = std::clamp(x - dmin - w + 1, 0, n);
+    const int k_hi = std::clamp(x - dmin + 1, 0, n);
+    std::fill(o, o + k_lo, kOutside);
+    std::fill(o + k_hi, o + n, kOutside);
+  }
+}
+
+// STEREOCELL_NO_AVX512 set (to anything) keeps to AVX2: for tests of the
+// AVX2 kernels on CPUs that have both.
+bool CpuHasBitalg() {
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512f") &&
+           __builtin_cpu_supports("avx512vl") &&
+           __builtin_cpu_supports("avx512bw") &&
+           __builtin_cpu_supports("avx512bitalg") &&
+           std::getenv("STEREOCELL_NO_AVX512") == nullptr;
+  }();
+  return has;
+}
+
 // Hamming costs of row y, 32 lanes at a time: the right census row is
 // split into 8 byte planes stored in reverse (lane k of left pixel x is
 // then at plane index j0 + k), and each byte's popcount comes from a
@@ -268,6 +327,10 @@ SGM_AVX2 void CostRowAvx2(const SweepInput& in,
     for (int k = 0; k < 8; ++k) {
       b.planes[plane * k + j] = static_cast<uint8_t>(v >> (8 * k));
     }
+  }
+  if (b.bitalg) {
+    CostPixelsBitalg(in, y, out, b);
+    return;
   }
   const __m256i lut = _mm256_setr_epi8(0,
                                        1,
@@ -751,6 +814,9 @@ void Sweep(const SweepInput& input,
                  96;
   scratch->planes.assign(b.plane_size * 8, 0);
   b.planes = scratch->planes.data();
+#ifdef STEREOCELL_SGM_X86
+  b.bitalg = simd && CpuHasBitalg();
+#endif
   // One path buffer: a leading guard block, then W blocks, guards 0xFF..;
   // then the row-path pair, the zero block and the mins.
   auto paths = [&](auto* pb,
