@@ -1,6 +1,6 @@
 # Google Benchmark binaries; run by `make bench`, never by ctest.
 function(stereocell_add_bench name)
-  add_executable(${name} ${ARGN})
+  add_executable(${name} ${ARGN} keep_freed_memory.cc)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE stereocell_rectify stereocell_stereo
                         benchmark::benchmark)

@@ -252,9 +252,10 @@ SGM_AVX2 inline __m256i PaddingMask(int n) {
 // byte itself (AVX-512 BITALG, on 256-bit vectors): one instruction per
 // plane instead of the nibble table's six. Measured on sgm_bench's pair:
 // the cost rows in half the time.
-#define SGM_BITALG                                               \
-  __attribute__((target("avx2,popcnt,avx512f,avx512vl,avx512bw," \
-                        "avx512bitalg")))
+#define SGM_BITALG                                    \
+  __attribute__((                                     \
+      target("avx2,popcnt,avx512f,avx512vl,avx512bw," \
+             "avx512bitalg")))
 SGM_BITALG void CostPixelsBitalg(const SweepInput& in,
                                  int y,
                                  uint8_t* out,
@@ -711,15 +712,23 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
     }
     scratch->best[static_cast<std::size_t>(x)] = k_best;
     // The best non-adjacent lane: every lane position's smallest, where the
-    // three lanes around the winner are left out of theirs.
+    // three positions of the lanes around the winner take theirs with that
+    // lane left out (kept out of the vector minimum, then looked at one by
+    // one: a narrow store into the vector before a wide load would stall).
+    const __m256i around = _mm256_cmpgt_epi16(
+        _mm256_set1_epi16(3),
+        _mm256_and_si256(
+            _mm256_sub_epi16(
+                lane, _mm256_set1_epi16(static_cast<int16_t>(k_best - 1))),
+            _mm256_set1_epi16(15)));
+    uint16_t second = HorizontalMin(_mm256_or_si256(vmin, around));
     _mm256_store_si256(reinterpret_cast<__m256i*>(low), vmin);
     _mm256_store_si256(reinterpret_cast<__m256i*>(next), vnext);
-    for (int k = std::max(k_lo, k_best - 1); k <= k_best + 1 && k < k_hi; ++k) {
-      uint16_t& at = low[k % 16];
-      if (s[k] == at) at = next[k % 16];
+    for (int k = k_best - 1; k <= k_best + 1; ++k) {
+      const int j = k & 15;
+      const bool left_out = k >= k_lo && k < k_hi && s[k] == low[j];
+      second = std::min(second, left_out ? next[j] : low[j]);
     }
-    const uint16_t second =
-        HorizontalMin(_mm256_load_si256(reinterpret_cast<const __m256i*>(low)));
     out[x] = Decide(s,
                     k_best,
                     second,
