@@ -10,7 +10,12 @@
 #define SGM_CAT(a, b) SGM_CAT2(a, b)
 #define SGM_FN(name) SGM_CAT(name, SGM_SUFFIX)
 
-// Census of rows [y0, y1) from the border-replicated image `padded`.
+// Census of rows [y0, y1) from the border-replicated image `padded`. The
+// bits are gathered byte by byte (plane k: bits 8k..8k+7 of every pixel's
+// code, each window pixel doubling its plane and adding its bit), which
+// the compiler vectorises 32 pixels to an instruction, then interleaved
+// into the 64-bit codes: measured on sgm_bench's pair, several times
+// faster than shifting 64-bit codes four pixels at a time.
 SGM_TARGET void SGM_FN(CensusRows)(const cv::Mat& padded,
                                    int census_width,
                                    int census_height,
@@ -18,19 +23,32 @@ SGM_TARGET void SGM_FN(CensusRows)(const cv::Mat& padded,
                                    int y1,
                                    cv::Mat* out) {
   const int hw = census_width / 2, hh = census_height / 2, cols = out->cols;
+  const int bits = census_width * census_height - 1;  // at most 63
+  const auto wz = static_cast<std::size_t>(cols);
+  std::vector<uint8_t> planes(8 * wz);
   for (int y = y0; y < y1; ++y) {
-    auto* code = out->ptr<uint64_t>(y);
-    for (int x = 0; x < cols; ++x) code[x] = 0;
+    std::fill(planes.begin(), planes.end(), uint8_t{0});
     const uint8_t* centre = padded.ptr<uint8_t>(y + hh) + hw;
+    int bit = bits - 1;  // of the next window pixel, row-major
     for (int dy = -hh; dy <= hh; ++dy) {
       const uint8_t* row = padded.ptr<uint8_t>(y + hh + dy) + hw;
       for (int dx = -hw; dx <= hw; ++dx) {
         if (dx == 0 && dy == 0) continue;
-        const uint8_t* p = row + dx;
+        const uint8_t* __restrict p = row + dx;
+        uint8_t* __restrict plane = planes.data() + wz * (bit / 8);
         for (int x = 0; x < cols; ++x) {
-          code[x] = (code[x] << 1) | static_cast<uint64_t>(p[x] < centre[x]);
+          plane[x] = static_cast<uint8_t>(plane[x] * 2 + (p[x] < centre[x]));
         }
+        --bit;
       }
+    }
+    auto* code = out->ptr<uint64_t>(y);
+    for (int x = 0; x < cols; ++x) {
+      uint64_t c = 0;
+      for (int k = 0; k < 8; ++k) {
+        c |= static_cast<uint64_t>(planes[wz * k + x]) << (8 * k);
+      }
+      code[x] = c;
     }
   }
 }
@@ -96,12 +114,28 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
         to[j + 1] = cur[j] + static_cast<std::size_t>(x) * block;
       }
       if (row_paths == 3) {
-        SGM_FN(Pixel)<4>(from, mins, p2s, cost + at, to, new_mins,
-                         sum + at, add == nullptr ? nullptr : add + at, p1, n,
+        SGM_FN(Pixel)<4>(from,
+                         mins,
+                         p2s,
+                         cost + at,
+                         to,
+                         new_mins,
+                         sum + at,
+                         add == nullptr ? nullptr : add + at,
+                         p1,
+                         n,
                          stride);
       } else {
-        SGM_FN(Pixel)<2>(from, mins, p2s, cost + at, to, new_mins,
-                         sum + at, add == nullptr ? nullptr : add + at, p1, n,
+        SGM_FN(Pixel)<2>(from,
+                         mins,
+                         p2s,
+                         cost + at,
+                         to,
+                         new_mins,
+                         sum + at,
+                         add == nullptr ? nullptr : add + at,
+                         p1,
+                         n,
                          stride);
       }
       h_min = new_mins[0];
