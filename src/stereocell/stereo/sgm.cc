@@ -191,8 +191,12 @@ void PostProcess(const SgmOptions& options,
       const float* d = out.ptr<float>(y);
       short* f = fixed.ptr<short>(y);
       for (int x = 0; x < out.cols; ++x) {
+        // std::lround(d * 16), inline: the call was 1 ms a Middlebury
+        // scene. In double, v + 0.5 is exact for every float v.
+        const double v = static_cast<double>(d[x] * 16);
+        const double away = v >= 0 ? v + 0.5 : v - 0.5;
         f[x] = std::isnan(d[x]) ? invalid
-                                : static_cast<short>(std::lround(d[x] * 16));
+                                : static_cast<short>(static_cast<int>(away));
       }
     }
     cv::filterSpeckles(
