@@ -247,21 +247,27 @@ cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity,
   return max_ray_px > 0 ? out : FillDisparityHoles(out);
 }
 
-cv::Mat MedianFilterDisparity(const cv::Mat& disparity, int size) {
-  STEREOCELL_CHECK(disparity.type() == CV_32FC1);
-  STEREOCELL_CHECK(size == 3 || size == 5);
+namespace {
+
+// The median of MedianFilterDisparity over image rows [y0, y1) into out.
+void MedianRows(
+    const cv::Mat& disparity, int size, int y0, int y1, cv::Mat* out) {
   const int w = disparity.cols, h = disparity.rows, r = size / 2;
   // Where the whole window is inside the image and valid, the median of
   // all size^2 values is OpenCV's medianBlur (a vectorised sorting
   // network: on a filled 718 x 496 map about 40x faster than the per-pixel
-  // selection below, which handles the rest).
+  // selection below, which handles the rest), run on the band's rows and r
+  // more on either side, a copy of its own, so that no window reaches past
+  // it.
+  const int a = std::max(0, y0 - r), b = std::min(h, y1 + r);
   cv::Mat full_window;  // empty: every window is whole (no NaN)
   cv::Mat fast;
-  if (w > 2 * r && h > 2 * r) {
-    if (cv::checkRange(disparity)) {
-      cv::medianBlur(disparity, fast, size);
+  if (w > 2 * r && b - a > 2 * r) {
+    cv::Mat band = disparity.rowRange(a, b).clone();
+    if (cv::checkRange(band)) {
+      cv::medianBlur(band, fast, size);
     } else {
-      const cv::Mat valid = disparity == disparity;  // false at NaN
+      const cv::Mat valid = band == band;  // false at NaN
       cv::erode(valid,
                 full_window,
                 cv::Mat(),
@@ -269,28 +275,28 @@ cv::Mat MedianFilterDisparity(const cv::Mat& disparity, int size) {
                 r,
                 cv::BORDER_CONSTANT,
                 cv::Scalar(0));
-      cv::Mat finite = disparity.clone();
-      finite.setTo(0, ~valid);  // medianBlur's network must not see NaN
-      cv::medianBlur(finite, fast, size);
+      band.setTo(0, ~valid);  // medianBlur's network must not see NaN
+      cv::medianBlur(band, fast, size);
     }
   }
-  cv::Mat out(disparity.size(), CV_32F, cv::Scalar(NAN));
   // The whole windows at once (a masked copy); then the rest one by one.
-  if (!fast.empty()) {
-    const cv::Rect inner(r, r, w - 2 * r, h - 2 * r);
+  const int inner0 = std::max(y0, r), inner1 = std::min(y1, h - r);
+  if (!fast.empty() && inner1 > inner0) {
+    const cv::Rect inner(r, inner0, w - 2 * r, inner1 - inner0);
+    const cv::Rect in_band = inner - cv::Point(0, a);
     if (full_window.empty()) {
-      fast(inner).copyTo(out(inner));
+      fast(in_band).copyTo((*out)(inner));
     } else {
-      fast(inner).copyTo(out(inner), full_window(inner));
+      fast(in_band).copyTo((*out)(inner), full_window(in_band));
     }
   }
   std::vector<float> window;
   window.reserve(static_cast<std::size_t>(size) * size);
-  for (int y = 0; y < h; ++y) {
+  for (int y = y0; y < y1; ++y) {
     const float* src = disparity.ptr<float>(y);
-    const uchar* whole = full_window.empty() ? nullptr : full_window.ptr(y);
+    const uchar* whole = full_window.empty() ? nullptr : full_window.ptr(y - a);
     const bool inner_row = !fast.empty() && y >= r && y < h - r;
-    float* dst = out.ptr<float>(y);
+    float* dst = out->ptr<float>(y);
     for (int x = 0; x < w; ++x) {
       if (inner_row && x >= r && x < w - r &&
           (whole == nullptr || whole[x] != 0)) {
@@ -316,6 +322,26 @@ cv::Mat MedianFilterDisparity(const cv::Mat& disparity, int size) {
       dst[x] = m;
     }
   }
+}
+
+}  // namespace
+
+cv::Mat MedianFilterDisparity(const cv::Mat& disparity, int size) {
+  STEREOCELL_CHECK(disparity.type() == CV_32FC1);
+  STEREOCELL_CHECK(size == 3 || size == 5);
+  const int h = disparity.rows;
+  cv::Mat out(disparity.size(), CV_32F, cv::Scalar(NAN));
+  // In horizontal bands, one a thread (OpenCV's medianBlur runs on one):
+  // on a 718 x 496 map, 1.7 ms on 2 threads for 3.1 on one.
+  const int bands = std::clamp(h / 64, 1, DefaultThreadCount());
+  ParallelFor(static_cast<std::size_t>(bands), [&](std::size_t i) {
+    const auto band = static_cast<int>(i);
+    MedianRows(disparity,
+               size,
+               static_cast<int>(int64_t{h} * band / bands),
+               static_cast<int>(int64_t{h} * (band + 1) / bands),
+               &out);
+  });
   return out;
 }
 

@@ -249,19 +249,26 @@ cv::Mat SparseHoles(int w, int h, uint64_t seed) {
   return d;
 }
 
+// 263 rows: the filter runs in bands (one a thread, 64 rows or more each).
 TEST(DisparityRefine, MedianEqualsNaiveNthElementOnRandomMaps) {
-  for (int size : {3, 5, -3, -5}) {
-    const cv::Mat d = size > 0 ? RandomHoles(131, 97, 10 + size, 4, {30})
-                               : SparseHoles(131, 97, 20 - size);
-    size = std::abs(size);
-    const cv::Mat m = MedianFilterDisparity(d, size);
-    ASSERT_EQ(m.type(), CV_32FC1);
-    for (int y = 0; y < d.rows; ++y)
-      for (int x = 0; x < d.cols; ++x)
-        ASSERT_TRUE(
-            SameOrBothNan(m.at<float>(y, x), NaiveMedian(d, x, y, size)))
-            << size << ": " << x << "," << y << " " << m.at<float>(y, x);
-  }
+  for (int rows : {97, 263})
+    for (int size : {3, 5, -3, -5, 0}) {
+      cv::Mat d = size > 0 ? RandomHoles(131, rows, 10 + size, 4, {30})
+                           : SparseHoles(131, rows, 20 - size);
+      if (size == 0) {  // no hole at all
+        d.setTo(7.5f, d != d);
+        size = 5;
+      }
+      size = std::abs(size);
+      const cv::Mat m = MedianFilterDisparity(d, size);
+      ASSERT_EQ(m.type(), CV_32FC1);
+      for (int y = 0; y < d.rows; ++y)
+        for (int x = 0; x < d.cols; ++x)
+          ASSERT_TRUE(
+              SameOrBothNan(m.at<float>(y, x), NaiveMedian(d, x, y, size)))
+              << rows << " rows, " << size << ": " << x << "," << y << " "
+              << m.at<float>(y, x);
+    }
 }
 
 TEST(DisparityRefine, MedianRemovesAnOutlierAndKeepsHoles) {
