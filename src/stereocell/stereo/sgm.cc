@@ -365,7 +365,7 @@ class SweepMerger {
     std::unique_lock<std::mutex> lock(mutex_);
     if (StateOf(y) == kFree) {
       StateOf(y) = kClaimed;
-      return {SumRow(y), CostRow(y), true};
+      return {SumRow(y), CostRow(y), true, nullptr, true};
     }
     changed_.wait(lock, [&] { return StateOf(y) == kParked; });
     return {own, CostRow(y), false, SumRow(y)};

@@ -208,6 +208,7 @@ inline void PixelGeneric(const uint16_t* const* lp,
                          uint16_t* min_new,
                          uint16_t* s,
                          const uint16_t* add,
+                         bool /*stream*/,
                          int p1,
                          int n,
                          int stride) {
@@ -222,6 +223,8 @@ inline void PixelGeneric(const uint16_t* const* lp,
   }
 }
 
+inline void FenceGeneric() {}
+
 #define SGM_SUFFIX Generic
 #define SGM_TARGET
 #include "stereocell/stereo/sgm_sweep.inc"
@@ -233,6 +236,19 @@ inline void PixelGeneric(const uint16_t* const* lp,
 // that they never win a minimum; saturating adds keep them there.
 #ifdef STEREOCELL_SGM_X86
 #define SGM_AVX2 __attribute__((target("avx2,popcnt")))
+
+// A vector of sums; `stream`: to the sum volume, where the other sweep
+// reads it much later: stored past the caches (no read for ownership; the
+// address is 32-byte aligned there), made visible by FenceAvx2 before the
+// row is handed over.
+SGM_AVX2 inline void StoreSum(uint16_t* at, __m256i v, bool stream) {
+  if (stream) {
+    _mm256_stream_si256(reinterpret_cast<__m256i*>(at), v);
+  } else {
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(at), v);
+  }
+}
+SGM_AVX2 inline void FenceAvx2() { _mm_sfence(); }
 
 SGM_AVX2 inline uint16_t HorizontalMin(__m256i v) {
   const __m128i m =
@@ -419,6 +435,7 @@ SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
                                uint16_t* min_new,
                                uint16_t* s,
                                const uint16_t* add,
+                               bool stream,
                                int p1,
                                int n,
                                int stride) {
@@ -475,7 +492,7 @@ SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
           total,
           _mm256_loadu_si256(reinterpret_cast<const __m256i*>(add + 16 * i)));
     }
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(s + 16 * i), total);
+    StoreSum(s + 16 * i, total, stream);
     row_before = row_at;
     row_at = row_after;
   }
@@ -510,6 +527,7 @@ SGM_AVX2 inline void PixelAvx2(const uint8_t* const* lp,
                                uint8_t* min_new,
                                uint16_t* s,
                                const uint16_t* add,
+                               bool stream,
                                int p1,
                                int n,
                                int stride) {
@@ -604,7 +622,7 @@ SGM_AVX2 inline void PixelAvx2(const uint8_t* const* lp,
           lo,
           _mm256_loadu_si256(reinterpret_cast<const __m256i*>(add + 32 * i)));
     }
-    _mm256_storeu_si256(reinterpret_cast<__m256i*>(s + 32 * i), lo);
+    StoreSum(s + 32 * i, lo, stream);
     if (32 * i + 16 < stride) {
       if (add != nullptr) {
         hi = _mm256_add_epi16(
@@ -612,7 +630,7 @@ SGM_AVX2 inline void PixelAvx2(const uint8_t* const* lp,
             _mm256_loadu_si256(
                 reinterpret_cast<const __m256i*>(add + 32 * i + 16)));
       }
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(s + 32 * i + 16), hi);
+      StoreSum(s + 32 * i + 16, hi, stream);
     }
     row_before = row_at;
     row_at = row_after;

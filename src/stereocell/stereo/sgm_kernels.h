@@ -50,13 +50,15 @@ struct SweepInput {
 // and the cost row (W * stride lanes, plus 32 bytes of slack) with
 // compute_cost telling the sweep to compute it and then call
 // cost_ready(y), and `add` (may be null): sums the sweep adds to its own
-// (W * stride lanes, wrapping as the reference adds); end receives the
-// filled sums.
+// (W * stride lanes, wrapping as the reference adds), and `stream`: the
+// sums are read back much later (the kernels may store them past the
+// caches; sum is then 32-byte aligned); end receives the filled sums.
 struct RowBuffers {
   uint16_t* sum = nullptr;
   uint8_t* cost = nullptr;
   bool compute_cost = false;
   const uint16_t* add = nullptr;
+  bool stream = false;
 };
 struct RowSink {
   RowBuffers (*begin)(void* context, int y, uint16_t* own) = nullptr;

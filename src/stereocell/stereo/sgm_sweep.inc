@@ -86,6 +86,7 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
     }
     uint16_t* sum = row.sum;
     const uint16_t* add = row.add;
+    const bool stream = row.stream;
     const uint8_t* cost = row.cost;
     const uint8_t* g = in.gray->ptr<uint8_t>(y);
     const uint8_t* gp = i > 0 ? in.gray->ptr<uint8_t>(y - dir) : nullptr;
@@ -122,6 +123,7 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
                          new_mins,
                          sum + at,
                          add == nullptr ? nullptr : add + at,
+                         stream,
                          p1,
                          n,
                          stride);
@@ -134,6 +136,7 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
                          new_mins,
                          sum + at,
                          add == nullptr ? nullptr : add + at,
+                         stream,
                          p1,
                          n,
                          stride);
@@ -142,6 +145,7 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
       for (int j = 0; j < row_paths; ++j) min_cur[j][x] = new_mins[j + 1];
       h_buffer ^= 1;
     }
+    if (stream) SGM_FN(Fence)();
     sink.end(sink.context, y, sum);
     for (int j = 0; j < row_paths; ++j) {
       std::swap(prev[j], cur[j]);
