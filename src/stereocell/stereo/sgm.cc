@@ -243,16 +243,16 @@ std::vector<uint16_t> P2Table(const SgmOptions& o) {
 // them: a caller that makes a matcher a pair (the objects stage, the
 // bench's scenes) then touches no fresh memory either (its first touch,
 // the kernel zeroing each page, was a tenth of the matcher's time on the
-// Middlebury scenes). The pool keeps one block, the largest.
+// Middlebury scenes). The pool keeps one block of each use, the largest.
 class LaneBuffer {
  public:
-  LaneBuffer() = default;
-  ~LaneBuffer() { Give(std::move(data_), capacity_); }
+  explicit LaneBuffer(int use) : use_(use) {}
+  ~LaneBuffer() { Give(use_, std::move(data_), capacity_); }
   LaneBuffer(const LaneBuffer&) = delete;
   LaneBuffer& operator=(const LaneBuffer&) = delete;
 
   uint16_t* Reserve(std::size_t lanes) {
-    if (lanes > capacity_) Take(lanes, &data_, &capacity_);
+    if (lanes > capacity_) Take(use_, lanes, &data_, &capacity_);
     if (lanes > capacity_) {
       constexpr std::size_t kHuge = std::size_t{2} << 20;
       const std::size_t bytes =
@@ -277,51 +277,61 @@ class LaneBuffer {
   using Block = std::unique_ptr<uint16_t, Free>;
   struct Pool {
     std::mutex mutex;
-    Block block;
-    std::size_t capacity = 0;
+    Block block[2];
+    std::size_t capacity[2] = {0, 0};
   };
   // Never destroyed: a matcher may outlive static destruction.
   static Pool& ThePool() {
     static Pool* pool = new Pool;
     return *pool;
   }
-  // The pooled block into *data when it holds `lanes` (and is larger than
-  // *data's).
-  static void Take(std::size_t lanes, Block* data, std::size_t* capacity) {
+  // The pooled block of `use` into *data when it holds `lanes` (and is
+  // larger than *data's).
+  static void Take(int use,
+                   std::size_t lanes,
+                   Block* data,
+                   std::size_t* capacity) {
     Pool& pool = ThePool();
     std::lock_guard<std::mutex> lock(pool.mutex);
-    if (pool.capacity >= lanes) {
-      std::swap(*data, pool.block);
-      std::swap(*capacity, pool.capacity);
+    if (pool.capacity[use] >= lanes) {
+      std::swap(*data, pool.block[use]);
+      std::swap(*capacity, pool.capacity[use]);
     }
   }
-  static void Give(Block data, std::size_t capacity) {
+  static void Give(int use, Block data, std::size_t capacity) {
     Pool& pool = ThePool();
     std::lock_guard<std::mutex> lock(pool.mutex);
-    if (capacity > pool.capacity) {
-      pool.block = std::move(data);
-      pool.capacity = capacity;
+    if (capacity > pool.capacity[use]) {
+      pool.block[use] = std::move(data);
+      pool.capacity[use] = capacity;
     }
   }
+  int use_;
   Block data_;
   std::size_t capacity_ = 0;
 };
 
-// Where the two sweeps meet. The first sweep to reach a row writes its sums
-// straight into the sum volume; the second waits for those sums (only where
-// the sweeps cross: elsewhere they are long done), adds them to its own as
-// it goes (one pass less over the row than adding afterwards), and hands
-// the complete row on. Each sweep computes the costs of every row itself:
-// keeping them in a volume for the other sweep saved it the work but cost
-// more in memory traffic (the matcher is bound by it): 4 % more time on
-// MiddEval3, and W*H*D bytes more memory.
+// Where the two sweeps meet. The first sweep to reach a row computes its
+// costs into the cost volume and writes its sums straight into the sum
+// volume; the second waits for those sums (only where the sweeps cross:
+// elsewhere they are long done), adds them to its own as it goes (one pass
+// less over the row than adding afterwards), and hands the complete row
+// on. Sharing the costs saves the second sweep a quarter of its work.
 class SweepMerger {
  public:
   using Complete = std::function<void(int y, const uint16_t* row)>;
-  SweepMerger(int w, int h, int stride, LaneBuffer* sums, Complete complete)
+  SweepMerger(int w,
+              int h,
+              int stride,
+              LaneBuffer* sums,
+              LaneBuffer* costs,
+              Complete complete)
       : lanes_(static_cast<std::size_t>(w) * stride),
+        cost_pitch_(lanes_ + 32),  // the AVX2 cost kernel overruns by 16
         // Not zeroed: every row is written before it is read.
         sums_(sums->Reserve(static_cast<std::size_t>(h) * lanes_)),
+        costs_(reinterpret_cast<uint8_t*>(costs->Reserve(
+            (static_cast<std::size_t>(h) * cost_pitch_ + 1) / 2))),
         state_(static_cast<std::size_t>(h), kFree),
         complete_(std::move(complete)) {}
 
@@ -329,6 +339,9 @@ class SweepMerger {
     sgm_internal::RowSink sink;
     sink.begin = [](void* self, int y, uint16_t* own) {
       return static_cast<SweepMerger*>(self)->Begin(y, own);
+    };
+    sink.cost_ready = [](void* self, int y) {
+      static_cast<SweepMerger*>(self)->Advance(y, kCostReady);
     };
     sink.end = [](void* self, int y, uint16_t* row) {
       static_cast<SweepMerger*>(self)->End(y, row);
@@ -338,10 +351,13 @@ class SweepMerger {
   }
 
  private:
-  enum State : uint8_t { kFree, kClaimed, kParked };
+  enum State : uint8_t { kFree, kClaimed, kCostReady, kParked };
 
   uint16_t* SumRow(int y) const {
     return sums_ + static_cast<std::size_t>(y) * lanes_;
+  }
+  uint8_t* CostRow(int y) const {
+    return costs_ + static_cast<std::size_t>(y) * cost_pitch_;
   }
   State& StateOf(int y) { return state_[static_cast<std::size_t>(y)]; }
 
@@ -349,10 +365,10 @@ class SweepMerger {
     std::unique_lock<std::mutex> lock(mutex_);
     if (StateOf(y) == kFree) {
       StateOf(y) = kClaimed;
-      return {SumRow(y), nullptr, true};
+      return {SumRow(y), CostRow(y), true, nullptr, true};
     }
     changed_.wait(lock, [&] { return StateOf(y) == kParked; });
-    return {own, SumRow(y), false};
+    return {own, CostRow(y), false, SumRow(y)};
   }
 
   void Advance(int y, State state) {
@@ -371,8 +387,9 @@ class SweepMerger {
     }
   }
 
-  std::size_t lanes_;
+  std::size_t lanes_, cost_pitch_;
   uint16_t* sums_;
+  uint8_t* costs_;
   std::vector<State> state_;
   std::mutex mutex_;
   std::condition_variable changed_;
@@ -381,7 +398,7 @@ class SweepMerger {
 
 // What a matcher keeps between calls.
 struct Workspace {
-  LaneBuffer sums;
+  LaneBuffer sums{0}, costs{1};
   sgm_internal::SweepScratch sweeps[2];
   cv::Mat census[2];
 };
@@ -408,7 +425,12 @@ void AggregateFast(const cv::Mat& census_left,
   in.gray = &gray;
   in.census_left = &census_left;
   in.census_right = &census_right;
-  SweepMerger merger(gray.cols, gray.rows, stride, &workspace->sums, complete);
+  SweepMerger merger(gray.cols,
+                     gray.rows,
+                     stride,
+                     &workspace->sums,
+                     &workspace->costs,
+                     complete);
   const sgm_internal::RowSink sink = merger.Sink();
   const int threads = o.threads > 0 ? o.threads : DefaultThreadCount();
   ParallelFor(

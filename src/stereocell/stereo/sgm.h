@@ -6,15 +6,14 @@
 //
 // ComputeSgm runs the fast kernels of sgm_kernels.h: AVX2 where the CPU has
 // it (the cost rows with AVX-512 BITALG where it has that too; set
-// STEREOCELL_NO_AVX512 to keep to AVX2), two aggregation sweeps (top-down
-// and bottom-up) on two threads whose rows meet in one W*H*D volume of
-// 16-bit sums (the first sweep to reach a row stores its sums there past
-// the caches, the second adds its own); the winner is taken per row as soon
-// as both sweeps have passed it. Each sweep computes the costs of a row
-// itself. Peak memory is W*H*D * 2 bytes plus a few rows: 1280 x 960 x 256
-// disparities, about 630 MB (measured by a test). ComputeSgmReference is
-// the plain scalar implementation (cost volume W*H*D bytes plus sum volume
-// W*H*D * 2 bytes) that the fast path must reproduce exactly.
+// STEREOCELL_NO_AVX512 to keep to AVX2), two aggregation sweeps (top-down and
+// bottom-up) on two threads whose rows meet in one W*H*D volume of 16-bit sums;
+// the winner is taken per row as soon as both sweeps have passed it. Costs
+// (W*H*D bytes) are computed once, by whichever sweep reaches a row first. Peak
+// memory is W*H*D * 3 bytes plus a few rows: 1280 x 960 x 256 disparities,
+// about 1 GB (measured by a test). ComputeSgmReference is the plain scalar
+// implementation (cost volume W*H*D bytes plus sum volume W*H*D * 2 bytes)
+// that the fast path must reproduce exactly.
 #pragma once
 
 #include "stereocell/stereo/disparity.h"

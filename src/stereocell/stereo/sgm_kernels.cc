@@ -28,8 +28,7 @@ struct SweepBuffers {
   uint8_t* planes = nullptr;
   std::size_t plane_size = 0;
   std::size_t plane_offset = 0;
-  bool bitalg = false;      // the AVX2 cost row may use AVX-512 BITALG
-  uint8_t* cost = nullptr;  // the row's costs: W * stride lanes + slack
+  bool bitalg = false;  // the AVX2 cost row may use AVX-512 BITALG
 };
 
 // The path values L of one sweep, in 16-bit lanes or (when they fit, see
@@ -842,8 +841,6 @@ void Sweep(const SweepInput& input,
                  96;
   scratch->planes.assign(b.plane_size * 8, 0);
   b.planes = scratch->planes.data();
-  scratch->cost.resize(lanes + 64);  // the AVX2 kernels overrun by 32
-  b.cost = scratch->cost.data();
 #ifdef STEREOCELL_SGM_X86
   b.bitalg = simd && CpuHasBitalg();
 #endif

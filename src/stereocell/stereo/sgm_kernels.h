@@ -45,20 +45,24 @@ struct SweepInput {
   const cv::Mat* census_right = nullptr;
 };
 
-// Where a sweep puts the sums of its paths for row y: begin(y, own)
-// returns the sum buffer to fill (`own` or one of the sink's), `add` (may
-// be null): sums the sweep adds to its own (W * stride lanes, wrapping as
-// the reference adds), and `stream`: the sums are read back much later
-// (the kernels may store them past the caches; sum is then 32-byte
-// aligned); end receives the filled sums. The sweep computes the costs of
-// each row itself.
+// Where a sweep finds the costs of row y and puts the sums of its paths:
+// begin(y, own) returns the sum buffer to fill (`own` or one of the sink's)
+// and the cost row (W * stride lanes, plus 32 bytes of slack) with
+// compute_cost telling the sweep to compute it and then call
+// cost_ready(y), and `add` (may be null): sums the sweep adds to its own
+// (W * stride lanes, wrapping as the reference adds), and `stream`: the
+// sums are read back much later (the kernels may store them past the
+// caches; sum is then 32-byte aligned); end receives the filled sums.
 struct RowBuffers {
   uint16_t* sum = nullptr;
+  uint8_t* cost = nullptr;
+  bool compute_cost = false;
   const uint16_t* add = nullptr;
   bool stream = false;
 };
 struct RowSink {
   RowBuffers (*begin)(void* context, int y, uint16_t* own) = nullptr;
+  void (*cost_ready)(void* context, int y) = nullptr;
   void (*end)(void* context, int y, uint16_t* row) = nullptr;
   void* context = nullptr;
 };
@@ -71,7 +75,6 @@ struct SweepScratch {
   std::vector<uint8_t> planes;
   std::vector<uint16_t> sum, paths, zero, mins;
   std::vector<uint8_t> paths8, zero8, mins8;  // 8-bit path values
-  std::vector<uint8_t> cost;                  // one row, with slack
 };
 
 void Sweep(const SweepInput& input,

@@ -79,12 +79,15 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
   Lane* min_cur[3] = {pb.min_cur[0], pb.min_cur[1], pb.min_cur[2]};
   for (int i = 0; i < h; ++i) {
     const int y = forward ? i : h - 1 - i;
-    SGM_FN(CostRow)(in, y, b.cost, b);  // before a wait for the other sweep
     const RowBuffers row = sink.begin(sink.context, y, b.sum);
+    if (row.compute_cost) {
+      SGM_FN(CostRow)(in, y, row.cost, b);
+      sink.cost_ready(sink.context, y);
+    }
     uint16_t* sum = row.sum;
     const uint16_t* add = row.add;
     const bool stream = row.stream;
-    const uint8_t* cost = b.cost;
+    const uint8_t* cost = row.cost;
     const uint8_t* g = in.gray->ptr<uint8_t>(y);
     const uint8_t* gp = i > 0 ? in.gray->ptr<uint8_t>(y - dir) : nullptr;
     Lane h_min = 0;
