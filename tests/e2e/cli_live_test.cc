@@ -33,11 +33,12 @@ std::vector<nlohmann::json> ReadLines(const std::string& path) {
   return lines;
 }
 
-// Three scenes of the real cell (a drill, a cup and a hammer standing),
-// played as a sequence: the table plane is fitted on the first and kept
-// (the same table), so the heights may differ from the one-shot
-// command's, which fits each pair's own plane, by that plane's scatter;
-// within 5 mm, with the same count and classes.
+// Four scenes of the real cell (a drill standing, a cup lying, a cup and a
+// hammer standing), played as a sequence: the table plane is fitted on the
+// first and kept (the same table), so the heights may differ from the
+// one-shot command's, which fits each pair's own plane, by that plane's
+// scatter; within 5 mm, with the same count and classes. (With the drill's
+// plane the lying cup's highlight had come out as a second object.)
 TEST(CliLive, EachFrameHasTheObjectsOfTheOneShotCommand) {
   STEREOCELL_REQUIRE_DATA(data, "real-tables/lattermann-dev");
   testing::TempDir dir;
@@ -47,9 +48,9 @@ TEST(CliLive, EachFrameHasTheObjectsOfTheOneShotCommand) {
   std::ofstream(dir / "live/scenes/000009.json") << "{}\n";
   const auto run = testing::RunCli({"live",
                                     "--left",
-                                    data + "/[chs]*_upright/*_left_img.png",
+                                    data + "/[ch]*_[lu]*/*_left_img.png",
                                     "--right",
-                                    data + "/[chs]*_upright/*_right_img.png",
+                                    data + "/[ch]*_[lu]*/*_right_img.png",
                                     "--rig",
                                     data + "/calib.txt",
                                     "--rectified",
@@ -59,7 +60,7 @@ TEST(CliLive, EachFrameHasTheObjectsOfTheOneShotCommand) {
                                     dir / "summary.json"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const nlohmann::json summary = ReadJson(dir / "summary.json");
-  EXPECT_EQ(summary["frames"], 3);
+  EXPECT_EQ(summary["frames"], 4);
   EXPECT_EQ(summary["failed"], 0);
   EXPECT_GT(summary["median_latency_ms"].get<double>(), 0);
   std::ifstream lines(dir / "live/frames.jsonl");
@@ -95,16 +96,16 @@ TEST(CliLive, EachFrameHasTheObjectsOfTheOneShotCommand) {
     }
     ++frame;
   }
-  EXPECT_EQ(frame, 3);
+  EXPECT_EQ(frame, 4);
   // The latest scene: the last frame's objects.json.
   const nlohmann::json scene = ReadJson(dir / "live/scene.json");
-  EXPECT_EQ(scene["frame"], 2);
+  EXPECT_EQ(scene["frame"], 3);
   EXPECT_EQ(scene["objects"].size(),
             ReadJson(dir / "one.json")["objects"].size());
   // And the pick list of that scene, saying which frame it is of.
   const nlohmann::json picks = ReadJson(dir / "live/pick.json");
   EXPECT_EQ(picks["picks"].size(), scene["objects"].size());
-  EXPECT_EQ(picks["frame_index"], 2);
+  EXPECT_EQ(picks["frame_index"], 3);
   EXPECT_FALSE(picks.contains("stale"));
   EXPECT_FALSE(fs::exists(dir / "live/scenes"));
 }

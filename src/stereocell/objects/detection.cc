@@ -118,8 +118,12 @@ cv::Mat LargestFilled(const cv::Mat& mask, std::vector<cv::Point>* outline) {
 }
 
 // A piece of foreground of at least `min_area` with at least this share
-// of its pixels inside a larger one's convex hull is part of it.
-constexpr double kNestedShare = 0.9;
+// of its pixels inside a larger one's convex hull is part of it. (0.9 left
+// a lying cup's highlight a second object where the table plane was
+// another scene's, 1.7 mm away at a corner: 85 % of it lay within the
+// ring's hull; 0.8 changes none of the 18 real dev scenes' or the 20
+// rendered stages' objects.)
+constexpr double kNestedShare = 0.8;
 // A top stands off the table: at least this share of its pixels do so
 // themselves (the parallax's evidence), where that is known.
 constexpr double kTopEvidence = 0.5;
