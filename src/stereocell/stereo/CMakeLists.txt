@@ -1,7 +1,7 @@
 stereocell_add_library(
   NAME stereocell_stereo
   SRCS disparity.cc disparity_plane.cc disparity_refine.cc matcher.cc opencv_matcher.cc sgm.cc
-       sgm_kernels.cc
+       sgm_kernels.cc speckle.cc
   PUBLIC_LINK_LIBS stereocell_core stereocell_io opencv_calib3d opencv_imgproc
                    opencv_ximgproc)
 
@@ -21,6 +21,8 @@ endif()
 stereocell_add_test(NAME stereo/sgm_stage_test SRCS sgm_stage_test.cc
                     LINK_LIBS stereocell_stereo stereocell_eval
                               stereocell_synth stereocell_rectify)
+stereocell_add_test(NAME stereo/speckle_test SRCS speckle_test.cc
+                    LINK_LIBS stereocell_stereo)
 stereocell_add_test(NAME stereo/disparity_refine_test
                     SRCS disparity_refine_test.cc
                     LINK_LIBS stereocell_stereo)

@@ -3,6 +3,7 @@
 #include "stereocell/core/options.h"
 #include "stereocell/core/parallel.h"
 #include "stereocell/stereo/sgm_kernels.h"
+#include "stereocell/stereo/speckle.h"
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
@@ -184,7 +185,8 @@ void PostProcess(const SgmOptions& options,
                  cv::Mat* confidence = nullptr) {
   cv::Mat& out = *disparity;
   if (options.speckle_window > 0) {
-    // cv::filterSpeckles works on 16-bit fixed point (1/16 px).
+    // Speckles are found on 16-bit fixed point (1/16 px), as
+    // cv::filterSpeckles does.
     cv::Mat fixed(out.size(), CV_16S);
     const short invalid = std::numeric_limits<short>::min();
     for (int y = 0; y < out.rows; ++y) {
@@ -199,8 +201,11 @@ void PostProcess(const SgmOptions& options,
                                 : static_cast<short>(static_cast<int>(away));
       }
     }
-    cv::filterSpeckles(
-        fixed, invalid, options.speckle_window, options.speckle_range * 16);
+    FilterSpeckles(&fixed,
+                   invalid,
+                   options.speckle_window,
+                   cvRound(options.speckle_range * 16),
+                   options.threads);
     for (int y = 0; y < out.rows; ++y) {
       float* d = out.ptr<float>(y);
       const short* f = fixed.ptr<short>(y);
