@@ -415,17 +415,79 @@ SGM_AVX2 void CostRowAvx2(const SweepInput& in,
   }
 }
 
-// All paths of one pixel at once, 16 disparities per vector: the sum is
-// written once. Path 0 (along the row) reads what the previous pixel has
-// just stored: its L(d -+ 1) are built in registers from whole-vector
-// loads, which the store buffer forwards; a load one lane off spans two
-// stores, is not forwarded and waited about 15 cycles a vector (perf:
-// 32 % of the sweep on sgm_bench's pair). The other paths read the
+// Lane arithmetic of the path kernels: 16-bit lanes (16 a vector) or 8-bit
+// ones (32), unsigned and saturating where the recursion needs it.
+struct Lanes16 {
+  static constexpr int kBytes = 2;
+  SGM_AVX2 static __m256i Min(__m256i a, __m256i b) {
+    return _mm256_min_epu16(a, b);
+  }
+  SGM_AVX2 static __m256i AddSat(__m256i a, __m256i b) {
+    return _mm256_adds_epu16(a, b);
+  }
+  SGM_AVX2 static __m256i Add(__m256i a, __m256i b) {
+    return _mm256_add_epi16(a, b);
+  }
+  SGM_AVX2 static __m256i Sub(__m256i a, __m256i b) {
+    return _mm256_sub_epi16(a, b);
+  }
+};
+struct Lanes8 {
+  static constexpr int kBytes = 1;
+  SGM_AVX2 static __m256i Min(__m256i a, __m256i b) {
+    return _mm256_min_epu8(a, b);
+  }
+  SGM_AVX2 static __m256i AddSat(__m256i a, __m256i b) {
+    return _mm256_adds_epu8(a, b);
+  }
+  SGM_AVX2 static __m256i Add(__m256i a, __m256i b) {
+    return _mm256_add_epi8(a, b);
+  }
+  SGM_AVX2 static __m256i Sub(__m256i a, __m256i b) {
+    return _mm256_sub_epi8(a, b);
+  }
+};
+
+// One vector of one path's new L: C + min(L(d), L(d -+ 1) + P1, min L + P2)
+// - min L. Path 0 (along the row, `row` true) reads what the previous
+// pixel has just stored: its L(d -+ 1) are built in registers from the
+// whole vectors before, at and after (loads one lane off would span two
+// stores, which the store buffer does not forward: about 15 cycles a
+// vector, 32 % of the sweep on sgm_bench's pair); the other paths read the
 // previous row, long stored, with loads one lane off (the guard lanes make
-// the ends 0xFFFF). min(L(d - 1), L(d + 1)) + P1 takes one saturating add
-// for the two. Measured on eval3 Adirondack (718 x 496, 80 lanes): the
-// fused loop takes about half the time of one path at a time with
-// in-register lane shifts.
+// the ends saturate). One saturating add of P1 serves both neighbours.
+template <class L, class Lane>
+SGM_AVX2 inline __m256i PathStep(bool row,
+                                 const Lane* at,
+                                 __m256i before,
+                                 __m256i here,
+                                 __m256i after,
+                                 __m256i jump,
+                                 __m256i min,
+                                 __m256i p1,
+                                 __m256i cost) {
+  __m256i q, neighbours;
+  if (row) {
+    q = here;
+    const __m256i below = _mm256_alignr_epi8(
+        q, _mm256_permute2x128_si256(before, q, 0x21), 16 - L::kBytes);
+    const __m256i above = _mm256_alignr_epi8(
+        _mm256_permute2x128_si256(q, after, 0x21), q, L::kBytes);
+    neighbours = L::Min(below, above);
+  } else {
+    q = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(at));
+    neighbours =
+        L::Min(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(at - 1)),
+               _mm256_loadu_si256(reinterpret_cast<const __m256i*>(at + 1)));
+  }
+  const __m256i t = L::Min(L::Min(q, jump), L::AddSat(neighbours, p1));
+  return L::Add(L::Sub(t, min), cost);
+}
+
+// All paths of one pixel at once (PathStep), 16 disparities per vector:
+// the sum is written once. Measured on eval3 Adirondack (718 x 496, 80
+// lanes): the fused loop takes about half the time of one path at a time
+// with in-register lane shifts.
 template <int kPaths>
 SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
                                const uint16_t* min_prev,
@@ -461,26 +523,15 @@ SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
                         : ones;
     __m256i total = _mm256_setzero_si256();
     for (int p = 0; p < kPaths; ++p) {
-      __m256i q, neighbours;
-      if (p == 0) {
-        q = row_at;
-        // Lanes d - 1: the previous vector's last lane, then d = 0..14.
-        const __m256i below = _mm256_alignr_epi8(
-            q, _mm256_permute2x128_si256(row_before, q, 0x21), 14);
-        // Lanes d + 1: d = 1..15, then the next vector's first lane.
-        const __m256i above = _mm256_alignr_epi8(
-            _mm256_permute2x128_si256(q, row_after, 0x21), q, 2);
-        neighbours = _mm256_min_epu16(below, above);
-      } else {
-        const uint16_t* at = lp[p] + 16 * i;
-        q = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(at));
-        neighbours = _mm256_min_epu16(
-            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(at - 1)),
-            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(at + 1)));
-      }
-      __m256i t = _mm256_min_epu16(q, vjump[p]);
-      t = _mm256_min_epu16(t, _mm256_adds_epu16(neighbours, vp1));
-      t = _mm256_add_epi16(_mm256_sub_epi16(t, vmin[p]), cost);
+      __m256i t = PathStep<Lanes16>(p == 0,
+                                    lp[p] + 16 * i,
+                                    row_before,
+                                    row_at,
+                                    row_after,
+                                    vjump[p],
+                                    vmin[p],
+                                    vp1,
+                                    cost);
       if (i == vectors - 1) t = _mm256_or_si256(t, pad);
       _mm256_storeu_si256(reinterpret_cast<__m256i*>(l[p] + 16 * i), t);
       acc[p] = _mm256_min_epu16(acc[p], t);
@@ -586,24 +637,15 @@ SGM_AVX2 inline void PixelAvx2(const uint8_t* const* lp,
                         : ones;
     __m256i pair[2] = {_mm256_setzero_si256(), _mm256_setzero_si256()};
     for (int p = 0; p < kPaths; ++p) {
-      __m256i q, neighbours;
-      if (p == 0) {  // as in the 16-bit kernel, one lane = one byte
-        q = row_at;
-        const __m256i below = _mm256_alignr_epi8(
-            q, _mm256_permute2x128_si256(row_before, q, 0x21), 15);
-        const __m256i above = _mm256_alignr_epi8(
-            _mm256_permute2x128_si256(q, row_after, 0x21), q, 1);
-        neighbours = _mm256_min_epu8(below, above);
-      } else {
-        const uint8_t* at = lp[p] + 32 * i;
-        q = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(at));
-        neighbours = _mm256_min_epu8(
-            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(at - 1)),
-            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(at + 1)));
-      }
-      __m256i t = _mm256_min_epu8(q, vjump[p]);
-      t = _mm256_min_epu8(t, _mm256_adds_epu8(neighbours, vp1));
-      t = _mm256_add_epi8(_mm256_sub_epi8(t, vmin[p]), cost);
+      __m256i t = PathStep<Lanes8>(p == 0,
+                                   lp[p] + 32 * i,
+                                   row_before,
+                                   row_at,
+                                   row_after,
+                                   vjump[p],
+                                   vmin[p],
+                                   vp1,
+                                   cost);
       if (i == vectors - 1) t = _mm256_or_si256(t, pad);
       _mm256_storeu_si256(reinterpret_cast<__m256i*>(l[p] + 32 * i), t);
       acc[p] = _mm256_min_epu8(acc[p], t);
