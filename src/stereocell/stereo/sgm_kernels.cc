@@ -272,42 +272,16 @@ SGM_AVX2 inline __m256i PaddingMask(int n) {
   __attribute__((                                     \
       target("avx2,popcnt,avx512f,avx512vl,avx512bw," \
              "avx512bitalg")))
-SGM_BITALG void CostPixelsBitalg(const SweepInput& in,
-                                 int y,
-                                 uint8_t* out,
-                                 const SweepBuffers& b) {
-  const auto* cl = in.census_left->ptr<uint64_t>(y);
-  const int w = in.width, n = in.num_disparities, stride = in.stride,
-            dmin = in.min_disparity;
-  const std::size_t plane = b.plane_size;
-  const int vectors = (stride + 31) / 32;
-  for (int x = 0; x < w; ++x) {
-    uint8_t* o = out + static_cast<std::size_t>(x) * stride;
-    const uint64_t l = cl[x];
-    __m256i lb[8];
-    for (int k = 0; k < 8; ++k) {
-      lb[k] = _mm256_set1_epi8(static_cast<char>(l >> (8 * k)));
-    }
-    const std::size_t j0 =
-        static_cast<std::size_t>(w - 1 - x + dmin) + b.plane_offset;
-    for (std::ptrdiff_t i = 0; i < vectors; ++i) {
-      __m256i acc = _mm256_setzero_si256();
-      for (int k = 0; k < 8; ++k) {
-        acc = _mm256_add_epi8(
-            acc,
-            _mm256_popcnt_epi8(_mm256_xor_si256(
-                _mm256_loadu_si256(reinterpret_cast<const __m256i*>(
-                    b.planes + plane * k + j0 + 32 * i)),
-                lb[k])));
-      }
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(o + 32 * i), acc);
-    }
-    const int k_lo = std::clamp(x - dmin - w + 1, 0, n);
-    const int k_hi = std::clamp(x - dmin + 1, 0, n);
-    std::fill(o, o + k_lo, kOutside);
-    std::fill(o + k_hi, o + n, kOutside);
-  }
+SGM_BITALG inline __m256i ByteCountsBitalg(__m256i v) {
+  return _mm256_popcnt_epi8(v);
 }
+#define SGM_COST_PIXELS CostPixelsBitalg
+#define SGM_COST_TARGET SGM_BITALG
+#define SGM_BYTE_COUNTS ByteCountsBitalg
+#include "stereocell/stereo/sgm_cost_pixels.inc"
+#undef SGM_BYTE_COUNTS
+#undef SGM_COST_TARGET
+#undef SGM_COST_PIXELS
 
 // STEREOCELL_NO_AVX512 set (to anything) keeps to AVX2: for tests of the
 // AVX2 kernels on CPUs that have both.
@@ -323,32 +297,8 @@ bool CpuHasBitalg() {
   return has;
 }
 
-// Hamming costs of row y, 32 lanes at a time: the right census row is
-// split into 8 byte planes stored in reverse (lane k of left pixel x is
-// then at plane index j0 + k), and each byte's popcount comes from a
-// nibble table. Measured on eval3 Adirondack (80 lanes): about 3x faster
-// than one scalar popcnt per lane. Lanes whose right pixel does not exist
-// are set to kOutside afterwards; padding lanes are left undefined.
-SGM_AVX2 void CostRowAvx2(const SweepInput& in,
-                          int y,
-                          uint8_t* out,
-                          const SweepBuffers& b) {
-  const auto* cl = in.census_left->ptr<uint64_t>(y);
-  const auto* cr = in.census_right->ptr<uint64_t>(y);
-  const int w = in.width, n = in.num_disparities, stride = in.stride,
-            dmin = in.min_disparity;
-  const std::size_t plane = b.plane_size;
-  for (int xr = 0; xr < w; ++xr) {
-    const auto j = static_cast<std::size_t>(w - 1 - xr) + b.plane_offset;
-    const uint64_t v = cr[xr];
-    for (int k = 0; k < 8; ++k) {
-      b.planes[plane * k + j] = static_cast<uint8_t>(v >> (8 * k));
-    }
-  }
-  if (b.bitalg) {
-    CostPixelsBitalg(in, y, out, b);
-    return;
-  }
+// The popcount of each byte from a nibble table.
+SGM_AVX2 inline __m256i ByteCountsLut(__m256i v) {
   const __m256i lut = _mm256_setr_epi8(0,
                                        1,
                                        1,
@@ -382,37 +332,43 @@ SGM_AVX2 void CostRowAvx2(const SweepInput& in,
                                        3,
                                        4);
   const __m256i low = _mm256_set1_epi8(0x0F);
-  const int vectors = (stride + 31) / 32;
-  for (int x = 0; x < w; ++x) {
-    uint8_t* o = out + static_cast<std::size_t>(x) * stride;
-    const uint64_t l = cl[x];
-    __m256i lb[8];
+  return _mm256_add_epi8(
+      _mm256_shuffle_epi8(lut, _mm256_and_si256(v, low)),
+      _mm256_shuffle_epi8(lut, _mm256_and_si256(_mm256_srli_epi16(v, 4), low)));
+}
+#define SGM_COST_PIXELS CostPixelsLut
+#define SGM_COST_TARGET SGM_AVX2
+#define SGM_BYTE_COUNTS ByteCountsLut
+#include "stereocell/stereo/sgm_cost_pixels.inc"
+#undef SGM_BYTE_COUNTS
+#undef SGM_COST_TARGET
+#undef SGM_COST_PIXELS
+
+// Hamming costs of row y, 32 lanes at a time: the right census row is
+// split into 8 byte planes stored in reverse (lane k of left pixel x is
+// then at plane index j0 + k), and each byte's popcount comes from a
+// nibble table. Measured on eval3 Adirondack (80 lanes): about 3x faster
+// than one scalar popcnt per lane. Lanes whose right pixel does not exist
+// are set to kOutside afterwards; padding lanes are left undefined.
+SGM_AVX2 void CostRowAvx2(const SweepInput& in,
+                          int y,
+                          uint8_t* out,
+                          const SweepBuffers& b) {
+  const auto* cr = in.census_right->ptr<uint64_t>(y);
+  const int w = in.width;
+  const std::size_t plane = b.plane_size;
+  for (int xr = 0; xr < w; ++xr) {
+    const auto j = static_cast<std::size_t>(w - 1 - xr) + b.plane_offset;
+    const uint64_t v = cr[xr];
     for (int k = 0; k < 8; ++k) {
-      lb[k] = _mm256_set1_epi8(static_cast<char>(l >> (8 * k)));
+      b.planes[plane * k + j] = static_cast<uint8_t>(v >> (8 * k));
     }
-    const std::size_t j0 =
-        static_cast<std::size_t>(w - 1 - x + dmin) + b.plane_offset;
-    for (std::ptrdiff_t i = 0; i < vectors; ++i) {
-      __m256i acc = _mm256_setzero_si256();
-      for (int k = 0; k < 8; ++k) {
-        const __m256i v = _mm256_xor_si256(
-            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(
-                b.planes + plane * k + j0 + 32 * i)),
-            lb[k]);
-        acc = _mm256_add_epi8(
-            acc, _mm256_shuffle_epi8(lut, _mm256_and_si256(v, low)));
-        acc = _mm256_add_epi8(
-            acc,
-            _mm256_shuffle_epi8(
-                lut, _mm256_and_si256(_mm256_srli_epi16(v, 4), low)));
-      }
-      _mm256_storeu_si256(reinterpret_cast<__m256i*>(o + 32 * i), acc);
-    }
-    const int k_lo = std::clamp(x - dmin - w + 1, 0, n);
-    const int k_hi = std::clamp(x - dmin + 1, 0, n);
-    std::fill(o, o + k_lo, kOutside);
-    std::fill(o + k_hi, o + n, kOutside);
   }
+  if (b.bitalg) {
+    CostPixelsBitalg(in, y, out, b);
+    return;
+  }
+  CostPixelsLut(in, y, out, b);
 }
 
 // Lane arithmetic of the path kernels: 16-bit lanes (16 a vector) or 8-bit
