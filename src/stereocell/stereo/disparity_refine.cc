@@ -7,6 +7,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <memory>
@@ -139,15 +140,13 @@ void AdvanceRay(const float* __restrict src,
     age[x] = 0;
   }
   // NaN tested on the bits: a float comparison would keep the branch.
-  const auto* s = reinterpret_cast<const uint32_t*>(src);
-  const auto* p = reinterpret_cast<const uint32_t*>(prev);
-  auto* r = reinterpret_cast<uint32_t*>(ray);
   for (int x = x0; x < x1; ++x) {
-    const uint32_t v = s[x], pv = p[x + dx];
+    const auto v = std::bit_cast<uint32_t>(src[x]);
+    const auto pv = std::bit_cast<uint32_t>(prev[x + dx]);
     const int a = std::min(prev_age[x + dx], limit) + 1;
     const uint32_t valid =
         0u - static_cast<uint32_t>((v & 0x7FFFFFFFu) <= 0x7F800000u);
-    r[x] = (v & valid) | (pv & ~valid);
+    ray[x] = std::bit_cast<float>((v & valid) | (pv & ~valid));
     age[x] = static_cast<int>(static_cast<uint32_t>(a) & ~valid);
   }
 }
