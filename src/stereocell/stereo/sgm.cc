@@ -345,9 +345,6 @@ class SweepMerger {
     sink.begin = [](void* self, int y, uint16_t* own) {
       return static_cast<SweepMerger*>(self)->Begin(y, own);
     };
-    sink.cost_ready = [](void* self, int y) {
-      static_cast<SweepMerger*>(self)->Advance(y, kCostReady);
-    };
     sink.end = [](void* self, int y, uint16_t* row) {
       static_cast<SweepMerger*>(self)->End(y, row);
     };
@@ -356,7 +353,9 @@ class SweepMerger {
   }
 
  private:
-  enum State : uint8_t { kFree, kClaimed, kCostReady, kParked };
+  // A row's costs are ready when its sums are parked: the second sweep
+  // waits for both at once.
+  enum State : uint8_t { kFree, kClaimed, kParked };
 
   uint16_t* SumRow(int y) const {
     return sums_ + static_cast<std::size_t>(y) * lanes_;

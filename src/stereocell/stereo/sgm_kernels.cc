@@ -870,28 +870,18 @@ void Sweep(const SweepInput& input,
     pb->horizontal[1] = buffer(2 * row_paths + 1);
     pb->zero = zero->data() + guard;
   };
+  [[maybe_unused]] const bool avx2 = simd && CpuHasAvx2();
 #ifdef STEREOCELL_SGM_X86
-  if (simd && CpuHasAvx2()) {
-    const uint16_t largest_p2 = *std::max_element(
-        input.p2_by_intensity_step, input.p2_by_intensity_step + 256);
-    if (2 * (kOutside + largest_p2) < 256) {
-      PathBuffers<uint8_t> pb;
-      paths(&pb,
-            static_cast<std::size_t>(PathLanes8(input.num_disparities)),
-            32,
-            &scratch->paths8,
-            &scratch->zero8,
-            &scratch->mins8);
-      SweepRowsAvx2(input, forward, b, pb, sink);
-      return;
-    }
-    PathBuffers<uint16_t> pb;
+  const uint16_t largest_p2 = *std::max_element(
+      input.p2_by_intensity_step, input.p2_by_intensity_step + 256);
+  if (avx2 && 2 * (kOutside + largest_p2) < 256) {
+    PathBuffers<uint8_t> pb;
     paths(&pb,
-          static_cast<std::size_t>(input.stride),
-          16,
-          &scratch->paths,
-          &scratch->zero,
-          &scratch->mins);
+          static_cast<std::size_t>(PathLanes8(input.num_disparities)),
+          32,
+          &scratch->paths8,
+          &scratch->zero8,
+          &scratch->mins8);
     SweepRowsAvx2(input, forward, b, pb, sink);
     return;
   }
@@ -903,6 +893,12 @@ void Sweep(const SweepInput& input,
         &scratch->paths,
         &scratch->zero,
         &scratch->mins);
+#ifdef STEREOCELL_SGM_X86
+  if (avx2) {
+    SweepRowsAvx2(input, forward, b, pb, sink);
+    return;
+  }
+#endif
   SweepRowsGeneric(input, forward, b, pb, sink);
 }
 

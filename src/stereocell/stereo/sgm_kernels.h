@@ -46,13 +46,13 @@ struct SweepInput {
 };
 
 // Where a sweep finds the costs of row y and puts the sums of its paths:
-// begin(y, own) returns the sum buffer to fill (`own` or one of the sink's)
-// and the cost row (W * stride lanes, plus 32 bytes of slack) with
-// compute_cost telling the sweep to compute it and then call
-// cost_ready(y), and `add` (may be null): sums the sweep adds to its own
-// (W * stride lanes, wrapping as the reference adds), and `stream`: the
-// sums are read back much later (the kernels may store them past the
-// caches; sum is then 32-byte aligned); end receives the filled sums.
+// begin(y, own) returns the sum buffer to fill (`own` or one of the sink's),
+// the cost row (W * stride lanes, plus 32 bytes of slack) with compute_cost
+// telling the sweep to compute it, `add` (may be null): sums the sweep adds
+// to its own (W * stride lanes, wrapping as the reference adds), and
+// `stream`: the sums are read back much later (the kernels may store them
+// past the caches; sum is then 32-byte aligned); end(y, row) receives the
+// filled sums.
 struct RowBuffers {
   uint16_t* sum = nullptr;
   uint8_t* cost = nullptr;
@@ -62,7 +62,6 @@ struct RowBuffers {
 };
 struct RowSink {
   RowBuffers (*begin)(void* context, int y, uint16_t* own) = nullptr;
-  void (*cost_ready)(void* context, int y) = nullptr;
   void (*end)(void* context, int y, uint16_t* row) = nullptr;
   void* context = nullptr;
 };

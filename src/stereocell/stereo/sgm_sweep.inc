@@ -80,10 +80,7 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
   for (int i = 0; i < h; ++i) {
     const int y = forward ? i : h - 1 - i;
     const RowBuffers row = sink.begin(sink.context, y, b.sum);
-    if (row.compute_cost) {
-      SGM_FN(CostRow)(in, y, row.cost, b);
-      sink.cost_ready(sink.context, y);
-    }
+    if (row.compute_cost) SGM_FN(CostRow)(in, y, row.cost, b);
     uint16_t* sum = row.sum;
     const uint16_t* add = row.add;
     const bool stream = row.stream;
