@@ -42,6 +42,25 @@ bool DisparityRefineOptions::Check(std::string* error) const {
   return true;
 }
 
+namespace {
+
+// Calls f(a, end, left, right) for each maximal run [a, end) of NaN in
+// row[0, w), with the valid values at its ends (NaN at the row's borders).
+template <class F>
+void ForEachHoleRun(const float* row, int w, F f) {
+  for (int x = 0; x < w;) {
+    if (!std::isnan(row[x])) {
+      ++x;
+      continue;
+    }
+    const int a = x;
+    while (x < w && std::isnan(row[x])) ++x;
+    f(a, x, a > 0 ? row[a - 1] : NAN, x < w ? row[x] : NAN);
+  }
+}
+
+}  // namespace
+
 cv::Mat FillDisparityHoles(const cv::Mat& disparity) {
   STEREOCELL_CHECK(disparity.type() == CV_32FC1);
   cv::Mat out = disparity.clone();
@@ -49,19 +68,9 @@ cv::Mat FillDisparityHoles(const cv::Mat& disparity) {
   std::vector<char> row_filled(static_cast<std::size_t>(h), 0);
   for (int y = 0; y < h; ++y) {
     float* d = out.ptr<float>(y);
-    int x = 0;
-    bool any_valid = false;
-    while (x < w) {
-      if (!std::isnan(d[x])) {
-        any_valid = true;
-        ++x;
-        continue;
-      }
-      const int a = x;
-      while (x < w && std::isnan(d[x])) ++x;
-      // NaN run [a, x).
-      const float left = a > 0 ? d[a - 1] : NAN;
-      const float right = x < w ? d[x] : NAN;
+    bool any_valid = w > 0;  // until a run covers the whole row
+    ForEachHoleRun(d, w, [&](int a, int end, float left, float right) {
+      any_valid = a > 0 || end < w;
       float v;
       if (std::isnan(left)) {
         v = right;
@@ -70,8 +79,8 @@ cv::Mat FillDisparityHoles(const cv::Mat& disparity) {
       } else {
         v = std::min(left, right);
       }
-      std::fill(d + a, d + x, v);
-    }
+      std::fill(d + a, d + end, v);
+    });
     row_filled[static_cast<std::size_t>(y)] = any_valid ? 1 : 0;
   }
   // Rows without a valid pixel: the smaller of the nearest filled rows.
@@ -181,28 +190,20 @@ void OfferRays(
     }
     std::swap(prev, cur);
     std::swap(prev_age, cur_age);
-    // prev now holds this row's rays; the holes come in runs [a, x), whose
-    // rays along the row end at a - 1 and x.
-    for (int x = 0; x < w;) {
-      if (!std::isnan(src[x])) {
-        ++x;
-        continue;
-      }
-      const int a = x;
-      while (x < w && std::isnan(src[x])) ++x;
-      const float left = a > 0 ? src[a - 1] : NAN;
-      const float right = x < w ? src[x] : NAN;
-      for (int k = a; k < x; ++k) {
+    // prev now holds this row's rays; those along the row end at each run
+    // of holes' ends.
+    ForEachHoleRun(src, w, [&](int a, int end, float left, float right) {
+      for (int k = a; k < end; ++k) {
         TwoLowest& t = row[k] = TwoLowest{};
         for (int j = 0; j < 3; ++j) {
           if (prev_age[j * wz + k] <= limit) t.Offer(prev[j * wz + k]);
         }
         if (with_rows) {
           if (k - a + 1 <= limit) t.Offer(left);
-          if (x - k <= limit) t.Offer(right);
+          if (end - k <= limit) t.Offer(right);
         }
       }
-    }
+    });
   }
 }
 
