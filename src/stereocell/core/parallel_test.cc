@@ -3,7 +3,11 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 namespace stereocell {
@@ -26,6 +30,57 @@ TEST(ParallelFor, RethrowsTheWorkersException) {
                    },
                    2),
                std::runtime_error);
+}
+
+// Two items that each wait for the other to start can only finish on two
+// threads: the call with 2 threads gets a second one (from the pool after
+// the first call), every time.
+TEST(ParallelFor, RunsItemsConcurrentlyOnTheThreadsAskedFor) {
+  for (int call = 0; call < 20; ++call) {
+    std::mutex mutex;
+    std::condition_variable changed;
+    int started = 0;
+    bool both = true;
+    ParallelFor(
+        2,
+        [&](std::size_t) {
+          std::unique_lock<std::mutex> lock(mutex);
+          ++started;
+          changed.notify_all();
+          both &= changed.wait_for(
+              lock, std::chrono::seconds(10), [&] { return started == 2; });
+        },
+        2);
+    ASSERT_TRUE(both) << "call " << call
+                      << ": the items ran one after the other";
+  }
+}
+
+// Calls inside items, and calls from several threads at once, each visit
+// every index once.
+TEST(ParallelFor, NestedAndConcurrentCallsVisitEveryIndex) {
+  std::vector<std::atomic<int>> hits(64 * 64);
+  auto nested = [&](std::size_t offset) {
+    ParallelFor(
+        64,
+        [&](std::size_t i) {
+          ParallelFor(
+              64, [&](std::size_t j) { hits[offset + i * 64 + j]++; }, 2);
+        },
+        2);
+  };
+  std::vector<std::atomic<int>> more(3 * 64 * 64);
+  std::vector<std::thread> callers;
+  for (std::size_t c = 0; c < 3; ++c) {
+    callers.emplace_back([&, c] {
+      ParallelFor(
+          64 * 64, [&](std::size_t i) { more[c * 64 * 64 + i]++; }, 3);
+    });
+  }
+  nested(0);
+  for (auto& t : callers) t.join();
+  for (const auto& h : hits) ASSERT_EQ(h.load(), 1);
+  for (const auto& h : more) ASSERT_EQ(h.load(), 1);
 }
 
 }  // namespace
