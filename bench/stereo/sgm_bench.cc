@@ -9,6 +9,10 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
 namespace stereocell::stereo {
 namespace {
 
@@ -99,6 +103,51 @@ BENCHMARK(BM_CostAndAggregationFast)
     ->Args({0, 1})
     ->Args({1, 1})
     ->Args({1, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// Winner-takes-all with the left-right check (no confidence) over the
+// pair's rows of total sums; args: simd, disparities.
+void BM_WinnerTakesAll(benchmark::State& state) {
+  const int n = static_cast<int>(state.range(1));
+  const int stride = sgm_internal::PaddedStride(n);
+  SgmOptions o = BenchOptions(true, 2);
+  o.range = {0, n};
+  const cv::Mat packed =
+      AggregateCensusFast(CensusTransform(BenchPair().left, 9, 7),
+                          CensusTransform(BenchPair().right, 9, 7),
+                          BenchPair().left,
+                          o);
+  const std::size_t row = static_cast<std::size_t>(kWidth) * stride;
+  std::vector<uint16_t> sums(row * kHeight);
+  for (int p = 0; p < kWidth * kHeight; ++p) {
+    std::copy_n(packed.ptr<uint16_t>(p),
+                n,
+                sums.data() + static_cast<std::size_t>(p) * stride);
+  }
+  sgm_internal::WtaInput in;
+  in.width = kWidth;
+  in.num_disparities = n;
+  in.stride = stride;
+  in.uniqueness = o.uniqueness;
+  in.lr_max_diff = o.lr_max_diff;
+  cv::Mat out(kHeight, kWidth, CV_32F);
+  for (auto _ : state) {
+    for (int y = 0; y < kHeight; ++y) {
+      sgm_internal::WinnerTakesAllRow(sums.data() + row * (y % 4 + 100),
+                                      in,
+                                      state.range(0) != 0,
+                                      out.ptr<float>(y),
+                                      nullptr);
+    }
+    benchmark::DoNotOptimize(out.data);
+  }
+}
+BENCHMARK(BM_WinnerTakesAll)
+    ->Args({0, 32})
+    ->Args({1, 32})
+    ->Args({1, 64})
+    ->Args({1, 128})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

@@ -6,6 +6,7 @@
 #include <opencv2/core.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdlib>
 #include <type_traits>
@@ -73,6 +74,14 @@ inline uint16_t StepGeneric(const uint16_t* lp,
 
 // ---- Winner-takes-all -------------------------------------------------------
 
+// NaN where `nan`, else v, as a select on the bits (no branch).
+inline float NanWhere(bool nan, float v) {
+  const uint32_t mask = 0U - static_cast<uint32_t>(nan);
+  const uint32_t bits = (std::bit_cast<uint32_t>(v) & ~mask) |
+                        (std::bit_cast<uint32_t>(NAN) & mask);
+  return std::bit_cast<float>(bits);
+}
+
 struct WtaScratch {
   std::vector<int> best, right_best;
   std::vector<uint16_t> right_cost;  // AVX2: reversed, see WtaRowAvx2
@@ -81,6 +90,9 @@ struct WtaScratch {
 
 // Sub-pixel refinement, uniqueness decision and output of one pixel; its
 // confidence (if asked) is 255 (second - best) / second, at least 1.
+// Without branches on the outcome: whether a pixel passes is as good as
+// random in weak texture, and a mispredicted branch per pixel cost more
+// than the whole decision (BM_WinnerTakesAll, see docs/BENCHMARKS.md).
 inline float Decide(const uint16_t* s,
                     int k_best,
                     int second,
@@ -88,25 +100,28 @@ inline float Decide(const uint16_t* s,
                     int k_hi,
                     const WtaInput& o,
                     uint8_t* confidence) {
-  if (second != 0xFFFF && s[k_best] > o.uniqueness * second) return NAN;
+  const int best = s[k_best];
+  const bool rejected = second != 0xFFFF && best > o.uniqueness * second;
   if (confidence != nullptr) {
+    // round(255 (second - best) / second), halves up, in integers: equal
+    // to std::lround of the quotient in double, since a quotient of
+    // integers below 2^16 is never within rounding error of a half.
+    const int m = std::max(second, 1);
     const int margin =
-        second == 0xFFFF
-            ? 255
-            : static_cast<int>(std::lround(255.0 * (second - s[k_best]) /
-                                           std::max(second, 1)));
+        second == 0xFFFF ? 255 : (510 * (second - best) + m) / (2 * m);
     *confidence = static_cast<uint8_t>(std::clamp(margin, 1, 255));
   }
   double d = o.min_disparity + k_best;
   if (o.subpixel && k_best - 1 >= k_lo && k_best + 1 < k_hi) {
     // Equiangular (V) fit, which suits L1-like census costs: the parabola
     // locked sub-pixel values towards whole pixels (+-0.1 px, tilting a
-    // rendered table's fitted plane by 0.64 degrees).
-    const double a = s[k_best - 1], b = s[k_best], e = s[k_best + 1];
+    // rendered table's fitted plane by 0.64 degrees). k_best is the
+    // smallest, so rise >= 0, and a rise of 0 means a == e (no shift).
+    const double a = s[k_best - 1], b = best, e = s[k_best + 1];
     const double rise = std::max(a, e) - b;
-    if (rise > 0) d += 0.5 * (a - e) / rise;
+    d += 0.5 * (a - e) / std::max(rise, 1.0);
   }
-  return static_cast<float>(d);
+  return NanWhere(rejected, static_cast<float>(d));
 }
 
 // Valid lanes of pixel x: its right pixel x - min_disparity - k exists.
@@ -116,7 +131,9 @@ inline std::pair<int, int> ValidLanes(int x, const WtaInput& o) {
 }
 
 // NaN where the right image's winner at the matched pixel xr (right(xr))
-// differs from the left winner by more than lr_max_diff lanes.
+// differs from the left winner by more than lr_max_diff lanes. No branch on
+// the outcome (see Decide); a pixel without a winner (best -1) is NaN
+// already and looks up xr of lane 0, clamped into the row.
 template <class RightWinner>
 void LeftRightCheck(const WtaInput& o,
                     const std::vector<int>& best,
@@ -125,9 +142,10 @@ void LeftRightCheck(const WtaInput& o,
   if (o.lr_max_diff < 0) return;
   for (int x = 0; x < o.width; ++x) {
     const int k = best[static_cast<std::size_t>(x)];
-    if (k < 0 || std::isnan(out[x])) continue;
-    const int kr = right(x - o.min_disparity - k);
-    if (kr < 0 || std::abs(kr - k) > o.lr_max_diff) out[x] = NAN;
+    const int xr =
+        std::clamp(x - o.min_disparity - std::max(k, 0), 0, o.width - 1);
+    const int kr = right(xr);
+    out[x] = NanWhere(kr < 0 || std::abs(kr - k) > o.lr_max_diff, out[x]);
   }
 }
 
@@ -636,14 +654,105 @@ SGM_AVX2 inline void PixelAvx2(const uint8_t* const* lp,
   for (int p = 0; p < kPaths; ++p) min_new[p] = HorizontalMin8(acc[p]);
 }
 
+// Lane p of the result: the smallest of vector r[p]'s 8 32-bit lanes (a
+// transpose as it reduces; 3 steps of shuffles and minima for 8 pixels
+// instead of a horizontal minimum each).
+SGM_AVX2 inline __m256i MinOfEach8(const __m256i* r) {
+  __m256i t[4], u[2];
+  for (int i = 0; i < 4; ++i) {
+    // [r(2i) lows | r(2i+1) lows] against the highs: 4 partial minima each.
+    t[i] = _mm256_min_epu32(
+        _mm256_permute2x128_si256(r[2 * i], r[2 * i + 1], 0x20),
+        _mm256_permute2x128_si256(r[2 * i], r[2 * i + 1], 0x31));
+  }
+  for (int i = 0; i < 2; ++i) {
+    // Per 128 bits: 2 partials of r(4i + 0/1) and 2 of r(4i + 2/3).
+    u[i] = _mm256_min_epu32(_mm256_unpacklo_epi64(t[2 * i], t[2 * i + 1]),
+                            _mm256_unpackhi_epi64(t[2 * i], t[2 * i + 1]));
+  }
+  const __m256i lo = _mm256_unpacklo_epi32(u[0], u[1]);
+  const __m256i hi = _mm256_unpackhi_epi32(u[0], u[1]);
+  // Lanes now hold pixels 0 4 2 6 1 5 3 7; the permutation is its own
+  // inverse.
+  const __m256i f = _mm256_min_epu32(_mm256_unpacklo_epi64(lo, hi),
+                                     _mm256_unpackhi_epi64(lo, hi));
+  return _mm256_permutevar8x32_epi32(f,
+                                     _mm256_setr_epi32(0, 4, 2, 6, 1, 5, 3, 7));
+}
+
+// Lane p of the result: the smallest of vector r[p]'s 16 16-bit lanes, as
+// MinOfEach8 for 16 pixels.
+SGM_AVX2 inline __m256i MinOfEach16(const __m256i* r) {
+  __m256i t[8], u[4], w[2];
+  for (int i = 0; i < 8; ++i) {
+    t[i] = _mm256_min_epu16(
+        _mm256_permute2x128_si256(r[2 * i], r[2 * i + 1], 0x20),
+        _mm256_permute2x128_si256(r[2 * i], r[2 * i + 1], 0x31));
+  }
+  for (int i = 0; i < 4; ++i) {
+    u[i] = _mm256_min_epu16(_mm256_unpacklo_epi64(t[2 * i], t[2 * i + 1]),
+                            _mm256_unpackhi_epi64(t[2 * i], t[2 * i + 1]));
+  }
+  for (int i = 0; i < 2; ++i) {
+    const __m256i lo = _mm256_unpacklo_epi32(u[2 * i], u[2 * i + 1]);
+    const __m256i hi = _mm256_unpackhi_epi32(u[2 * i], u[2 * i + 1]);
+    w[i] = _mm256_min_epu16(_mm256_unpacklo_epi64(lo, hi),
+                            _mm256_unpackhi_epi64(lo, hi));
+    // Each 32 bits: two partials; the smaller into the low half, 0 above.
+    w[i] = _mm256_min_epu16(w[i], _mm256_srli_epi32(w[i], 16));
+    w[i] = _mm256_and_si256(w[i], _mm256_set1_epi32(0xFFFF));
+  }
+  // Lanes: pixels 0 4 2 6 8 12 10 14 | 1 5 3 7 9 13 11 15.
+  const __m256i packed = _mm256_packus_epi32(w[0], w[1]);
+  return _mm256_shuffle_epi8(_mm256_permute4x64_epi64(packed, 0xD8),
+                             _mm256_setr_epi8(0,
+                                              1,
+                                              8,
+                                              9,
+                                              4,
+                                              5,
+                                              12,
+                                              13,
+                                              2,
+                                              3,
+                                              10,
+                                              11,
+                                              6,
+                                              7,
+                                              14,
+                                              15,
+                                              0,
+                                              1,
+                                              8,
+                                              9,
+                                              4,
+                                              5,
+                                              12,
+                                              13,
+                                              2,
+                                              3,
+                                              10,
+                                              11,
+                                              6,
+                                              7,
+                                              14,
+                                              15));
+}
+
 // The right image's winners are kept reversed, at q = origin - xr, so that
 // the lanes k of one left pixel map to consecutive q and update 16 at a
 // time; a masked lane holds 0xFFFF and never updates.
+//
+// The pixels go in blocks of 16. A first pass takes each pixel's lanes
+// vector by vector; the minima over the lanes, which a pixel at a time
+// were three chains of horizontal minima and most of the time on small
+// ranges, are then taken for 8 or 16 pixels at once (MinOfEach8/16).
 SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
                          const WtaInput& o,
                          float* out,
                          uint8_t* confidence,
                          WtaScratch* scratch) {
+  constexpr int kBlock = 16;
   const int w = o.width, vectors = o.stride / 16;
   const int origin = w - 1 + std::max(0, -o.min_disparity);
   const std::size_t reversed =
@@ -659,99 +768,135 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
   // num_disparities, in the vectors that have them.
   const __m256i last_lane =
       _mm256_set1_epi16(static_cast<int16_t>(o.num_disparities - 1));
-  alignas(32) uint16_t low[16], next[16];
-  for (int x = 0; x < w; ++x) {
-    out[x] = NAN;
-    const uint16_t* s = sum + static_cast<std::size_t>(x) * o.stride;
-    const auto [k_lo, k_hi] = ValidLanes(x, o);
-    if (k_lo >= k_hi) continue;
-    const bool all_valid = k_lo == 0 && k_hi == o.num_disparities;
-    const __m256i lo = _mm256_set1_epi16(static_cast<int16_t>(k_lo));
-    const __m256i hi_last = _mm256_set1_epi16(static_cast<int16_t>(k_hi - 1));
-    // q of lane 0: origin - (x - min_disparity).
-    const int q0 = origin - x + o.min_disparity;
-    uint16_t* rc = scratch->right_cost.data() + q0;
-    int16_t* rl = scratch->right_lane.data() + q0;
-    // Per lane position, over the vectors: the smallest value, the first
-    // disparity holding it (equal values: the smallest disparity, as the
-    // scalar kernel takes it), and the second smallest value (the smallest
-    // once one copy of the smallest is left out), from which the best
-    // non-adjacent lane follows without a second pass.
-    __m256i vmin = ones, vnext = ones, vbest_k = ones;
-    for (std::ptrdiff_t i = 0; i < vectors; ++i) {
-      const __m256i k = _mm256_add_epi16(lane, _mm256_set1_epi16(16 * i));
-      __m256i v =
-          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * i));
-      if (!all_valid) {
-        v = _mm256_or_si256(v,
-                            _mm256_or_si256(_mm256_cmpgt_epi16(lo, k),
-                                            _mm256_cmpgt_epi16(k, hi_last)));
-      } else if (16 * (i + 1) > o.num_disparities) {
-        v = _mm256_or_si256(v, _mm256_cmpgt_epi16(k, last_lane));
+  // Per pixel of the block and lane position, over the vectors: the
+  // smallest value, the first disparity holding it (equal values: the
+  // smallest disparity, as the scalar kernel takes it), and the second
+  // smallest value (the smallest once one copy of the smallest is left
+  // out), from which the best non-adjacent lane follows without a second
+  // pass over the lanes.
+  __m256i vmin[kBlock], vnext[kBlock], vbest_k[kBlock], key[2 * (kBlock / 2)];
+  alignas(32) uint32_t winners[kBlock];
+  alignas(32) uint16_t seconds[kBlock];
+  for (int x0 = 0; x0 < w; x0 += kBlock) {
+    for (int p = 0; p < kBlock; ++p) {
+      const int x = x0 + p;
+      const auto [k_lo, k_hi] = ValidLanes(std::min(x, w - 1), o);
+      __m256i m = ones, next = ones, m_k = ones;
+      if (x < w && k_lo < k_hi) {
+        const uint16_t* s = sum + static_cast<std::size_t>(x) * o.stride;
+        const bool all_valid = k_lo == 0 && k_hi == o.num_disparities;
+        const __m256i lo = _mm256_set1_epi16(static_cast<int16_t>(k_lo));
+        const __m256i hi_last =
+            _mm256_set1_epi16(static_cast<int16_t>(k_hi - 1));
+        // q of lane 0: origin - (x - min_disparity).
+        const int q0 = origin - x + o.min_disparity;
+        uint16_t* rc = scratch->right_cost.data() + q0;
+        int16_t* rl = scratch->right_lane.data() + q0;
+        for (std::ptrdiff_t i = 0; i < vectors; ++i) {
+          const __m256i k = _mm256_add_epi16(lane, _mm256_set1_epi16(16 * i));
+          __m256i v =
+              _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * i));
+          if (!all_valid) {
+            v = _mm256_or_si256(
+                v,
+                _mm256_or_si256(_mm256_cmpgt_epi16(lo, k),
+                                _mm256_cmpgt_epi16(k, hi_last)));
+          } else if (16 * (i + 1) > o.num_disparities) {
+            v = _mm256_or_si256(v, _mm256_cmpgt_epi16(k, last_lane));
+          }
+          const __m256i smaller = _mm256_min_epu16(v, m);
+          next = _mm256_min_epu16(next, _mm256_max_epu16(v, m));
+          // Where the minimum did not change, the old disparity stays.
+          m_k = _mm256_blendv_epi8(k, m_k, _mm256_cmpeq_epi16(smaller, m));
+          m = smaller;
+          auto* rcp = reinterpret_cast<__m256i*>(rc + 16 * i);
+          auto* rlp = reinterpret_cast<__m256i*>(rl + 16 * i);
+          const __m256i old = _mm256_loadu_si256(rcp);
+          const __m256i least = _mm256_min_epu16(v, old);
+          _mm256_storeu_si256(rcp, least);
+          _mm256_storeu_si256(
+              rlp,
+              _mm256_blendv_epi8(
+                  k, _mm256_loadu_si256(rlp), _mm256_cmpeq_epi16(least, old)));
+        }
       }
-      const __m256i smaller = _mm256_min_epu16(v, vmin);
-      vnext = _mm256_min_epu16(vnext, _mm256_max_epu16(v, vmin));
-      // Where the minimum did not change, the old disparity stays.
-      vbest_k =
-          _mm256_blendv_epi8(k, vbest_k, _mm256_cmpeq_epi16(smaller, vmin));
-      vmin = smaller;
-      auto* rcp = reinterpret_cast<__m256i*>(rc + 16 * i);
-      auto* rlp = reinterpret_cast<__m256i*>(rl + 16 * i);
-      const __m256i old = _mm256_loadu_si256(rcp);
-      const __m256i least = _mm256_min_epu16(v, old);
-      _mm256_storeu_si256(rcp, least);
-      _mm256_storeu_si256(
-          rlp,
-          _mm256_blendv_epi8(
-              k, _mm256_loadu_si256(rlp), _mm256_cmpeq_epi16(least, old)));
+      vmin[p] = m;
+      vnext[p] = next;
+      vbest_k[p] = m_k;
     }
-    const uint16_t best_value = HorizontalMin(vmin);
-    const __m256i vbest = _mm256_set1_epi16(static_cast<int16_t>(best_value));
-    // Of the lanes holding the smallest value, the smallest disparity; a
-    // winner of 0xFFFF (every valid cost saturated) is searched for below.
-    int k_best = -1;
-    if (best_value != 0xFFFF) {
-      k_best = HorizontalMin(
-          _mm256_blendv_epi8(ones, vbest_k, _mm256_cmpeq_epi16(vmin, vbest)));
+    // Winner = the smallest (value, disparity) pair: value in the high 16
+    // bits, disparity in the low ones. A lane position that never took a
+    // value below 0xFFFF keeps disparity 0xFFFF: a pixel whose valid
+    // costs are all saturated is searched for one by one below.
+    for (int p = 0; p < kBlock; ++p) {
+      key[p] = _mm256_min_epu32(_mm256_unpacklo_epi16(vbest_k[p], vmin[p]),
+                                _mm256_unpackhi_epi16(vbest_k[p], vmin[p]));
     }
-    for (std::ptrdiff_t i = 0; i < vectors && k_best < 0; ++i) {
-      const __m256i k = _mm256_add_epi16(lane, _mm256_set1_epi16(16 * i));
-      const __m256i valid =
-          _mm256_andnot_si256(_mm256_or_si256(_mm256_cmpgt_epi16(lo, k),
-                                              _mm256_cmpgt_epi16(k, hi_last)),
-                              ones);
-      const __m256i v =
-          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * i));
-      const auto mask = static_cast<uint32_t>(_mm256_movemask_epi8(
-          _mm256_and_si256(valid, _mm256_cmpeq_epi16(v, vbest))));
-      if (mask != 0) k_best = 16 * i + __builtin_ctz(mask) / 2;
-    }
-    scratch->best[static_cast<std::size_t>(x)] = k_best;
+    _mm256_store_si256(reinterpret_cast<__m256i*>(winners), MinOfEach8(key));
+    _mm256_store_si256(reinterpret_cast<__m256i*>(winners + 8),
+                       MinOfEach8(key + 8));
     // The best non-adjacent lane: every lane position's smallest, where the
-    // three positions of the lanes around the winner take theirs with that
-    // lane left out (kept out of the vector minimum, then looked at one by
-    // one: a narrow store into the vector before a wide load would stall).
-    const __m256i around = _mm256_cmpgt_epi16(
-        _mm256_set1_epi16(3),
-        _mm256_and_si256(
-            _mm256_sub_epi16(
-                lane, _mm256_set1_epi16(static_cast<int16_t>(k_best - 1))),
-            _mm256_set1_epi16(15)));
-    uint16_t second = HorizontalMin(_mm256_or_si256(vmin, around));
-    _mm256_store_si256(reinterpret_cast<__m256i*>(low), vmin);
-    _mm256_store_si256(reinterpret_cast<__m256i*>(next), vnext);
-    for (int k = k_best - 1; k <= k_best + 1; ++k) {
-      const int j = k & 15;
-      const bool left_out = k >= k_lo && k < k_hi && s[k] == low[j];
-      second = std::min(second, left_out ? next[j] : low[j]);
+    // three positions of the lanes around the winner take the second
+    // smallest instead when their own lane holds the smallest.
+    __m256i around_min[kBlock];
+    for (int p = 0; p < kBlock; ++p) {
+      const int x = x0 + p;
+      around_min[p] = ones;
+      if (x >= w) continue;
+      const auto [k_lo, k_hi] = ValidLanes(x, o);
+      if (k_lo >= k_hi) continue;
+      const uint16_t* s = sum + static_cast<std::size_t>(x) * o.stride;
+      int k_best = winners[p] == 0xFFFFFFFFU
+                       ? -1
+                       : static_cast<int>(winners[p] & 0xFFFF);
+      for (int k = k_lo; k < k_hi && k_best < 0; ++k) {
+        if (s[k] == 0xFFFF) k_best = k;
+      }
+      winners[p] = static_cast<uint32_t>(k_best);
+      // Lane position j holds k = first + ((j - first) & 15) of the three.
+      const __m256i first = _mm256_set1_epi16(static_cast<int16_t>(k_best - 1));
+      const __m256i offset = _mm256_and_si256(_mm256_sub_epi16(lane, first),
+                                              _mm256_set1_epi16(15));
+      const __m256i around = _mm256_cmpgt_epi16(_mm256_set1_epi16(3), offset);
+      const __m256i k = _mm256_add_epi16(first, offset);
+      const __m256i valid = _mm256_andnot_si256(
+          _mm256_or_si256(
+              _mm256_cmpgt_epi16(_mm256_set1_epi16(static_cast<int16_t>(k_lo)),
+                                 k),
+              _mm256_cmpgt_epi16(
+                  k, _mm256_set1_epi16(static_cast<int16_t>(k_hi - 1)))),
+          around);
+      // Their costs, from one vector of lanes or two.
+      const int ia = std::max(k_best - 1, 0) / 16;
+      const int ib = std::min(k_best + 1, o.stride - 1) / 16;
+      const __m256i own = _mm256_blendv_epi8(
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * ia)),
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * ib)),
+          _mm256_cmpgt_epi16(
+              k, _mm256_set1_epi16(static_cast<int16_t>(16 * ib - 1))));
+      const __m256i left_out =
+          _mm256_and_si256(valid, _mm256_cmpeq_epi16(own, vmin[p]));
+      around_min[p] = _mm256_blendv_epi8(vmin[p], vnext[p], left_out);
     }
-    out[x] = Decide(s,
-                    k_best,
-                    second,
-                    k_lo,
-                    k_hi,
-                    o,
-                    confidence == nullptr ? nullptr : confidence + x);
+    _mm256_store_si256(reinterpret_cast<__m256i*>(seconds),
+                       MinOfEach16(around_min));
+    for (int p = 0; p < kBlock && x0 + p < w; ++p) {
+      const int x = x0 + p;
+      const auto [k_lo, k_hi] = ValidLanes(x, o);
+      if (k_lo >= k_hi) {
+        out[x] = NAN;
+        continue;
+      }
+      const int k_best = static_cast<int>(winners[p]);
+      scratch->best[static_cast<std::size_t>(x)] = k_best;
+      out[x] = Decide(sum + static_cast<std::size_t>(x) * o.stride,
+                      k_best,
+                      seconds[p],
+                      k_lo,
+                      k_hi,
+                      o,
+                      confidence == nullptr ? nullptr : confidence + x);
+    }
   }
   LeftRightCheck(o, scratch->best, out, [&](int xr) {
     return static_cast<int>(
@@ -919,7 +1064,7 @@ void WinnerTakesAllRow(const uint16_t* sum,
 #endif
   if (confidence != nullptr) {
     for (int x = 0; x < input.width; ++x) {
-      if (std::isnan(out[x])) confidence[x] = 0;
+      confidence[x] = std::isnan(out[x]) ? 0 : confidence[x];
     }
   }
 }
