@@ -31,6 +31,13 @@ bool DisparityRefineOptions::Check(std::string* error) const {
                               "fill_max_ray_px >= -1 (0 = no limit, -1 = the "
                               "number of disparities searched)");
   }
+  if (threads < 0) {
+    return ViolatedConstraint(error,
+                              "DisparityRefineOptions",
+                              "threads",
+                              threads,
+                              "threads >= 0 (0 = all cores)");
+  }
   if (fill_method != FillMethod::kScanline &&
       fill_method != FillMethod::kEightDirections) {
     return ViolatedConstraint(error,
@@ -210,7 +217,8 @@ void OfferRays(
 }  // namespace
 
 cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity,
-                                          int max_ray_px) {
+                                          int max_ray_px,
+                                          int threads) {
   STEREOCELL_CHECK(max_ray_px >= 0);
   STEREOCELL_CHECK(disparity.type() == CV_32FC1);
   const int w = disparity.cols, h = disparity.rows;
@@ -225,13 +233,16 @@ cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity,
       static_cast<std::size_t>(w) * h);
   const auto up = std::make_unique_for_overwrite<TwoLowest[]>(
       static_cast<std::size_t>(w) * h);
-  ParallelFor(2, [&](std::size_t i) {
-    if (i == 0) {
-      OfferRays(disparity, 1, true, max_ray_px, down.get());
-    } else {
-      OfferRays(disparity, -1, false, max_ray_px, up.get());
-    }
-  });
+  ParallelFor(
+      2,
+      [&](std::size_t i) {
+        if (i == 0) {
+          OfferRays(disparity, 1, true, max_ray_px, down.get());
+        } else {
+          OfferRays(disparity, -1, false, max_ray_px, up.get());
+        }
+      },
+      threads);
   cv::Mat out = disparity.clone();
   for (int y = 0; y < h; ++y) {
     float* dst = out.ptr<float>(y);
@@ -326,22 +337,26 @@ void MedianRows(
 
 }  // namespace
 
-cv::Mat MedianFilterDisparity(const cv::Mat& disparity, int size) {
+cv::Mat MedianFilterDisparity(const cv::Mat& disparity, int size, int threads) {
   STEREOCELL_CHECK(disparity.type() == CV_32FC1);
   STEREOCELL_CHECK(size == 3 || size == 5);
   const int h = disparity.rows;
   cv::Mat out(disparity.size(), CV_32F, cv::Scalar(NAN));
   // In horizontal bands, one a thread (OpenCV's medianBlur runs on one):
   // on a 718 x 496 map, 1.7 ms on 2 threads for 3.1 on one.
-  const int bands = std::clamp(h / 64, 1, DefaultThreadCount());
-  ParallelFor(static_cast<std::size_t>(bands), [&](std::size_t i) {
-    const auto band = static_cast<int>(i);
-    MedianRows(disparity,
-               size,
-               static_cast<int>(int64_t{h} * band / bands),
-               static_cast<int>(int64_t{h} * (band + 1) / bands),
-               &out);
-  });
+  const int bands =
+      std::clamp(h / 64, 1, threads > 0 ? threads : DefaultThreadCount());
+  ParallelFor(
+      static_cast<std::size_t>(bands),
+      [&](std::size_t i) {
+        const auto band = static_cast<int>(i);
+        MedianRows(disparity,
+                   size,
+                   static_cast<int>(int64_t{h} * band / bands),
+                   static_cast<int>(int64_t{h} * (band + 1) / bands),
+                   &out);
+      },
+      threads);
   return out;
 }
 
@@ -354,10 +369,10 @@ cv::Mat RefineDisparity(const cv::Mat& disparity,
     out = options.fill_method == FillMethod::kScanline
               ? FillDisparityHoles(out)
               : FillDisparityHolesEightDirections(
-                    out, std::max(0, options.fill_max_ray_px));
+                    out, std::max(0, options.fill_max_ray_px), options.threads);
   }
   if (options.median_size > 0) {
-    out = MedianFilterDisparity(out, options.median_size);
+    out = MedianFilterDisparity(out, options.median_size, options.threads);
   }
   return out.data == disparity.data ? out.clone() : out;
 }

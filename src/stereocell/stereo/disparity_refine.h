@@ -25,6 +25,7 @@ struct DisparityRefineOptions {
   // wide.
   int fill_max_ray_px = -1;
   int median_size = 5;  // 0 = off, else 3 or 5 (MedianFilterDisparity)
+  int threads = 0;      // for the fill and the median; 0 = all cores
 
   bool Check(std::string* error) const;
 };
@@ -49,14 +50,17 @@ cv::Mat FillDisparityHoles(const cv::Mat& disparity);
 // pixels no ray offers anything stay NaN. Valid pixels are returned
 // unchanged; a map without any valid pixel stays NaN.
 cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity,
-                                          int max_ray_px = 0);
+                                          int max_ray_px = 0,
+                                          int threads = 0);
 
 // Median over the valid pixels of the size x size window (size 3 or 5; the
 // window is clipped at the image border): a valid pixel takes the median of
 // the valid values in its window (the mean of the two middle ones when
 // their count is even); an invalid pixel stays NaN, so the filter never
-// fills holes.
-cv::Mat MedianFilterDisparity(const cv::Mat& disparity, int size);
+// fills holes. `threads`: 0 = all cores (the result is the same).
+cv::Mat MedianFilterDisparity(const cv::Mat& disparity,
+                              int size,
+                              int threads = 0);
 
 // The fill (if fill_holes, by fill_method), then the median (if
 // median_size > 0). Throws InvalidConfiguration unless options.Check().

@@ -249,26 +249,28 @@ cv::Mat SparseHoles(int w, int h, uint64_t seed) {
   return d;
 }
 
-// 263 rows: the filter runs in bands (one a thread, 64 rows or more each).
+// 263 rows: the filter runs in bands (one a thread, 64 rows or more each):
+// one band on 1 thread, three on 3.
 TEST(DisparityRefine, MedianEqualsNaiveNthElementOnRandomMaps) {
   for (int rows : {97, 263})
-    for (int size : {3, 5, -3, -5, 0}) {
-      cv::Mat d = size > 0 ? RandomHoles(131, rows, 10 + size, 4, {30})
-                           : SparseHoles(131, rows, 20 - size);
-      if (size == 0) {  // no hole at all
-        d.setTo(7.5f, d != d);
-        size = 5;
+    for (int threads : {0, 1, 3})
+      for (int size : {3, 5, -3, -5, 0}) {
+        cv::Mat d = size > 0 ? RandomHoles(131, rows, 10 + size, 4, {30})
+                             : SparseHoles(131, rows, 20 - size);
+        if (size == 0) {  // no hole at all
+          d.setTo(7.5f, d != d);
+          size = 5;
+        }
+        size = std::abs(size);
+        const cv::Mat m = MedianFilterDisparity(d, size, threads);
+        ASSERT_EQ(m.type(), CV_32FC1);
+        for (int y = 0; y < d.rows; ++y)
+          for (int x = 0; x < d.cols; ++x)
+            ASSERT_TRUE(
+                SameOrBothNan(m.at<float>(y, x), NaiveMedian(d, x, y, size)))
+                << rows << " rows, " << threads << " threads, " << size << ": "
+                << x << "," << y << " " << m.at<float>(y, x);
       }
-      size = std::abs(size);
-      const cv::Mat m = MedianFilterDisparity(d, size);
-      ASSERT_EQ(m.type(), CV_32FC1);
-      for (int y = 0; y < d.rows; ++y)
-        for (int x = 0; x < d.cols; ++x)
-          ASSERT_TRUE(
-              SameOrBothNan(m.at<float>(y, x), NaiveMedian(d, x, y, size)))
-              << rows << " rows, " << size << ": " << x << "," << y << " "
-              << m.at<float>(y, x);
-    }
 }
 
 TEST(DisparityRefine, MedianRemovesAnOutlierAndKeepsHoles) {
@@ -315,6 +317,12 @@ TEST(DisparityRefine, CheckNamesFieldValueAndRule) {
   EXPECT_NE(error.find("median_size == 0, 3 or 5"), std::string::npos);
   EXPECT_THROW(RefineDisparity(cv::Mat(3, 3, CV_32F, cv::Scalar(1)), options),
                InvalidConfiguration);
+  options.median_size = 5;
+  options.threads = -1;
+  EXPECT_FALSE(options.Check(&error));
+  EXPECT_NE(error.find("DisparityRefineOptions::threads = -1"),
+            std::string::npos)
+      << error;
 }
 
 }  // namespace

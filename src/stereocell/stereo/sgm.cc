@@ -223,6 +223,7 @@ void PostProcess(const SgmOptions& options,
     if (refine.fill_max_ray_px < 0) {
       refine.fill_max_ray_px = options.range.num_disparities;
     }
+    refine.threads = options.threads;
     out = RefineDisparity(out, refine);
   }
 }

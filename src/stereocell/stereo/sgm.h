@@ -45,9 +45,11 @@ struct SgmOptions {
   // After the checks: holes filled from the background side and a median
   // (dense output); fill_holes = false and median_size = 0 keep the
   // rejected pixels NaN.
-  DisparityRefineOptions refine;
+  DisparityRefineOptions refine;  // its `threads` is set from threads below
   bool use_simd = true;  // false: portable kernels (same result, slower)
-  int threads = 0;       // 0 = all cores; the aggregation uses at most 2
+  // Every step's threads (census, aggregation, speckles, fill, median); 0 =
+  // all cores; the aggregation uses at most 2.
+  int threads = 0;
 
   bool Check(std::string* error) const;
 };
