@@ -172,9 +172,13 @@ void AdvanceRay(const float* __restrict src,
 // for dx_j = 0, 1, -1, kept for the previous row only, with t in age[j][x];
 // every hole offers the three rays, plus the two along its row when
 // `with_rows`, that end within max_ray steps (0: any), to its entry of
-// `best` (only the holes' entries are written).
-void OfferRays(
-    const cv::Mat& d, int dy, bool with_rows, int max_ray, TwoLowest* best) {
+// `best`: the holes in row-major order, row y's from first_hole[y].
+void OfferRays(const cv::Mat& d,
+               int dy,
+               bool with_rows,
+               int max_ray,
+               const std::vector<std::size_t>& first_hole,
+               TwoLowest* best) {
   const int w = d.cols, h = d.rows;
   const auto wz = static_cast<std::size_t>(w);
   const int limit = max_ray > 0 ? max_ray : std::numeric_limits<int>::max();
@@ -183,7 +187,7 @@ void OfferRays(
   for (int i = 0; i < h; ++i) {
     const int y = dy > 0 ? i : h - 1 - i;
     const float* src = d.ptr<float>(y);
-    TwoLowest* row = best + static_cast<std::size_t>(y) * wz;
+    TwoLowest* hole = best + first_hole[static_cast<std::size_t>(y)];
     for (int j = 0; j < 3; ++j) {
       const int dx = j == 0 ? 0 : j == 1 ? -1 : 1;  // previous-row offset
       AdvanceRay(src,
@@ -201,7 +205,7 @@ void OfferRays(
     // of holes' ends.
     ForEachHoleRun(src, w, [&](int a, int end, float left, float right) {
       for (int k = a; k < end; ++k) {
-        TwoLowest& t = row[k] = TwoLowest{};
+        TwoLowest& t = *hole++ = TwoLowest{};
         for (int j = 0; j < 3; ++j) {
           if (prev_age[j * wz + k] <= limit) t.Offer(prev[j * wz + k]);
         }
@@ -227,33 +231,43 @@ cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity,
   // the row; up: rays from below), each hole keeping the two smallest
   // candidates. On a 718 x 496 map with 12 % holes this takes about a
   // third of the time of eight full-image ray maps.
-  // The two passes run in parallel, each keeping its own two smallest.
-  // Only the holes' entries are written, and read.
-  const auto down = std::make_unique_for_overwrite<TwoLowest[]>(
-      static_cast<std::size_t>(w) * h);
-  const auto up = std::make_unique_for_overwrite<TwoLowest[]>(
-      static_cast<std::size_t>(w) * h);
+  // The two passes run in parallel, each keeping its own two smallest, in
+  // one entry a hole (row-major): entries a pixel had made the final
+  // combination wait on the cache (Venus, 6 % holes: the fill 1.1 -> 0.7
+  // ms, BENCHMARKS.md).
+  std::vector<std::size_t> first_hole(static_cast<std::size_t>(h) + 1, 0);
+  for (int y = 0; y < h; ++y) {
+    const float* d = disparity.ptr<float>(y);
+    std::size_t holes = 0;
+    for (int x = 0; x < w; ++x) holes += std::isnan(d[x]) ? 1 : 0;
+    first_hole[static_cast<std::size_t>(y) + 1] =
+        first_hole[static_cast<std::size_t>(y)] + holes;
+  }
+  const std::size_t holes = first_hole.back();
+  const auto down = std::make_unique_for_overwrite<TwoLowest[]>(holes);
+  const auto up = std::make_unique_for_overwrite<TwoLowest[]>(holes);
   ParallelFor(
       2,
       [&](std::size_t i) {
         if (i == 0) {
-          OfferRays(disparity, 1, true, max_ray_px, down.get());
+          OfferRays(disparity, 1, true, max_ray_px, first_hole, down.get());
         } else {
-          OfferRays(disparity, -1, false, max_ray_px, up.get());
+          OfferRays(disparity, -1, false, max_ray_px, first_hole, up.get());
         }
       },
       threads);
   cv::Mat out = disparity.clone();
   for (int y = 0; y < h; ++y) {
     float* dst = out.ptr<float>(y);
-    const std::size_t row = static_cast<std::size_t>(y) * w;
-    for (int x = 0; x < w; ++x) {
-      if (!std::isnan(dst[x])) continue;
-      TwoLowest t = down[row + x];
-      t.Offer(up[row + x].lowest);
-      t.Offer(up[row + x].second);
-      dst[x] = t.SecondOrOnly();
-    }
+    std::size_t hole = first_hole[static_cast<std::size_t>(y)];
+    ForEachHoleRun(dst, w, [&](int a, int end, float, float) {
+      for (int x = a; x < end; ++x, ++hole) {
+        TwoLowest t = down[hole];
+        t.Offer(up[hole].lowest);
+        t.Offer(up[hole].second);
+        dst[x] = t.SecondOrOnly();
+      }
+    });
   }
   return max_ray_px > 0 ? out : FillDisparityHoles(out);
 }
