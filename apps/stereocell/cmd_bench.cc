@@ -122,9 +122,13 @@ void RunBench(const BenchArgs& args) {
   std::vector<Tally> tallies(matchers.size());
   for (const auto& scene : scenes) {
     // Every matcher of the run on this scene: a warm-up each (which also
-    // gives its map and its peak memory), then the timed runs interleaved
-    // matcher by matcher, so that load from elsewhere on the machine
-    // falls on all of them alike.
+    // gives its map and its peak memory), a second untimed call each, then
+    // the timed runs interleaved matcher by matcher, so that load from
+    // elsewhere on the machine falls on all of them alike. The second call
+    // is there because the peak needs freed memory handed back before each
+    // first call: without it, the first timed run of a matcher that
+    // allocates per call faulted its pages in again (2001 Venus, `sgm`: a
+    // median of 12.2 ms over 3 runs, 9.1 over 20).
     std::vector<std::unique_ptr<stereo::Matcher>> instances;
     std::vector<cv::Mat> maps;
     std::vector<double> peaks;
@@ -136,6 +140,9 @@ void RunBench(const BenchArgs& args) {
       instances.push_back(stereo::MakeMatcher(bm.spec));
       maps.push_back(instances.back()->Compute(scene.left, scene.right));
       peaks.push_back(std::max(0.0, PeakResidentMb() - before));
+    }
+    for (std::size_t i = 0; i < matchers.size(); ++i) {
+      maps[i] = instances[i]->Compute(scene.left, scene.right);
     }
     std::vector<std::vector<double>> ms(matchers.size());
     for (int r = 0; r < args.repeat; ++r) {
@@ -260,7 +267,7 @@ void SetupBench(CLI::App* app) {
       ->check(CLI::Range(1, 64));
   cmd->add_option("--repeat",
                   args->repeat,
-                  "Timed runs per scene after one warm-up (median reported)")
+                  "Timed runs per scene after two warm-ups (median reported)")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
   AddCommonFlags(cmd, &args->common);
