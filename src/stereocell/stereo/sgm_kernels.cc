@@ -654,89 +654,78 @@ SGM_AVX2 inline void PixelAvx2(const uint8_t* const* lp,
   for (int p = 0; p < kPaths; ++p) min_new[p] = HorizontalMin8(acc[p]);
 }
 
-// Lane p of the result: the smallest of vector r[p]'s 8 32-bit lanes (a
-// transpose as it reduces; 3 steps of shuffles and minima for 8 pixels
-// instead of a horizontal minimum each).
+struct MinU16 {
+  SGM_AVX2 __m256i operator()(__m256i a, __m256i b) const {
+    return _mm256_min_epu16(a, b);
+  }
+};
+struct MinU32 {
+  SGM_AVX2 __m256i operator()(__m256i a, __m256i b) const {
+    return _mm256_min_epu32(a, b);
+  }
+};
+
+// The steps that MinOfEach8 and MinOfEach16 share, a transpose as they
+// reduce. First, for r[0 .. 4 quads): u[q] holds, per 128 bits, two 64-bit
+// partial minima of r(4q) and two of r(4q + 2) (low half), of r(4q + 1)
+// and r(4q + 3) (high half).
+template <class Min>
+SGM_AVX2 inline void MinOfQuads(const __m256i* r,
+                                int quads,
+                                __m256i* u,
+                                Min min) {
+  for (int q = 0; q < quads; ++q) {
+    __m256i t[2];
+    for (int i = 0; i < 2; ++i) {
+      // [r lows | next r lows] against the highs.
+      const __m256i a = r[4 * q + 2 * i], b = r[4 * q + 2 * i + 1];
+      t[i] = min(_mm256_permute2x128_si256(a, b, 0x20),
+                 _mm256_permute2x128_si256(a, b, 0x31));
+    }
+    u[q] = min(_mm256_unpacklo_epi64(t[0], t[1]),
+               _mm256_unpackhi_epi64(t[0], t[1]));
+  }
+}
+
+// Then two quads' u into one 32-bit partial minimum of each of the 8
+// vectors, lanes in the order 0 4 2 6 1 5 3 7.
+template <class Min>
+SGM_AVX2 inline __m256i MinOfOctet(__m256i u0, __m256i u1, Min min) {
+  const __m256i lo = _mm256_unpacklo_epi32(u0, u1);
+  const __m256i hi = _mm256_unpackhi_epi32(u0, u1);
+  return min(_mm256_unpacklo_epi64(lo, hi), _mm256_unpackhi_epi64(lo, hi));
+}
+
+// Lane p of the result: the smallest of vector r[p]'s 8 32-bit lanes (3
+// steps of shuffles and minima for 8 pixels instead of a horizontal
+// minimum each).
 SGM_AVX2 inline __m256i MinOfEach8(const __m256i* r) {
-  __m256i t[4], u[2];
-  for (int i = 0; i < 4; ++i) {
-    // [r(2i) lows | r(2i+1) lows] against the highs: 4 partial minima each.
-    t[i] = _mm256_min_epu32(
-        _mm256_permute2x128_si256(r[2 * i], r[2 * i + 1], 0x20),
-        _mm256_permute2x128_si256(r[2 * i], r[2 * i + 1], 0x31));
-  }
-  for (int i = 0; i < 2; ++i) {
-    // Per 128 bits: 2 partials of r(4i + 0/1) and 2 of r(4i + 2/3).
-    u[i] = _mm256_min_epu32(_mm256_unpacklo_epi64(t[2 * i], t[2 * i + 1]),
-                            _mm256_unpackhi_epi64(t[2 * i], t[2 * i + 1]));
-  }
-  const __m256i lo = _mm256_unpacklo_epi32(u[0], u[1]);
-  const __m256i hi = _mm256_unpackhi_epi32(u[0], u[1]);
-  // Lanes now hold pixels 0 4 2 6 1 5 3 7; the permutation is its own
-  // inverse.
-  const __m256i f = _mm256_min_epu32(_mm256_unpacklo_epi64(lo, hi),
-                                     _mm256_unpackhi_epi64(lo, hi));
-  return _mm256_permutevar8x32_epi32(f,
+  __m256i u[2];
+  MinOfQuads(r, 2, u, MinU32());
+  // The order 0 4 2 6 1 5 3 7 is its own inverse.
+  return _mm256_permutevar8x32_epi32(MinOfOctet(u[0], u[1], MinU32()),
                                      _mm256_setr_epi32(0, 4, 2, 6, 1, 5, 3, 7));
 }
 
 // Lane p of the result: the smallest of vector r[p]'s 16 16-bit lanes, as
 // MinOfEach8 for 16 pixels.
 SGM_AVX2 inline __m256i MinOfEach16(const __m256i* r) {
-  __m256i t[8], u[4], w[2];
-  for (int i = 0; i < 8; ++i) {
-    t[i] = _mm256_min_epu16(
-        _mm256_permute2x128_si256(r[2 * i], r[2 * i + 1], 0x20),
-        _mm256_permute2x128_si256(r[2 * i], r[2 * i + 1], 0x31));
-  }
-  for (int i = 0; i < 4; ++i) {
-    u[i] = _mm256_min_epu16(_mm256_unpacklo_epi64(t[2 * i], t[2 * i + 1]),
-                            _mm256_unpackhi_epi64(t[2 * i], t[2 * i + 1]));
-  }
+  __m256i u[4], w[2];
+  MinOfQuads(r, 4, u, MinU16());
   for (int i = 0; i < 2; ++i) {
-    const __m256i lo = _mm256_unpacklo_epi32(u[2 * i], u[2 * i + 1]);
-    const __m256i hi = _mm256_unpackhi_epi32(u[2 * i], u[2 * i + 1]);
-    w[i] = _mm256_min_epu16(_mm256_unpacklo_epi64(lo, hi),
-                            _mm256_unpackhi_epi64(lo, hi));
+    w[i] = MinOfOctet(u[2 * i], u[2 * i + 1], MinU16());
     // Each 32 bits: two partials; the smaller into the low half, 0 above.
     w[i] = _mm256_min_epu16(w[i], _mm256_srli_epi32(w[i], 16));
     w[i] = _mm256_and_si256(w[i], _mm256_set1_epi32(0xFFFF));
   }
   // Lanes: pixels 0 4 2 6 8 12 10 14 | 1 5 3 7 9 13 11 15.
   const __m256i packed = _mm256_packus_epi32(w[0], w[1]);
-  return _mm256_shuffle_epi8(_mm256_permute4x64_epi64(packed, 0xD8),
-                             _mm256_setr_epi8(0,
-                                              1,
-                                              8,
-                                              9,
-                                              4,
-                                              5,
-                                              12,
-                                              13,
-                                              2,
-                                              3,
-                                              10,
-                                              11,
-                                              6,
-                                              7,
-                                              14,
-                                              15,
-                                              0,
-                                              1,
-                                              8,
-                                              9,
-                                              4,
-                                              5,
-                                              12,
-                                              13,
-                                              2,
-                                              3,
-                                              10,
-                                              11,
-                                              6,
-                                              7,
-                                              14,
-                                              15));
+  alignas(32) static constexpr uint8_t kOrder[32] = {
+      0, 1, 8, 9, 4, 5, 12, 13, 2, 3, 10, 11, 6, 7, 14, 15,
+      0, 1, 8, 9, 4, 5, 12, 13, 2, 3, 10, 11, 6, 7, 14, 15};
+  return _mm256_shuffle_epi8(
+      _mm256_permute4x64_epi64(packed, 0xD8),
+      _mm256_load_si256(reinterpret_cast<const __m256i*>(kOrder)));
 }
 
 // The right image's winners are kept reversed, at q = origin - xr, so that
