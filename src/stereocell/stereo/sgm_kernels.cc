@@ -712,7 +712,7 @@ SGM_AVX2 inline __m256i MinOfEach8(const __m256i* r) {
 SGM_AVX2 inline __m256i MinOfEach16(const __m256i* r) {
   __m256i u[4], w[2];
   MinOfQuads(r, 4, u, MinU16());
-  for (int i = 0; i < 2; ++i) {
+  for (std::ptrdiff_t i = 0; i < 2; ++i) {
     w[i] = MinOfOctet(u[2 * i], u[2 * i + 1], MinU16());
     // Each 32 bits: two partials; the smaller into the low half, 0 above.
     w[i] = _mm256_min_epu16(w[i], _mm256_srli_epi32(w[i], 16));
@@ -856,8 +856,8 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
                   k, _mm256_set1_epi16(static_cast<int16_t>(k_hi - 1)))),
           around);
       // Their costs, from one vector of lanes or two.
-      const int ia = std::max(k_best - 1, 0) / 16;
-      const int ib = std::min(k_best + 1, o.stride - 1) / 16;
+      const std::ptrdiff_t ia = std::max(k_best - 1, 0) / 16;
+      const std::ptrdiff_t ib = std::min(k_best + 1, o.stride - 1) / 16;
       const __m256i own = _mm256_blendv_epi8(
           _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * ia)),
           _mm256_loadu_si256(reinterpret_cast<const __m256i*>(s + 16 * ib)),
