@@ -6,6 +6,7 @@
 #include <deque>
 #include <exception>
 #include <mutex>
+#include <pthread.h>
 #include <system_error>
 #include <thread>
 #include <vector>
@@ -65,7 +66,7 @@ class ThreadPool {
              static_cast<int>(threads_.size()) < kMaxThreads) {
         try {
           threads_.emplace_back([this] { Work(); });
-        } catch (const std::system_error&) {
+        } catch (...) {  // std::system_error, std::bad_alloc
           break;
         }
         ++idle_;
@@ -86,7 +87,23 @@ class ThreadPool {
  private:
   static constexpr int kMaxThreads = 256;
 
-  ThreadPool() = default;
+  // A child of fork() has none of the pool's threads: it starts a pool
+  // of its own (the parent's thread objects are left alone, never joined).
+  // The mutex is held across fork() so that the child's copy is whole.
+  ThreadPool() {
+    pthread_atfork([] { Get().mutex_.lock(); },
+                   [] { Get().mutex_.unlock(); },
+                   [] {
+                     ThreadPool& pool = Get();
+                     // NOLINTNEXTLINE(cppcoreguidelines-owning-memory)
+                     new std::vector<std::thread>(std::move(pool.threads_));
+                     pool.threads_.clear();
+                     pool.waiting_.clear();
+                     pool.wanted_ = 0;
+                     pool.idle_ = 0;
+                     pool.mutex_.unlock();
+                   });
+  }
   ~ThreadPool() {
     {
       std::lock_guard<std::mutex> lock(mutex_);

@@ -7,7 +7,9 @@
 #include <condition_variable>
 #include <mutex>
 #include <stdexcept>
+#include <sys/wait.h>
 #include <thread>
+#include <unistd.h>
 #include <vector>
 
 namespace stereocell {
@@ -56,10 +58,45 @@ TEST(ParallelFor, RunsItemsConcurrentlyOnTheThreadsAskedFor) {
   }
 }
 
+// Two items that wait for each other (as above) finish within 10 s; false
+// when they ran one after the other.
+bool RanConcurrently() {
+  std::mutex mutex;
+  std::condition_variable changed;
+  int started = 0;
+  bool both = true;
+  ParallelFor(
+      2,
+      [&](std::size_t) {
+        std::unique_lock<std::mutex> lock(mutex);
+        ++started;
+        changed.notify_all();
+        both &= changed.wait_for(
+            lock, std::chrono::seconds(10), [&] { return started == 2; });
+      },
+      2);
+  return both;
+}
+
+// A child of fork() has none of the parent's pool threads: its calls
+// still get a second thread.
+TEST(ParallelFor, AForkedChildRunsItemsConcurrently) {
+  ASSERT_TRUE(RanConcurrently());  // the parent's pool has its threads
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) _exit(RanConcurrently() ? 0 : 1);
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 0)
+      << "the child's items ran one after the other";
+}
+
 // Calls inside items, and calls from several threads at once, each visit
 // every index once.
 TEST(ParallelFor, NestedAndConcurrentCallsVisitEveryIndex) {
-  std::vector<std::atomic<int>> hits(64 * 64);
+  constexpr std::size_t kSquare = std::size_t{64} * 64;
+  std::vector<std::atomic<int>> hits(kSquare);
   auto nested = [&](std::size_t offset) {
     ParallelFor(
         64,
@@ -69,12 +106,12 @@ TEST(ParallelFor, NestedAndConcurrentCallsVisitEveryIndex) {
         },
         2);
   };
-  std::vector<std::atomic<int>> more(3 * 64 * 64);
+  std::vector<std::atomic<int>> more(3 * kSquare);
   std::vector<std::thread> callers;
   for (std::size_t c = 0; c < 3; ++c) {
     callers.emplace_back([&, c] {
       ParallelFor(
-          64 * 64, [&](std::size_t i) { more[c * 64 * 64 + i]++; }, 3);
+          kSquare, [&](std::size_t i) { more[c * kSquare + i]++; }, 3);
     });
   }
   nested(0);
