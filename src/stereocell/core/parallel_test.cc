@@ -34,32 +34,8 @@ TEST(ParallelFor, RethrowsTheWorkersException) {
                std::runtime_error);
 }
 
-// Two items that each wait for the other to start can only finish on two
-// threads: the call with 2 threads gets a second one (from the pool after
-// the first call), every time.
-TEST(ParallelFor, RunsItemsConcurrentlyOnTheThreadsAskedFor) {
-  for (int call = 0; call < 20; ++call) {
-    std::mutex mutex;
-    std::condition_variable changed;
-    int started = 0;
-    bool both = true;
-    ParallelFor(
-        2,
-        [&](std::size_t) {
-          std::unique_lock<std::mutex> lock(mutex);
-          ++started;
-          changed.notify_all();
-          both &= changed.wait_for(
-              lock, std::chrono::seconds(10), [&] { return started == 2; });
-        },
-        2);
-    ASSERT_TRUE(both) << "call " << call
-                      << ": the items ran one after the other";
-  }
-}
-
-// Two items that wait for each other (as above) finish within 10 s; false
-// when they ran one after the other.
+// Two items that each wait for the other to start finish within 10 s;
+// false when they ran one after the other.
 bool RanConcurrently() {
   std::mutex mutex;
   std::condition_variable changed;
@@ -76,6 +52,16 @@ bool RanConcurrently() {
       },
       2);
   return both;
+}
+
+// Two items that each wait for the other to start can only finish on two
+// threads: the call with 2 threads gets a second one (from the pool after
+// the first call), every time.
+TEST(ParallelFor, RunsItemsConcurrentlyOnTheThreadsAskedFor) {
+  for (int call = 0; call < 20; ++call) {
+    ASSERT_TRUE(RanConcurrently())
+        << "call " << call << ": the items ran one after the other";
+  }
 }
 
 // A child of fork() has none of the parent's pool threads: its calls
