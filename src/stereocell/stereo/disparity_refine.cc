@@ -10,8 +10,13 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 namespace stereocell::stereo {
 
@@ -274,6 +279,48 @@ cv::Mat FillDisparityHolesEightDirections(const cv::Mat& disparity,
 
 namespace {
 
+// The median of the k values v[0, k) (none NaN, 1 <= k <= 25; v holds 28
+// floats, those past k +inf): the value of rank k / 2, or the mean of the
+// values of ranks k / 2 - 1 and k / 2 when k is even, as a sort gives them.
+// A value's rank is how many are smaller, or equal and earlier, which
+// makes the ranks 0 .. k - 1 whatever the ties; they are counted four
+// values to an instruction, with no branch on the values.
+// Against std::nth_element per window, which branches on every comparison:
+// the 5 x 5 median of a filled 2001 Venus map (434 x 383, 3,300 clipped
+// border windows) 1.70 -> 1.30 ms on one thread, 0.88 -> 0.70 on two
+// (OpenCV's medianBlur of the whole map alone: 0.76 ms).
+float MedianOfWindow(const float* v, int k) {
+  const int mid = k / 2;
+  float upper = 0, lower = 0;
+  for (int i = 0; i < k; ++i) {
+    int rank = 0;
+#if defined(__SSE2__)
+    const __m128 vi = _mm_set1_ps(v[i]);
+    __m128i count = _mm_setzero_si128();
+    for (int j = 0; j < 28; j += 4) {
+      const __m128 vj = _mm_loadu_ps(v + j);
+      // Lanes j .. j + 3 that come before i.
+      const __m128i earlier = _mm_cmplt_epi32(
+          _mm_setr_epi32(j, j + 1, j + 2, j + 3), _mm_set1_epi32(i));
+      const __m128i before = _mm_or_si128(
+          _mm_castps_si128(_mm_cmplt_ps(vj, vi)),
+          _mm_and_si128(_mm_castps_si128(_mm_cmpeq_ps(vj, vi)), earlier));
+      count = _mm_sub_epi32(count, before);  // a true lane is -1
+    }
+    count = _mm_add_epi32(count, _mm_shuffle_epi32(count, 0x4E));
+    count = _mm_add_epi32(count, _mm_shuffle_epi32(count, 0xB1));
+    rank = _mm_cvtsi128_si32(count);
+#else
+    for (int j = 0; j < k; ++j) {
+      rank += static_cast<int>(v[j] < v[i] || (v[j] == v[i] && j < i));
+    }
+#endif
+    upper = rank == mid ? v[i] : upper;
+    lower = rank == mid - 1 ? v[i] : lower;
+  }
+  return k % 2 == 1 ? upper : 0.5f * (lower + upper);
+}
+
 // The median of MedianFilterDisparity over image rows [y0, y1) into out.
 void MedianRows(
     const cv::Mat& disparity, int size, int y0, int y1, cv::Mat* out) {
@@ -315,8 +362,7 @@ void MedianRows(
       fast(in_band).copyTo((*out)(inner), full_window(in_band));
     }
   }
-  std::vector<float> window;
-  window.reserve(static_cast<std::size_t>(size) * size);
+  float window[28];
   for (int y = y0; y < y1; ++y) {
     const float* src = disparity.ptr<float>(y);
     const uchar* whole = full_window.empty() ? nullptr : full_window.ptr(y - a);
@@ -329,22 +375,17 @@ void MedianRows(
         continue;
       }
       if (std::isnan(src[x])) continue;
-      window.clear();
+      int k = 0;
       for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
         const float* s = disparity.ptr<float>(yy);
         for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) {
-          if (!std::isnan(s[xx])) window.push_back(s[xx]);
+          window[k] = s[xx];
+          k += static_cast<int>(!std::isnan(s[xx]));
         }
       }
-      const std::size_t k = window.size(), mid = k / 2;
-      std::nth_element(window.begin(), window.begin() + mid, window.end());
-      float m = window[mid];
-      if (k % 2 == 0) {
-        const float lower =
-            *std::max_element(window.begin(), window.begin() + mid);
-        m = 0.5f * (lower + m);
-      }
-      dst[x] = m;
+      std::fill(
+          window + k, window + 28, std::numeric_limits<float>::infinity());
+      dst[x] = MedianOfWindow(window, k);
     }
   }
 }
