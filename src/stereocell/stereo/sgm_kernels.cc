@@ -216,8 +216,8 @@ void CostRowGeneric(const SweepInput& in,
 }
 
 // All paths of one pixel; lp[p] of a path without a previous pixel is the
-// zero block with min 0 (then L = C).
-template <int kPaths>
+// zero block with min 0 (then L = C). kVectors: see the 8-bit PixelAvx2.
+template <int kPaths, int /*kVectors*/>
 inline void PixelGeneric(const uint16_t* const* lp,
                          const uint16_t* min_prev,
                          const uint16_t* p2,
@@ -462,7 +462,7 @@ SGM_AVX2 inline __m256i PathStep(bool row,
 // the sum is written once. Measured on eval3 Adirondack (718 x 496, 80
 // lanes): the fused loop takes about half the time of one path at a time
 // with in-register lane shifts.
-template <int kPaths>
+template <int kPaths, int /*kVectors*/>
 SGM_AVX2 inline void PixelAvx2(const uint16_t* const* lp,
                                const uint16_t* min_prev,
                                const uint16_t* p2,
@@ -543,7 +543,11 @@ SGM_AVX2 inline uint8_t HorizontalMin8(__m256i v) {
   return static_cast<uint8_t>(_mm_extract_epi16(_mm_minpos_epu16(m), 0));
 }
 
-template <int kPaths>
+// kVectors: the vectors a path block holds, PathLanes8(n) / 32, when the
+// caller knows it at compile time (0: from n). Measured on 2001 Venus (32
+// disparities, one vector): the matcher without its post-processing 6.9 ->
+// 6.5 ms on 2 threads, the loop's branches and its carried vectors gone.
+template <int kPaths, int kVectors>
 SGM_AVX2 inline void PixelAvx2(const uint8_t* const* lp,
                                const uint8_t* min_prev,
                                const uint16_t* p2,
@@ -556,7 +560,7 @@ SGM_AVX2 inline void PixelAvx2(const uint8_t* const* lp,
                                int p1,
                                int n,
                                int stride) {
-  const int vectors = PathLanes8(n) / 32;
+  const int vectors = kVectors > 0 ? kVectors : PathLanes8(n) / 32;
   const __m256i ones = _mm256_set1_epi8(-1);
   const __m256i vp1 = _mm256_set1_epi8(static_cast<char>(p1));
   const int real = n - (vectors - 1) * 32;  // lanes used in the last vector
@@ -1016,7 +1020,19 @@ void Sweep(const SweepInput& input,
           &scratch->paths8,
           &scratch->zero8,
           &scratch->mins8);
-    SweepRowsAvx2(input, forward, b, pb, sink);
+    switch (PathLanes8(input.num_disparities) / 32) {
+      case 1:
+        SweepRowsAvx2<uint8_t, 1>(input, forward, b, pb, sink);
+        break;
+      case 2:
+        SweepRowsAvx2<uint8_t, 2>(input, forward, b, pb, sink);
+        break;
+      case 3:
+        SweepRowsAvx2<uint8_t, 3>(input, forward, b, pb, sink);
+        break;
+      default:
+        SweepRowsAvx2<uint8_t, 0>(input, forward, b, pb, sink);
+    }
     return;
   }
 #endif
@@ -1029,11 +1045,11 @@ void Sweep(const SweepInput& input,
         &scratch->mins);
 #ifdef STEREOCELL_SGM_X86
   if (avx2) {
-    SweepRowsAvx2(input, forward, b, pb, sink);
+    SweepRowsAvx2<uint16_t, 0>(input, forward, b, pb, sink);
     return;
   }
 #endif
-  SweepRowsGeneric(input, forward, b, pb, sink);
+  SweepRowsGeneric<uint16_t, 0>(input, forward, b, pb, sink);
 }
 
 void WinnerTakesAllRow(const uint16_t* sum,

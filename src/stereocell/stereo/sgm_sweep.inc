@@ -59,8 +59,8 @@ SGM_TARGET void SGM_FN(CensusRows)(const cv::Mat& padded,
 // offset loads; a path without a previous pixel reads the zero block with
 // min 0, which gives L = C.
 // Lane is the type of the path values (uint16_t, or uint8_t where the
-// suffix has an 8-bit Pixel).
-template <class Lane>
+// suffix has an 8-bit Pixel); kVectors goes to Pixel (0: from n).
+template <class Lane, int kVectors>
 SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
                                   bool forward,
                                   const SweepBuffers& b,
@@ -112,31 +112,31 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
         to[j + 1] = cur[j] + static_cast<std::size_t>(x) * block;
       }
       if (row_paths == 3) {
-        SGM_FN(Pixel)<4>(from,
-                         mins,
-                         p2s,
-                         cost + at,
-                         to,
-                         new_mins,
-                         sum + at,
-                         add == nullptr ? nullptr : add + at,
-                         stream,
-                         p1,
-                         n,
-                         stride);
+        SGM_FN(Pixel)<4, kVectors>(from,
+                                   mins,
+                                   p2s,
+                                   cost + at,
+                                   to,
+                                   new_mins,
+                                   sum + at,
+                                   add == nullptr ? nullptr : add + at,
+                                   stream,
+                                   p1,
+                                   n,
+                                   stride);
       } else {
-        SGM_FN(Pixel)<2>(from,
-                         mins,
-                         p2s,
-                         cost + at,
-                         to,
-                         new_mins,
-                         sum + at,
-                         add == nullptr ? nullptr : add + at,
-                         stream,
-                         p1,
-                         n,
-                         stride);
+        SGM_FN(Pixel)<2, kVectors>(from,
+                                   mins,
+                                   p2s,
+                                   cost + at,
+                                   to,
+                                   new_mins,
+                                   sum + at,
+                                   add == nullptr ? nullptr : add + at,
+                                   stream,
+                                   p1,
+                                   n,
+                                   stride);
       }
       h_min = new_mins[0];
       for (int j = 0; j < row_paths; ++j) min_cur[j][x] = new_mins[j + 1];

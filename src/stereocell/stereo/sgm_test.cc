@@ -157,12 +157,13 @@ TEST(SgmFast, CensusEqualsTheReferenceOnOddSizes) {
 }
 
 // P2 60: the AVX2 sweep keeps its path values in 8 bits (64 + P2 < 128);
-// P2 100: in 16 bits.
+// P2 100: in 16 bits. The 8-bit sweep has a kernel for paths of 1, 2 and 3
+// vectors of 32 lanes, and one for any count (n 100: 4).
 TEST(SgmFast, AggregationEqualsTheReferenceOnOddSizes) {
   const auto [left, right] = ShiftedPair(131, 67, 12);
   for (int p2 : {60, 100})
     for (int paths : {4, 8})
-      for (int n : {13, 32, 37, 70})
+      for (int n : {13, 32, 37, 70, 100})
         for (int min_d : {0, 3})
           for (bool simd : {false, true})
             for (int threads : {1, 2}) {
