@@ -37,10 +37,10 @@ struct SweepBuffers {
 template <class Lane>
 struct PathBuffers {
   std::size_t block = 0;
-  Lane* prev[3] = {};          // per row path: W blocks (see SweepRows)
-  Lane* cur[3] = {};           // per row path: W blocks
-  Lane* min_prev[3] = {};      // per row path: W
-  Lane* min_cur[3] = {};       // per row path: W
+  Lane* prev[3] = {};          // per row path: x = -1 .. W (see SweepRows)
+  Lane* cur[3] = {};           // per row path: x = -1 .. W
+  Lane* min_prev[3] = {};      // per row path: x = -1 .. W
+  Lane* min_cur[3] = {};       // per row path: x = -1 .. W
   Lane* horizontal[2] = {};    // one block each
   const Lane* zero = nullptr;  // one block of zeros
 };
@@ -243,6 +243,42 @@ inline void PixelGeneric(const uint16_t* const* lp,
 
 inline void FenceGeneric() {}
 
+// The P2 table by groups of 16 steps, for 16-lane byte lookups (P2Steps of
+// the AVX2 suffix, 8-bit lanes): steps from 16 * groups on all take `tail`.
+struct P2Groups {
+  bool bytes = false;  // every P2 fits a byte (else the lookups are scalar)
+  int groups = 0;
+  uint8_t tail = 0;
+  uint8_t group[16][16] = {};
+
+  explicit P2Groups(const uint16_t* p2) {
+    bytes = *std::max_element(p2, p2 + 256) <= 0xFF;
+    int constant_from = 256;  // p2[constant_from ..] all equal p2[255]
+    while (constant_from > 0 && p2[constant_from - 1] == p2[255]) {
+      --constant_from;
+    }
+    groups = (constant_from + 15) / 16;
+    tail = static_cast<uint8_t>(p2[255]);
+    for (int d = 0; d < 256; ++d) {
+      group[d / 16][d % 16] = static_cast<uint8_t>(p2[d]);
+    }
+  }
+};
+
+// out[x] = p2[|a[x] - b[x]|] for x < count: P2 of each pixel of a row's
+// path from its intensity step.
+template <class Lane>
+inline void P2StepsGeneric(const uint8_t* a,
+                           const uint8_t* b,
+                           int count,
+                           const uint16_t* p2,
+                           const P2Groups& /*groups*/,
+                           Lane* out) {
+  for (int x = 0; x < count; ++x) {
+    out[x] = static_cast<Lane>(p2[std::abs(a[x] - b[x])]);
+  }
+}
+
 #define SGM_SUFFIX Generic
 #define SGM_TARGET
 #include "stereocell/stereo/sgm_sweep.inc"
@@ -267,6 +303,49 @@ SGM_AVX2 inline void StoreSum(uint16_t* at, __m256i v, bool stream) {
   }
 }
 SGM_AVX2 inline void FenceAvx2() { _mm_sfence(); }
+
+// P2StepsGeneric, 32 pixels at a time where the lanes are bytes: the step's
+// low 4 bits index a 16-entry group of the table, its high 4 bits pick the
+// group (only those before the table turns constant). Measured on 2001
+// Venus (434 x 383, 32 disparities): the matcher without its
+// post-processing 6.4 -> 6.1 ms on 2 threads, against four scalar lookups
+// a pixel in the sweep's loop (or in a pass of their own: no faster).
+template <class Lane>
+SGM_AVX2 inline void P2StepsAvx2(const uint8_t* a,
+                                 const uint8_t* b,
+                                 int count,
+                                 const uint16_t* p2,
+                                 const P2Groups& groups,
+                                 Lane* out) {
+  int x = 0;
+  if constexpr (std::is_same_v<Lane, uint8_t>) {
+    if (groups.bytes) {
+      const __m256i low_bits = _mm256_set1_epi8(0x0F);
+      for (; x + 32 <= count; x += 32) {
+        const __m256i u =
+            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(a + x));
+        const __m256i v =
+            _mm256_loadu_si256(reinterpret_cast<const __m256i*>(b + x));
+        const __m256i step =
+            _mm256_or_si256(_mm256_subs_epu8(u, v), _mm256_subs_epu8(v, u));
+        const __m256i low = _mm256_and_si256(step, low_bits);
+        const __m256i high =
+            _mm256_and_si256(_mm256_srli_epi16(step, 4), low_bits);
+        __m256i p = _mm256_set1_epi8(static_cast<char>(groups.tail));
+        for (int g = 0; g < groups.groups; ++g) {
+          const __m256i table = _mm256_broadcastsi128_si256(_mm_loadu_si128(
+              reinterpret_cast<const __m128i*>(groups.group[g])));
+          p = _mm256_blendv_epi8(
+              p,
+              _mm256_shuffle_epi8(table, low),
+              _mm256_cmpeq_epi8(high, _mm256_set1_epi8(static_cast<char>(g))));
+        }
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + x), p);
+      }
+    }
+  }
+  P2StepsGeneric(a + x, b + x, count - x, p2, groups, out + x);
+}
 
 SGM_AVX2 inline uint16_t HorizontalMin(__m256i v) {
   const __m128i m =
@@ -980,8 +1059,9 @@ void Sweep(const SweepInput& input,
 #ifdef STEREOCELL_SGM_X86
   b.bitalg = simd && CpuHasBitalg();
 #endif
-  // One path buffer: a leading guard block, then W blocks, guards 0xFF..;
-  // then the row-path pair, the zero block and the mins.
+  // One path buffer: a leading guard, then W + 2 blocks (x = -1 .. W) of
+  // zeros and guards 0xFF..; then the row-path pair, the zero block and the
+  // mins (W + 2 a row path, zeros).
   auto paths = [&](auto* pb,
                    std::size_t lanes_used,
                    std::size_t guard,
@@ -989,20 +1069,26 @@ void Sweep(const SweepInput& input,
                    auto* zero,
                    auto* mins) {
     pb->block = lanes_used + guard;
-    const std::size_t path_lanes = pb->block * (input.width + 1);
+    const std::size_t blocks = static_cast<std::size_t>(input.width) + 2;
+    const std::size_t path_lanes = guard + pb->block * blocks;
     using Lane = typename std::decay_t<decltype(*storage)>::value_type;
     storage->assign(path_lanes * (2 * row_paths + 2), static_cast<Lane>(~0u));
+    for (std::size_t k = 0; k < 2 * static_cast<std::size_t>(row_paths); ++k) {
+      for (std::size_t x = 0; x < blocks; ++x) {
+        Lane* at = storage->data() + path_lanes * k + guard + pb->block * x;
+        std::fill(at, at + lanes_used, Lane{0});
+      }
+    }
     zero->assign(pb->block * 2, 0);
-    mins->resize(static_cast<std::size_t>(input.width) * 2 * row_paths);
+    mins->assign(blocks * 2 * static_cast<std::size_t>(row_paths), 0);
     auto buffer = [&](int k) {
-      return storage->data() + path_lanes * k + guard;
+      return storage->data() + path_lanes * k + guard + pb->block;
     };
     for (int j = 0; j < row_paths; ++j) {
       pb->prev[j] = buffer(2 * j);
       pb->cur[j] = buffer(2 * j + 1);
-      pb->min_prev[j] =
-          mins->data() + static_cast<std::size_t>(input.width) * 2 * j;
-      pb->min_cur[j] = pb->min_prev[j] + input.width;
+      pb->min_prev[j] = mins->data() + blocks * 2 * j + 1;
+      pb->min_cur[j] = pb->min_prev[j] + blocks;
     }
     pb->horizontal[0] = buffer(2 * row_paths);
     pb->horizontal[1] = buffer(2 * row_paths + 1);

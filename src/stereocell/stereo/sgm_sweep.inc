@@ -56,8 +56,12 @@ SGM_TARGET void SGM_FN(CensusRows)(const cv::Mat& padded,
 // One sweep over all rows. Path buffers hold a block of stride + 16 lanes
 // per pixel (the last 16 are guards at 0xFFFF, and one guard block leads
 // the buffer), so the kernels read L(d - 1) and L(d + 1) with plain
-// offset loads; a path without a previous pixel reads the zero block with
-// min 0, which gives L = C.
+// offset loads; a path without a previous pixel reads a block of zeros
+// with min 0, which gives L = C whatever its P2. The row paths' buffers
+// start as such blocks, with a block more at x = -1 and x = w that is never
+// written: the first row and the diagonals at the ends need no test. Each
+// row's P2 steps are looked up in a pass of their own first, which the
+// AVX2 suffix runs 32 pixels at a time (see P2StepsAvx2).
 // Lane is the type of the path values (uint16_t, or uint8_t where the
 // suffix has an 8-bit Pixel); kVectors goes to Pixel (0: from n).
 template <class Lane, int kVectors>
@@ -77,6 +81,10 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
   Lane* cur[3] = {pb.cur[0], pb.cur[1], pb.cur[2]};
   Lane* min_prev[3] = {pb.min_prev[0], pb.min_prev[1], pb.min_prev[2]};
   Lane* min_cur[3] = {pb.min_cur[0], pb.min_cur[1], pb.min_cur[2]};
+  // P2 of each path at each pixel of the row: along the row, then the
+  // paths from the previous row (0 where a path starts).
+  std::vector<Lane> p2_row(static_cast<std::size_t>(w) * (1 + row_paths));
+  const P2Groups p2_groups(p2);
   for (int i = 0; i < h; ++i) {
     const int y = forward ? i : h - 1 - i;
     const RowBuffers row = sink.begin(sink.context, y, b.sum);
@@ -87,6 +95,25 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
     const uint8_t* cost = row.cost;
     const uint8_t* g = in.gray->ptr<uint8_t>(y);
     const uint8_t* gp = i > 0 ? in.gray->ptr<uint8_t>(y - dir) : nullptr;
+    Lane* const p2_along = p2_row.data();
+    p2_along[forward ? 0 : w - 1] = 0;
+    SGM_FN(P2Steps)
+    (g + (forward ? 1 : 0),
+     g + (forward ? 0 : 1),
+     w - 1,
+     p2,
+     p2_groups,
+     p2_along + (forward ? 1 : 0));
+    for (int j = 0; j < row_paths; ++j) {
+      Lane* const p2_from_row =
+          p2_row.data() + static_cast<std::size_t>(w) * (j + 1);
+      const int dx = kPreviousDx[j];
+      const int x0 = std::max(0, -dx), x1 = std::min(w, w - dx);
+      std::fill(p2_from_row, p2_from_row + w, Lane{0});
+      if (gp == nullptr) continue;
+      SGM_FN(P2Steps)
+      (g + x0, gp + x0 + dx, x1 - x0, p2, p2_groups, p2_from_row + x0);
+    }
     Lane h_min = 0;
     int h_buffer = 0;
     for (int xi = 0; xi < w; ++xi) {
@@ -95,20 +122,19 @@ SGM_TARGET void SGM_FN(SweepRows)(const SweepInput& in,
       const Lane* from[4];
       Lane* to[4];
       Lane mins[4], new_mins[4];
-      uint16_t p2s[4] = {0, 0, 0, 0};
+      uint16_t p2s[4];
       // Path 0: along the row.
       from[0] = xi == 0 ? pb.zero : pb.horizontal[h_buffer ^ 1];
       mins[0] = xi == 0 ? 0 : h_min;
-      if (xi > 0) p2s[0] = p2[std::abs(g[x] - g[x - dir])];
+      p2s[0] = p2_along[x];
       to[0] = pb.horizontal[h_buffer];
-      // Paths 1..: from the previous row.
+      // Paths 1..: from the previous row (x - 1 and x + 1 may be the
+      // blocks past the ends).
       for (int j = 0; j < row_paths; ++j) {
-        const int xp = x + kPreviousDx[j];
-        const bool start = i == 0 || xp < 0 || xp >= w;
-        from[j + 1] =
-            start ? pb.zero : prev[j] + static_cast<std::size_t>(xp) * block;
-        mins[j + 1] = start ? 0 : min_prev[j][xp];
-        if (!start) p2s[j + 1] = p2[std::abs(g[x] - gp[xp])];
+        const std::ptrdiff_t xp = x + kPreviousDx[j];
+        from[j + 1] = prev[j] + xp * static_cast<std::ptrdiff_t>(block);
+        mins[j + 1] = min_prev[j][xp];
+        p2s[j + 1] = p2_row[static_cast<std::size_t>(w) * (j + 1) + x];
         to[j + 1] = cur[j] + static_cast<std::size_t>(x) * block;
       }
       if (row_paths == 3) {

@@ -182,6 +182,24 @@ TEST(SgmFast, AggregationEqualsTheReferenceOnOddSizes) {
                   << "p2 " << p2 << " paths " << paths << " n " << n << " min "
                   << min_d << " simd " << simd << " threads " << threads;
             }
+  // The P2 adaptation's scale sets how many of its 16 groups of 16
+  // intensity steps the AVX2 lookup needs: 0 none (constant P2), 16 five,
+  // 200 all of them.
+  for (int scale : {0, 200})
+    for (bool simd : {false, true}) {
+      SgmOptions o;
+      o.p2_intensity_scale = scale;
+      o.range = {0, 37};
+      o.use_simd = simd;
+      const cv::Mat cl = CensusTransform(left, 9, 7);
+      const cv::Mat cr = CensusTransform(right, 9, 7);
+      const cv::Mat reference =
+          AggregateCosts(CostVolume(cl, cr, o.range), left, o);
+      ASSERT_EQ(cv::norm(AggregateCensusFast(cl, cr, left, o) != reference,
+                         cv::NORM_L1),
+                0)
+          << "scale " << scale << " simd " << simd;
+    }
 }
 
 // Bitwise equal maps, NaN in the same places.
