@@ -93,6 +93,16 @@ struct WtaScratch {
 // Without branches on the outcome: whether a pixel passes is as good as
 // random in weak texture, and a mispredicted branch per pixel cost more
 // than the whole decision (BM_WinnerTakesAll, see docs/BENCHMARKS.md).
+// round(255 (second - best) / second), halves up, in integers: equal to
+// std::lround of the quotient in double, since a quotient of integers below
+// 2^16 is never within rounding error of a half; at least 1.
+inline uint8_t Confidence(int best, int second) {
+  const int m = std::max(second, 1);
+  const int margin =
+      second == 0xFFFF ? 255 : (510 * (second - best) + m) / (2 * m);
+  return static_cast<uint8_t>(std::clamp(margin, 1, 255));
+}
+
 inline float Decide(const uint16_t* s,
                     int k_best,
                     int second,
@@ -102,15 +112,7 @@ inline float Decide(const uint16_t* s,
                     uint8_t* confidence) {
   const int best = s[k_best];
   const bool rejected = second != 0xFFFF && best > o.uniqueness * second;
-  if (confidence != nullptr) {
-    // round(255 (second - best) / second), halves up, in integers: equal
-    // to std::lround of the quotient in double, since a quotient of
-    // integers below 2^16 is never within rounding error of a half.
-    const int m = std::max(second, 1);
-    const int margin =
-        second == 0xFFFF ? 255 : (510 * (second - best) + m) / (2 * m);
-    *confidence = static_cast<uint8_t>(std::clamp(margin, 1, 255));
-  }
+  if (confidence != nullptr) *confidence = Confidence(best, second);
   double d = o.min_disparity + k_best;
   if (o.subpixel && k_best - 1 >= k_lo && k_best + 1 < k_hi) {
     // Equiangular (V) fit, which suits L1-like census costs: the parabola
@@ -811,6 +813,55 @@ SGM_AVX2 inline __m256i MinOfEach16(const __m256i* r) {
       _mm256_load_si256(reinterpret_cast<const __m256i*>(kOrder)));
 }
 
+// What Decide needs of the pixels of a block: the winner k, its cost, the
+// costs either side (the winner's own where the fit does not apply: the
+// fit then adds 0), the best non-adjacent cost, and -1 where the pixel has
+// a valid lane at all (0: NaN).
+struct DecideInputs {
+  alignas(32) int32_t k[16], best[16], left[16], right[16], second[16],
+      valid[16];
+};
+
+// Decide for pixels p .. p + 3 of a block, in double as Decide computes
+// (the same operations in the same order: the same floats), into out[0, 4).
+// Measured on 2001 Venus (434 x 383, 32 disparities): the matcher without
+// its post-processing 6.3 -> 6.0 ms on 2 threads, against Decide a pixel
+// at a time.
+SGM_AVX2 inline __m128i LoadQuad(const int32_t* v) {
+  return _mm_load_si128(reinterpret_cast<const __m128i*>(v));
+}
+
+SGM_AVX2 inline void DecideQuadAvx2(const DecideInputs& in,
+                                    int p,
+                                    const WtaInput& o,
+                                    float* out) {
+  const __m256d best = _mm256_cvtepi32_pd(LoadQuad(in.best + p));
+  const __m256d second = _mm256_cvtepi32_pd(LoadQuad(in.second + p));
+  const __m256d left = _mm256_cvtepi32_pd(LoadQuad(in.left + p));
+  const __m256d right = _mm256_cvtepi32_pd(LoadQuad(in.right + p));
+  // Rejected: no valid lane, or a second best that the best does not beat
+  // by the uniqueness ratio (the 64-bit comparison masks to 32 bits).
+  const __m256i over = _mm256_castpd_si256(_mm256_cmp_pd(
+      best, _mm256_mul_pd(_mm256_set1_pd(o.uniqueness), second), _CMP_GT_OQ));
+  const __m128i over_ratio = _mm256_castsi256_si128(_mm256_permutevar8x32_epi32(
+      over, _mm256_setr_epi32(0, 2, 4, 6, 1, 3, 5, 7)));
+  const __m128i no_second =
+      _mm_cmpeq_epi32(LoadQuad(in.second + p), _mm_set1_epi32(0xFFFF));
+  const __m128i rejected =
+      _mm_or_si128(_mm_andnot_si128(LoadQuad(in.valid + p), _mm_set1_epi32(-1)),
+                   _mm_andnot_si128(no_second, over_ratio));
+  const __m256d rise = _mm256_sub_pd(_mm256_max_pd(left, right), best);
+  __m256d d = _mm256_add_pd(_mm256_set1_pd(o.min_disparity),
+                            _mm256_cvtepi32_pd(LoadQuad(in.k + p)));
+  d = _mm256_add_pd(d,
+                    _mm256_div_pd(_mm256_mul_pd(_mm256_set1_pd(0.5),
+                                                _mm256_sub_pd(left, right)),
+                                  _mm256_max_pd(rise, _mm256_set1_pd(1.0))));
+  const __m128 value = _mm256_cvtpd_ps(d);
+  _mm_storeu_ps(
+      out, _mm_blendv_ps(value, _mm_set1_ps(NAN), _mm_castsi128_ps(rejected)));
+}
+
 // The right image's winners are kept reversed, at q = origin - xr, so that
 // the lanes k of one left pixel map to consecutive q and update 16 at a
 // time; a masked lane holds 0xFFFF and never updates.
@@ -849,6 +900,9 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
   __m256i vmin[kBlock], vnext[kBlock], vbest_k[kBlock], key[2 * (kBlock / 2)];
   alignas(32) uint32_t winners[kBlock];
   alignas(32) uint16_t seconds[kBlock];
+  // Lanes past the row's end hold an earlier block's values (or zeros):
+  // decided, never copied out.
+  DecideInputs in{};
   for (int x0 = 0; x0 < w; x0 += kBlock) {
     for (int p = 0; p < kBlock; ++p) {
       const int x = x0 + p;
@@ -952,23 +1006,31 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
     }
     _mm256_store_si256(reinterpret_cast<__m256i*>(seconds),
                        MinOfEach16(around_min));
-    for (int p = 0; p < kBlock && x0 + p < w; ++p) {
+    // Decide's inputs a pixel at a time; its arithmetic 4 pixels at a time
+    // (DecideQuadAvx2).
+    const int count = std::min(kBlock, w - x0);
+    for (int p = 0; p < count; ++p) {
       const int x = x0 + p;
       const auto [k_lo, k_hi] = ValidLanes(x, o);
-      if (k_lo >= k_hi) {
-        out[x] = NAN;
-        continue;
+      const bool valid = k_lo < k_hi;
+      const int k_best = valid ? static_cast<int>(winners[p]) : 0;
+      if (valid) scratch->best[static_cast<std::size_t>(x)] = k_best;
+      const uint16_t* s = sum + static_cast<std::size_t>(x) * o.stride;
+      // The fit's neighbours exist (never where the pixel is not valid).
+      const bool fit = o.subpixel && k_best - 1 >= k_lo && k_best + 1 < k_hi;
+      in.k[p] = k_best;
+      in.best[p] = s[k_best];
+      in.left[p] = s[fit ? k_best - 1 : k_best];
+      in.right[p] = s[fit ? k_best + 1 : k_best];
+      in.second[p] = seconds[p];
+      in.valid[p] = valid ? -1 : 0;
+      if (confidence != nullptr) {
+        confidence[x] = Confidence(in.best[p], in.second[p]);
       }
-      const int k_best = static_cast<int>(winners[p]);
-      scratch->best[static_cast<std::size_t>(x)] = k_best;
-      out[x] = Decide(sum + static_cast<std::size_t>(x) * o.stride,
-                      k_best,
-                      seconds[p],
-                      k_lo,
-                      k_hi,
-                      o,
-                      confidence == nullptr ? nullptr : confidence + x);
     }
+    alignas(32) float decided[kBlock];
+    for (int p = 0; p < count; p += 4) DecideQuadAvx2(in, p, o, decided + p);
+    std::copy(decided, decided + count, out + x0);
   }
   LeftRightCheck(o, scratch->best, out, [&](int xr) {
     return static_cast<int>(

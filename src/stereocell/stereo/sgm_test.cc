@@ -217,7 +217,8 @@ void ExpectSameDisparity(const cv::Mat& a, const cv::Mat& b) {
 // The AVX2 winner against the portable one on random rows of sums: small
 // values (many ties), values up to the 16-bit limit (saturated lanes), odd
 // widths and ranges with and without a minimum disparity; winners,
-// uniqueness, sub-pixel values, left-right check and confidence alike.
+// uniqueness, sub-pixel values (or whole ones: top 400, uniqueness 0.9),
+// left-right check and confidence alike.
 TEST(SgmFast, WinnerTakesAllEqualsThePortableOneOnRandomSums) {
   if (!sgm_internal::CpuHasAvx2()) GTEST_SKIP() << "no AVX2 on this CPU";
   cv::RNG rng(7);
@@ -226,7 +227,9 @@ TEST(SgmFast, WinnerTakesAllEqualsThePortableOneOnRandomSums) {
     for (int min_d : {0, 4, -3})
       for (int top : {8, 400, 0xFFFF})
         for (double uniqueness : {1.0, 0.9}) {
+          const bool subpixel = top != 400 || uniqueness == 1.0;
           sgm_internal::WtaInput in;
+          in.subpixel = subpixel;
           in.width = 53 + n;
           in.min_disparity = min_d;
           in.num_disparities = n;
