@@ -86,7 +86,19 @@ struct WtaScratch {
   std::vector<int> best, right_best;
   std::vector<uint16_t> right_cost;  // AVX2: reversed, see WtaRowAvx2
   std::vector<int16_t> right_lane;   // AVX2: reversed
+  // AVX2: the row's values and confidences, streamed out when complete.
+  std::vector<float> row;
+  std::vector<uint8_t> row_confidence;
 };
+
+// A map's confidence where its value is NaN: 0 (the kernels' own rows).
+inline void ZeroConfidenceWhereNan(const float* out,
+                                   int w,
+                                   uint8_t* confidence) {
+  for (int x = 0; x < w; ++x) {
+    confidence[x] = std::isnan(out[x]) ? 0 : confidence[x];
+  }
+}
 
 // Sub-pixel refinement, uniqueness decision and output of one pixel; its
 // confidence (if asked) is 255 (second - best) / second, at least 1.
@@ -870,11 +882,44 @@ SGM_AVX2 inline void DecideQuadAvx2(const DecideInputs& in,
 // vector by vector; the minima over the lanes, which a pixel at a time
 // were three chains of horizontal minima and most of the time on small
 // ranges, are then taken for 8 or 16 pixels at once (MinOfEach8/16).
+// dst[0, count) = src[0, count), with streaming stores where dst is
+// 32-byte aligned (no fence: see WtaRowAvx2).
+template <class T>
+SGM_AVX2 void StreamRow(const T* src, int count, T* dst) {
+  constexpr int kLanes = 32 / sizeof(T);
+  int x = 0;
+  for (; x < count && reinterpret_cast<std::uintptr_t>(dst + x) % 32 != 0;
+       ++x) {
+    dst[x] = src[x];
+  }
+  for (; x + kLanes <= count; x += kLanes) {
+    _mm256_stream_si256(
+        reinterpret_cast<__m256i*>(dst + x),
+        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(src + x)));
+  }
+  for (; x < count; ++x) dst[x] = src[x];
+}
+
+// The row is decided in scratch and streamed into the map when complete:
+// the map's lines are then never read for ownership. They often sit in the
+// other core's cache, since the post-processing and the caller read and
+// write the map in bands on both threads and the next call's map reuses
+// that memory; stored one by one, on 2001 Venus (434 x 383) the winner took
+// 4.0 ms of CPU a map after the post-processing instead of 2.8 ms without
+// it; streamed, 2.8 ms either way (the whole matcher 8.7 -> 8.1 ms on 2
+// threads).
 SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
                          const WtaInput& o,
-                         float* out,
-                         uint8_t* confidence,
+                         float* map_row,
+                         uint8_t* map_confidence,
                          WtaScratch* scratch) {
+  scratch->row.resize(static_cast<std::size_t>(o.width));
+  float* out = scratch->row.data();
+  uint8_t* confidence = nullptr;
+  if (map_confidence != nullptr) {
+    scratch->row_confidence.resize(static_cast<std::size_t>(o.width));
+    confidence = scratch->row_confidence.data();
+  }
   constexpr int kBlock = 16;
   const int w = o.width, vectors = o.stride / 16;
   const int origin = w - 1 + std::max(0, -o.min_disparity);
@@ -1036,6 +1081,12 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
     return static_cast<int>(
         scratch->right_lane[static_cast<std::size_t>(origin - xr)]);
   });
+  StreamRow(out, w, map_row);
+  if (confidence != nullptr) {
+    ZeroConfidenceWhereNan(out, w, confidence);
+    StreamRow(confidence, w, map_confidence);
+  }
+  _mm_sfence();  // the streamed rows before anyone reads them
 }
 
 #define SGM_SUFFIX Avx2
@@ -1209,16 +1260,12 @@ void WinnerTakesAllRow(const uint16_t* sum,
 #ifdef STEREOCELL_SGM_X86
   if (simd && CpuHasAvx2() && input.stride % 16 == 0) {
     WtaRowAvx2(sum, input, out, confidence, &scratch);
-  } else {
-    WtaRowGeneric(sum, input, out, confidence, &scratch);
+    return;
   }
-#else
-  WtaRowGeneric(sum, input, out, confidence, &scratch);
 #endif
+  WtaRowGeneric(sum, input, out, confidence, &scratch);
   if (confidence != nullptr) {
-    for (int x = 0; x < input.width; ++x) {
-      confidence[x] = std::isnan(out[x]) ? 0 : confidence[x];
-    }
+    ZeroConfidenceWhereNan(out, input.width, confidence);
   }
 }
 
