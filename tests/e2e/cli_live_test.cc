@@ -269,6 +269,88 @@ TEST(CliLive, BehindACamerasRateItDropsFramesAndSaysHowMany) {
   EXPECT_EQ(lines.front()["frame"], 0);
 }
 
+// The AVI at `path` cut where the chunk of frame `frames` starts (chunks
+// "00dc" / "00db" in its "movi" list): the header still gives the whole
+// length, the file holds the first `frames` frames, as a recording that
+// stopped, or a camera that stopped delivering, leaves a run.
+void CutAviAfterFrames(const std::string& path, int frames) {
+  std::string data;
+  {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream all;
+    all << in.rdbuf();
+    data = all.str();
+  }
+  const std::size_t movi = data.find("movi");
+  ASSERT_NE(movi, std::string::npos) << path;
+  std::size_t at = movi + 4;
+  int seen = 0;
+  while (at + 8 <= data.size()) {
+    const std::string id = data.substr(at, 4);
+    if (id == "00dc" || id == "00db") {
+      if (seen == frames) break;
+      ++seen;
+    }
+    const auto* size_bytes =
+        reinterpret_cast<const unsigned char*>(data.data() + at + 4);
+    const std::size_t size = size_bytes[0] | size_bytes[1] << 8 |
+                             size_bytes[2] << 16 |
+                             static_cast<std::size_t>(size_bytes[3]) << 24;
+    at += 8 + size + (size & 1);
+  }
+  ASSERT_EQ(seen, frames) << path;
+  ASSERT_LT(at, data.size()) << path;
+  std::ofstream(path, std::ios::binary | std::ios::trunc)
+      .write(data.data(), static_cast<std::streamsize>(at));
+}
+
+// A source that stops mid-run (here the right video, cut after 3 of its 6
+// frames while its header still says 6; a camera that stops delivering
+// takes the same way out): the run ends there with one error line naming
+// it, exit 3, and what it wrote stays whole: a line a frame worked on, the
+// last frame's scene and pick list, the summary, and no other file.
+TEST(CliLive, ASourceThatStopsMidRunEndsItWithWhatWasWrittenWhole) {
+  testing::TempDir dir;
+  RenderSequence(dir / "seq",
+                 {"--width", "640", "--height", "480", "--frames", "6"});
+  CutAviAfterFrames(dir / "seq/right.avi", 3);
+  const auto run = testing::RunCli({"live",
+                                    "--left-video",
+                                    dir / "seq/left.avi",
+                                    "--right-video",
+                                    dir / "seq/right.avi",
+                                    "--rig",
+                                    dir / "seq/rig.yaml",
+                                    "-o",
+                                    dir / "live",
+                                    "--json",
+                                    dir / "summary.json",
+                                    "--quiet"});
+  EXPECT_EQ(run.exit_code, 3) << run.err;
+  EXPECT_EQ(run.err_lines().size(), 1u) << run.err;
+  EXPECT_NE(run.err.find("right.avi' ended after 3 frames"), std::string::npos)
+      << run.err;
+  const auto lines = ReadLines(dir / "live/frames.jsonl");  // each parses
+  ASSERT_EQ(lines.size(), 3u);
+  for (std::size_t f = 0; f < lines.size(); ++f) {
+    EXPECT_EQ(lines[f]["frame"], f);
+  }
+  const nlohmann::json summary = ReadJson(dir / "summary.json");
+  EXPECT_EQ(summary["frames"], 3);
+  EXPECT_NE(summary["ended"].get<std::string>().find("right.avi"),
+            std::string::npos);
+  EXPECT_EQ(ReadJson(dir / "live/scene.json")["frame"], 2);
+  EXPECT_EQ(ReadJson(dir / "live/pick.json")["frame_index"], 2);
+  std::vector<std::string> written;
+  for (const auto& entry : fs::directory_iterator(dir / "live")) {
+    written.push_back(entry.path().filename().string());
+  }
+  std::sort(written.begin(), written.end());
+  EXPECT_EQ(
+      written,
+      (std::vector<std::string>{"frames.jsonl", "pick.json", "scene.json"}));
+}
+
 TEST(CliLive, BadSourcesGiveOneErrorLine) {
   STEREOCELL_REQUIRE_DATA(data, "real-tables/lattermann-dev");
   testing::TempDir dir;
