@@ -285,7 +285,9 @@ namespace {
 // A value's rank is how many are smaller, or equal and earlier, which
 // makes the ranks 0 .. k - 1 whatever the ties; they are counted four
 // values to an instruction, with no branch on the values.
-// Against std::nth_element per window, which branches on every comparison:
+// It serves every window that is not whole: clipped at the border, or
+// holding NaN. Against std::nth_element per window, which branches on
+// every comparison:
 // the 5 x 5 median of a filled 2001 Venus map (434 x 383, 3,300 clipped
 // border windows) 1.70 -> 1.30 ms on one thread, 0.88 -> 0.70 on two
 // (OpenCV's medianBlur of the whole map alone: 0.76 ms).

@@ -100,11 +100,6 @@ inline void ZeroConfidenceWhereNan(const float* out,
   }
 }
 
-// Sub-pixel refinement, uniqueness decision and output of one pixel; its
-// confidence (if asked) is 255 (second - best) / second, at least 1.
-// Without branches on the outcome: whether a pixel passes is as good as
-// random in weak texture, and a mispredicted branch per pixel cost more
-// than the whole decision (BM_WinnerTakesAll, see docs/BENCHMARKS.md).
 // round(255 (second - best) / second), halves up, in integers: equal to
 // std::lround of the quotient in double, since a quotient of integers below
 // 2^16 is never within rounding error of a half; at least 1.
@@ -115,6 +110,11 @@ inline uint8_t Confidence(int best, int second) {
   return static_cast<uint8_t>(std::clamp(margin, 1, 255));
 }
 
+// Sub-pixel refinement, uniqueness decision and output of one pixel; its
+// confidence (if asked) is 255 (second - best) / second, at least 1.
+// Without branches on the outcome: whether a pixel passes is as good as
+// random in weak texture, and a mispredicted branch per pixel cost more
+// than the whole decision (BM_WinnerTakesAll, see docs/BENCHMARKS.md).
 inline float Decide(const uint16_t* s,
                     int k_best,
                     int second,
@@ -229,8 +229,9 @@ void CostRowGeneric(const SweepInput& in,
   }
 }
 
-// All paths of one pixel; lp[p] of a path without a previous pixel is the
-// zero block with min 0 (then L = C). kVectors: see the 8-bit PixelAvx2.
+// All paths of one pixel; lp[p] of a path without a previous pixel is a
+// block of zeros with min 0 (then L = C; see SweepRows). kVectors: see the
+// 8-bit PixelAvx2.
 template <int kPaths, int /*kVectors*/>
 inline void PixelGeneric(const uint16_t* const* lp,
                          const uint16_t* min_prev,
@@ -834,15 +835,15 @@ struct DecideInputs {
       valid[16];
 };
 
+SGM_AVX2 inline __m128i LoadQuad(const int32_t* v) {
+  return _mm_load_si128(reinterpret_cast<const __m128i*>(v));
+}
+
 // Decide for pixels p .. p + 3 of a block, in double as Decide computes
 // (the same operations in the same order: the same floats), into out[0, 4).
 // Measured on 2001 Venus (434 x 383, 32 disparities): the matcher without
 // its post-processing 6.3 -> 6.0 ms on 2 threads, against Decide a pixel
 // at a time.
-SGM_AVX2 inline __m128i LoadQuad(const int32_t* v) {
-  return _mm_load_si128(reinterpret_cast<const __m128i*>(v));
-}
-
 SGM_AVX2 inline void DecideQuadAvx2(const DecideInputs& in,
                                     int p,
                                     const WtaInput& o,
@@ -874,14 +875,6 @@ SGM_AVX2 inline void DecideQuadAvx2(const DecideInputs& in,
       out, _mm_blendv_ps(value, _mm_set1_ps(NAN), _mm_castsi128_ps(rejected)));
 }
 
-// The right image's winners are kept reversed, at q = origin - xr, so that
-// the lanes k of one left pixel map to consecutive q and update 16 at a
-// time; a masked lane holds 0xFFFF and never updates.
-//
-// The pixels go in blocks of 16. A first pass takes each pixel's lanes
-// vector by vector; the minima over the lanes, which a pixel at a time
-// were three chains of horizontal minima and most of the time on small
-// ranges, are then taken for 8 or 16 pixels at once (MinOfEach8/16).
 // dst[0, count) = src[0, count), with streaming stores where dst is
 // 32-byte aligned (no fence: see WtaRowAvx2).
 template <class T>
@@ -900,6 +893,15 @@ SGM_AVX2 void StreamRow(const T* src, int count, T* dst) {
   for (; x < count; ++x) dst[x] = src[x];
 }
 
+// The right image's winners are kept reversed, at q = origin - xr, so that
+// the lanes k of one left pixel map to consecutive q and update 16 at a
+// time; a masked lane holds 0xFFFF and never updates.
+//
+// The pixels go in blocks of 16. A first pass takes each pixel's lanes
+// vector by vector; the minima over the lanes, which a pixel at a time
+// were three chains of horizontal minima and most of the time on small
+// ranges, are then taken for 8 or 16 pixels at once (MinOfEach8/16).
+//
 // The row is decided in scratch and streamed into the map when complete:
 // the map's lines are then never read for ownership. They often sit in the
 // other core's cache, since the post-processing and the caller read and
@@ -1172,9 +1174,10 @@ void Sweep(const SweepInput& input,
 #ifdef STEREOCELL_SGM_X86
   b.bitalg = simd && CpuHasBitalg();
 #endif
-  // One path buffer: a leading guard, then W + 2 blocks (x = -1 .. W) of
-  // zeros and guards 0xFF..; then the row-path pair, the zero block and the
-  // mins (W + 2 a row path, zeros).
+  // One path buffer: a leading guard, then W + 2 blocks (x = -1 .. W); the
+  // row paths' buffers (two a path) start as zeros with guards 0xFF.., the
+  // row-path pair after them stays 0xFF..; apart, the zero block and the
+  // mins (W + 2 a buffer, zeros).
   auto paths = [&](auto* pb,
                    std::size_t lanes_used,
                    std::size_t guard,

@@ -55,7 +55,8 @@ SGM_TARGET void SGM_FN(CensusRows)(const cv::Mat& padded,
 
 // One sweep over all rows. Path buffers hold a block of stride + 16 lanes
 // per pixel (the last 16 are guards at 0xFFFF, and one guard block leads
-// the buffer), so the kernels read L(d - 1) and L(d + 1) with plain
+// the buffer; the 8-bit kernel: PathLanes8(n) + 32 lanes, guards at 0xFF),
+// so the kernels read L(d - 1) and L(d + 1) with plain
 // offset loads; a path without a previous pixel reads a block of zeros
 // with min 0, which gives L = C whatever its P2. The row paths' buffers
 // start as such blocks, with a block more at x = -1 and x = w that is never

@@ -183,8 +183,8 @@ TEST(SgmFast, AggregationEqualsTheReferenceOnOddSizes) {
                   << min_d << " simd " << simd << " threads " << threads;
             }
   // The P2 adaptation's scale sets how many of its 16 groups of 16
-  // intensity steps the AVX2 lookup needs: 0 none (constant P2), 16 five,
-  // 200 all of them.
+  // intensity steps the AVX2 lookup needs: 0 none (constant P2), 16 (the
+  // default, above) five, 200 all of them.
   for (int scale : {0, 200})
     for (bool simd : {false, true}) {
       SgmOptions o;
