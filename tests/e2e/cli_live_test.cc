@@ -137,6 +137,25 @@ Sequence RenderSequence(const std::string& dir,
   return {dir, ReadJson(dir + "/sequence.json")["frames"]};
 }
 
+// `stereocell live` over the videos of RenderSequence(dir / "seq"), into
+// dir / "live", its summary in dir / "summary.json"; `extra` after.
+testing::CliResult LiveOnSequence(const testing::TempDir& dir,
+                                  const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {"live",
+                                   "--left-video",
+                                   dir / "seq/left.avi",
+                                   "--right-video",
+                                   dir / "seq/right.avi",
+                                   "--rig",
+                                   dir / "seq/rig.yaml",
+                                   "-o",
+                                   dir / "live",
+                                   "--json",
+                                   dir / "summary.json"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return testing::RunCli(args);
+}
+
 std::map<std::string, int> Kinds(const nlohmann::json& changes) {
   std::map<std::string, int> n;
   for (const auto& c : changes) ++n[c["kind"].get<std::string>()];
@@ -147,19 +166,7 @@ TEST(CliLive, RenderedVideosGiveEveryChangeInItsFrameWithTheTrueHeights) {
   testing::TempDir dir;
   const Sequence seq = RenderSequence(dir / "seq");
   ASSERT_EQ(seq.frames.size(), 8u);
-  const auto run = testing::RunCli({"live",
-                                    "--left-video",
-                                    dir / "seq/left.avi",
-                                    "--right-video",
-                                    dir / "seq/right.avi",
-                                    "--rig",
-                                    dir / "seq/rig.yaml",
-                                    "--keep-scenes",
-                                    "-o",
-                                    dir / "live",
-                                    "--json",
-                                    dir / "summary.json",
-                                    "--quiet"});
+  const auto run = LiveOnSequence(dir, {"--keep-scenes", "--quiet"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const nlohmann::json summary = ReadJson(dir / "summary.json");
   EXPECT_EQ(summary["frames"], 8);
@@ -238,19 +245,7 @@ TEST(CliLive, BehindACamerasRateItDropsFramesAndSaysHowMany) {
   // Played as a camera at 100 frames a second: far faster than a frame is
   // worked on, so most are dropped; each line is a frame of the videos, in
   // order, the newest one when the last was done.
-  const auto run = testing::RunCli({"live",
-                                    "--left-video",
-                                    dir / "seq/left.avi",
-                                    "--right-video",
-                                    dir / "seq/right.avi",
-                                    "--rig",
-                                    dir / "seq/rig.yaml",
-                                    "--fps",
-                                    "100",
-                                    "-o",
-                                    dir / "live",
-                                    "--json",
-                                    dir / "summary.json"});
+  const auto run = LiveOnSequence(dir, {"--fps", "100"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const nlohmann::json summary = ReadJson(dir / "summary.json");
   const auto lines = ReadLines(dir / "live/frames.jsonl");
@@ -314,18 +309,7 @@ TEST(CliLive, ASourceThatStopsMidRunEndsItWithWhatWasWrittenWhole) {
   RenderSequence(dir / "seq",
                  {"--width", "640", "--height", "480", "--frames", "6"});
   CutAviAfterFrames(dir / "seq/right.avi", 3);
-  const auto run = testing::RunCli({"live",
-                                    "--left-video",
-                                    dir / "seq/left.avi",
-                                    "--right-video",
-                                    dir / "seq/right.avi",
-                                    "--rig",
-                                    dir / "seq/rig.yaml",
-                                    "-o",
-                                    dir / "live",
-                                    "--json",
-                                    dir / "summary.json",
-                                    "--quiet"});
+  const auto run = LiveOnSequence(dir, {"--quiet"});
   EXPECT_EQ(run.exit_code, 3) << run.err;
   EXPECT_EQ(run.err_lines().size(), 1u) << run.err;
   EXPECT_NE(run.err.find("right.avi' ended after 3 frames"), std::string::npos)

@@ -915,7 +915,8 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
                          float* map_row,
                          uint8_t* map_confidence,
                          WtaScratch* scratch) {
-  scratch->row.resize(static_cast<std::size_t>(o.width));
+  // 3 more: the last block's decision writes whole quads.
+  scratch->row.resize(static_cast<std::size_t>(o.width) + 3);
   float* out = scratch->row.data();
   uint8_t* confidence = nullptr;
   if (map_confidence != nullptr) {
@@ -948,7 +949,7 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
   alignas(32) uint32_t winners[kBlock];
   alignas(32) uint16_t seconds[kBlock];
   // Lanes past the row's end hold an earlier block's values (or zeros):
-  // decided, never copied out.
+  // decided into the row's padding, never streamed out.
   DecideInputs in{};
   for (int x0 = 0; x0 < w; x0 += kBlock) {
     for (int p = 0; p < kBlock; ++p) {
@@ -1075,9 +1076,7 @@ SGM_AVX2 void WtaRowAvx2(const uint16_t* sum,
         confidence[x] = Confidence(in.best[p], in.second[p]);
       }
     }
-    alignas(32) float decided[kBlock];
-    for (int p = 0; p < count; p += 4) DecideQuadAvx2(in, p, o, decided + p);
-    std::copy(decided, decided + count, out + x0);
+    for (int p = 0; p < count; p += 4) DecideQuadAvx2(in, p, o, out + x0 + p);
   }
   LeftRightCheck(o, scratch->best, out, [&](int xr) {
     return static_cast<int>(
